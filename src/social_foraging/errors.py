@@ -1,0 +1,37 @@
+"""One error type for bad user input, and the command-line guard that reports it.
+
+Bad input (a scenario, parameter or policy file, a bag, a command-line value) is reported as one
+line naming the file and the field, with exit code 2, never a traceback.
+"""
+
+from __future__ import annotations
+
+import sys
+from typing import Callable, NoReturn
+
+EXIT_BAD_INPUT = 2
+
+
+class InputError(Exception):
+    """A user-supplied file or value is missing, malformed or inconsistent."""
+
+    def __init__(self, source: str, field: str, problem: str) -> None:
+        self.source = str(source)
+        self.field = field
+        self.problem = problem
+        super().__init__(f"{self.source}: {field}: {problem}" if field else f"{self.source}: {problem}")
+
+
+def fail(message: str) -> NoReturn:
+    """Print one line to stderr and exit with the bad-input code."""
+    print(f"error: {message}", file=sys.stderr)
+    raise SystemExit(EXIT_BAD_INPUT)
+
+
+def run_cli(main: Callable[[], int | None]) -> NoReturn:
+    """Run a script's ``main``; report an InputError as one line with exit code 2."""
+    try:
+        code = main()
+    except InputError as exc:
+        fail(str(exc))
+    raise SystemExit(0 if code is None else code)

@@ -1,0 +1,1 @@
+"""The pymunk physical world (metres, seconds, constant dt); no ROS in here."""
