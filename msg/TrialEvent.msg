@@ -1,0 +1,13 @@
+# Start and end of a trial, published by the world simulator.
+
+uint8 EVENT_START=0
+uint8 EVENT_END=1
+
+std_msgs/Header header          # stamp = sim time of the event
+string experiment               # experiment name (scenario and seed)
+uint32 trial_index              # 0-based
+uint8 event                     # EVENT_START or EVENT_END
+float64 start_time              # sim time the trial started, s
+float64 completion_time         # team completion time (last delivery - start), s; 0 at start
+bool completed                  # all entities delivered (false when ended by timeout or fault)
+uint32[] active_robot_ids       # robots active at the event
