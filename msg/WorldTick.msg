@@ -1,0 +1,10 @@
+# Lockstep control tick, published by the world simulator after the tick's /clock, poses and
+# (when they changed) entities. A robot computes its command for the tick from the messages the
+# tick names, then answers with a StepAck; the world advances only when every active robot answered.
+
+std_msgs/Header header          # stamp = sim time of the tick (the poses carry the same stamp)
+uint32 trial_index              # trial (0-based) the tick belongs to
+uint64 tick                     # tick counter since the world started (monotonic across trials)
+builtin_interfaces/Time entities_stamp   # header stamp of the latest /world/entities message
+uint32[] active_robot_ids       # robots the world still steps; poses of these carry this stamp
+bool trial_running              # false between trials (robots hold still and keep answering)
