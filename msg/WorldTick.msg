@@ -5,6 +5,6 @@
 std_msgs/Header header          # stamp = sim time of the tick (the poses carry the same stamp)
 uint32 trial_index              # trial (0-based) the tick belongs to
 uint64 tick                     # tick counter since the world started (monotonic across trials)
-builtin_interfaces/Time entities_stamp   # header stamp of the latest /world/entities message
+int64 entities_stamp_ns         # header stamp (ns of sim time) of the latest /world/entities message
 uint32[] active_robot_ids       # robots the world still steps; poses of these carry this stamp
 bool trial_running              # false between trials (robots hold still and keep answering)
