@@ -1,0 +1,126 @@
+"""The paper's figures (Fig. 6-8) and the ablation bar plot, drawn from a StudyResult (Agg, PNG)."""
+
+from __future__ import annotations
+
+import io
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402  (backend first)
+import numpy as np  # noqa: E402
+
+from social_foraging.experiments.atomic_write import write_bytes_atomic  # noqa: E402
+from social_foraging.experiments.stats import convergence_trial, mean_ci, trailing_moving_average  # noqa: E402
+from social_foraging.experiments.study import NON_SOCIAL, SOCIAL, StudyResult  # noqa: E402
+
+COLORS = {SOCIAL: "tab:blue", NON_SOCIAL: "tab:orange"}
+LABELS = {SOCIAL: "socially augmented", NON_SOCIAL: "non-social"}
+
+
+def _save(figure, path: Path) -> None:
+    buffer = io.BytesIO()
+    figure.savefig(buffer, format="png", dpi=120, metadata={"Software": None})
+    plt.close(figure)
+    write_bytes_atomic(path, buffer.getvalue())
+
+
+def _panels(count: int, width: float = 5.0, height: float = 3.8):
+    figure, axes = plt.subplots(1, count, figsize=(width * count, height), squeeze=False)
+    return figure, list(axes[0])
+
+
+def _title(study: StudyResult, scenario: str, robots_entities: dict[str, tuple[int, int]]) -> str:
+    robots, entities = robots_entities[scenario]
+    return f"{scenario}: {robots} robots, {entities} entities"
+
+
+def completion_time_figure(study: StudyResult, scenarios: list[str], robots_entities: dict, path: Path) -> None:
+    """Fig. 6 analogue: mean team completion time against trial, both conditions, 95% band."""
+    figure, axes = _panels(len(scenarios))
+    trials = np.arange(study.config.trials)
+    for axis, scenario in zip(axes, scenarios):
+        for condition in (SOCIAL, NON_SOCIAL):
+            result = study.conditions[(scenario, condition)]
+            mean = result.curve_mean["completion_time"]
+            half = result.curve_half_width["completion_time"]
+            axis.plot(trials, mean, color=COLORS[condition], lw=0.8, label=LABELS[condition])
+            axis.fill_between(trials, mean - half, mean + half, color=COLORS[condition], alpha=0.25, lw=0)
+        axis.set_title(_title(study, scenario, robots_entities), fontsize=10)
+        axis.set_xlabel("trial")
+        axis.set_ylabel("team completion time (s)")
+        axis.legend(fontsize=8)
+    figure.suptitle(f"Team completion time, mean of {study.config.experiments} experiments "
+                    f"({study.config.confidence:.0%} band)", fontsize=11)
+    figure.tight_layout()
+    _save(figure, path)
+
+
+def min_value_figure(study: StudyResult, scenarios: list[str], robots_entities: dict, path: Path) -> None:
+    """Fig. 7 analogue: moving average of mean min_V with its ~90% convergence point (red diamond)."""
+    config = study.config
+    figure, axes = _panels(len(scenarios))
+    trials = np.arange(config.trials)
+    for axis, scenario in zip(axes, scenarios):
+        for condition in (SOCIAL, NON_SOCIAL):
+            mean = study.conditions[(scenario, condition)].curve_mean["min_value"]
+            smoothed = trailing_moving_average(mean, config.moving_average)
+            axis.plot(trials, smoothed, color=COLORS[condition], lw=0.9, label=LABELS[condition])
+            point = convergence_trial(mean, config.convergence_fraction, config.moving_average,
+                                      config.effective_final_window)
+            if np.isfinite(point):
+                axis.plot([point], [smoothed[int(point)]], marker="D", color="red", ms=7, ls="none")
+                axis.annotate(f"{int(point)}", (point, smoothed[int(point)]), textcoords="offset points",
+                              xytext=(6, -12), fontsize=8, color=COLORS[condition])
+        axis.set_title(_title(study, scenario, robots_entities), fontsize=10)
+        axis.set_xlabel("trial")
+        axis.set_ylabel(f"min_V ({config.moving_average}-trial moving average)")
+        axis.legend(fontsize=8)
+    figure.suptitle(f"min_V convergence; red diamond: {config.convergence_fraction:.0%} convergence point",
+                    fontsize=11)
+    figure.tight_layout()
+    _save(figure, path)
+
+
+def distinct_states_figure(study: StudyResult, scenarios: list[str], robots_entities: dict, path: Path) -> None:
+    """Fig. 8 analogue: mean number of distinct (team) states visited against trial."""
+    figure, axes = _panels(len(scenarios))
+    trials = np.arange(study.config.trials)
+    for axis, scenario in zip(axes, scenarios):
+        for condition in (SOCIAL, NON_SOCIAL):
+            result = study.conditions[(scenario, condition)]
+            mean = result.curve_mean["distinct_states"]
+            half = result.curve_half_width["distinct_states"]
+            axis.plot(trials, mean, color=COLORS[condition], lw=0.9, label=LABELS[condition])
+            axis.fill_between(trials, mean - half, mean + half, color=COLORS[condition], alpha=0.25, lw=0)
+        axis.set_title(_title(study, scenario, robots_entities), fontsize=10)
+        axis.set_xlabel("trial")
+        axis.set_ylabel("distinct states visited")
+        axis.legend(fontsize=8)
+    figure.suptitle("Distinct abstract states visited (cumulative, team)", fontsize=11)
+    figure.tight_layout()
+    _save(figure, path)
+
+
+def ablation_figure(study: StudyResult, scenario: str, conditions: list[str], path: Path) -> None:
+    """Ablation bars: final completion time, convergence trial and distinct states per condition (95% CI)."""
+    metrics = (("final_completion_time", "final completion time (s)"),
+               ("convergence_trial", "min_V convergence trial"),
+               ("final_distinct_states", "distinct states visited"))
+    figure, axes = _panels(len(metrics), width=5.2, height=4.2)
+    positions = np.arange(len(conditions))
+    for axis, (metric, label) in zip(axes, metrics):
+        intervals = [mean_ci(getattr(study.conditions[(scenario, c)], metric), study.config.confidence)
+                     for c in conditions]
+        means = np.array([ci.mean for ci in intervals])
+        errors = np.nan_to_num(np.array([ci.half_width for ci in intervals]))
+        colors = [COLORS.get(c, "tab:gray") for c in conditions]
+        axis.bar(positions, np.nan_to_num(means), yerr=errors, color=colors, capsize=3)
+        axis.set_xticks(positions, [c.replace("without_", "no ") .replace("_", " ") for c in conditions],
+                        rotation=35, ha="right", fontsize=8)
+        axis.set_ylabel(label)
+    figure.suptitle(f"Ablation on {scenario}: each social component switched off in turn "
+                    f"({study.config.experiments} experiments, {study.config.confidence:.0%} CI)", fontsize=11)
+    figure.tight_layout()
+    _save(figure, path)

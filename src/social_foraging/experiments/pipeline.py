@@ -1,0 +1,38 @@
+"""The study end to end: check the inputs, run every experiment, write every output."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Callable
+
+from social_foraging.experiments.complexity import paper_numbers, scenario_bounds
+from social_foraging.experiments.paper_claims import Claim
+from social_foraging.experiments.report import write_outputs
+from social_foraging.experiments.study import Job, JobOutcome, run_job, run_study
+from social_foraging.experiments.study_config import StudyConfig, check_output_dir, scenario_label, validate
+
+
+def scenario_teams(config: StudyConfig) -> dict[str, tuple[int, int]]:
+    """(robots, entities) of every scenario the study needs, loading (and so validating) each file."""
+    from social_foraging.scenario_file import load_scenario
+
+    needed = list(config.scenarios) + ([config.ablation_scenario] if config.ablation else [])
+    teams = {}
+    for scenario in needed:
+        loaded = load_scenario(config.scenario_path(scenario))
+        teams[scenario_label(scenario)] = (loaded.n_robots, loaded.entities.count)
+    return teams
+
+
+def reproduce(config: StudyConfig, *, argv: list[str] | None = None, progress: bool = True,
+              job_runner: Callable[[Job], JobOutcome] = run_job) -> list[Claim]:
+    """Validate ``config`` and the scenario files, run the study, write ``config.out``; return the claims.
+
+    Every input is checked before anything is written, so bad input changes no file.
+    """
+    validate(config)
+    teams = scenario_teams(config)
+    out = check_output_dir(Path(config.out))
+    study = run_study(config, progress=progress, job_runner=job_runner)
+    bounds = {label: scenario_bounds(*team) for label, team in teams.items()}
+    return write_outputs(study, out, bounds, paper_numbers(), teams, argv)

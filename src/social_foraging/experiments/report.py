@@ -1,0 +1,315 @@
+"""Write the study's outputs: CSV tables, per-trial curves, claims, figures, report.md and run.json.
+
+Every file is written atomically. The result data (``*.csv``, ``claims.json``, ``report.md``) depend
+only on the config and seed; ``run.json`` records the run itself (versions, worker count, wall time).
+"""
+
+from __future__ import annotations
+
+import csv
+import io
+import json
+import math
+import platform
+import subprocess
+import sys
+from datetime import datetime, timezone
+from pathlib import Path
+
+import numpy as np
+
+from social_foraging.experiments import figures
+from social_foraging.experiments.atomic_write import write_text_atomic
+from social_foraging.experiments.paper_claims import Claim, ScenarioBounds, claim_paper_numbers, evaluate_scenario
+from social_foraging.experiments.stats import convergence_trial, mean_ci, trailing_moving_average
+from social_foraging.experiments.study import (
+    ABLATION_PREFIX, CURVES, NON_SOCIAL, SOCIAL, ConditionResult, StudyResult, ablation_condition,
+)
+from social_foraging.experiments.study_config import scenario_label
+
+FIGURE_FILES = {
+    "completion_time": "fig6_completion_time.png",
+    "min_value": "fig7_min_v_convergence.png",
+    "distinct_states": "fig8_distinct_states.png",
+    "ablation": "ablation.png",
+}
+
+
+def _num(value: float) -> str:
+    """Deterministic text of a number for CSV (nan for a missing value)."""
+    value = float(value)
+    if math.isnan(value):
+        return "nan"
+    if math.isinf(value):
+        return "inf" if value > 0 else "-inf"
+    return format(value, ".10g")
+
+
+def _csv_text(header: list[str], rows: list[list]) -> str:
+    buffer = io.StringIO()
+    writer = csv.writer(buffer, lineterminator="\n")
+    writer.writerow(header)
+    for row in rows:
+        writer.writerow([_num(v) if isinstance(v, (float, np.floating)) else v for v in row])
+    return buffer.getvalue()
+
+
+def curve_convergence_trial(study: StudyResult, result: ConditionResult) -> float:
+    """The ~90% convergence trial of the mean min_V curve (the point marked in Fig. 7)."""
+    config = study.config
+    return convergence_trial(result.curve_mean["min_value"], config.convergence_fraction, config.moving_average,
+                             config.effective_final_window)
+
+
+SUMMARY_METRICS = (
+    ("final_completion_time", "final_completion_time_s"),
+    ("convergence_trial", "convergence_trial"),
+    ("final_distinct_states", "distinct_states"),
+    ("final_distinct_state_actions", "distinct_state_actions"),
+    ("conflicts_avoided", "conflicts_avoided_per_trial"),
+    ("aborted_actions", "aborted_actions_per_trial"),
+)
+
+
+def summary_rows(study: StudyResult, robots_entities: dict) -> tuple[list[str], list[list]]:
+    """summary.csv: one row per (scenario, condition): means with CI over experiments."""
+    header = ["scenario", "condition", "robots", "entities", "experiments", "trials", "final_window"]
+    for _, name in SUMMARY_METRICS:
+        header += [f"{name}_mean", f"{name}_ci_low", f"{name}_ci_high"]
+    header += ["convergence_trial_of_mean_curve", "flat_min_v_experiments", "final_min_v_mean", "role_shares"]
+    rows = []
+    window = study.config.effective_final_window
+    for (scenario, condition), result in study.conditions.items():
+        robots, entities = robots_entities[scenario]
+        row = [scenario, condition, robots, entities, result.experiments, study.config.trials, window]
+        for attribute, _ in SUMMARY_METRICS:
+            ci = mean_ci(getattr(result, attribute), study.config.confidence)
+            row += [ci.mean, ci.low, ci.high]
+        shares = result.role_share.mean(axis=0) if result.role_share.size else np.zeros(0)
+        row += [curve_convergence_trial(study, result), int(np.sum(~np.isfinite(result.convergence_trial))),
+                float(result.curve_mean["min_value"][-window:].mean()), ";".join(_num(s) for s in shares)]
+        rows.append(row)
+    return header, rows
+
+
+def curve_rows(study: StudyResult, scenario: str) -> tuple[list[str], list[list]]:
+    """curves_<scenario>.csv: per-trial means (and CI bounds) of each curve, social and non-social."""
+    header = ["trial"]
+    columns = []
+    for condition in (SOCIAL, NON_SOCIAL):
+        result = study.conditions[(scenario, condition)]
+        for name in CURVES:
+            mean = result.curve_mean[name]
+            half = result.curve_half_width[name]
+            header += [f"{condition}_{name}_mean", f"{condition}_{name}_ci_low", f"{condition}_{name}_ci_high"]
+            columns += [mean, mean - half, mean + half]
+        header.append(f"{condition}_min_value_moving_average")
+        columns.append(trailing_moving_average(result.curve_mean["min_value"], study.config.moving_average))
+    table = np.column_stack(columns)
+    return header, [[trial] + [float(v) for v in table[trial]] for trial in range(table.shape[0])]
+
+
+def ablation_rows(study: StudyResult) -> tuple[list[str], list[list]]:
+    """ablation.csv: each condition of the ablation scenario, and its change from the full social one."""
+    config = study.config
+    scenario = scenario_label(config.ablation_scenario)
+    conditions = ablation_conditions(study)
+    reference = study.conditions[(scenario, SOCIAL)]
+    metrics = (("final_completion_time", "final_completion_time_s"), ("convergence_trial", "convergence_trial"),
+               ("final_distinct_states", "distinct_states"),
+               ("final_distinct_state_actions", "distinct_state_actions"))
+    header = ["scenario", "condition", "component_off"]
+    for _, name in metrics:
+        header += [f"{name}_mean", f"{name}_ci_low", f"{name}_ci_high", f"{name}_change_vs_social"]
+    rows = []
+    for condition in conditions:
+        result = study.conditions[(scenario, condition)]
+        component = condition[len(ABLATION_PREFIX):] if condition.startswith(ABLATION_PREFIX) else (
+            "all" if condition == NON_SOCIAL else "none")
+        row = [scenario, condition, component]
+        for attribute, _ in metrics:
+            ci = mean_ci(getattr(result, attribute), config.confidence)
+            base = mean_ci(getattr(reference, attribute), config.confidence)
+            row += [ci.mean, ci.low, ci.high, ci.mean - base.mean]
+        rows.append(row)
+    return header, rows
+
+
+def ablation_conditions(study: StudyResult) -> list[str]:
+    """Ablation conditions in display order: full social, each component off, non-social."""
+    return [SOCIAL] + [ablation_condition(c) for c in study.config.ablation_components] + [NON_SOCIAL]
+
+
+def complexity_rows(bounds: dict[str, ScenarioBounds], claims: list[Claim]) -> tuple[list[str], list[list]]:
+    """complexity.csv: the paper's complexity figures per scenario, next to the measured reductions."""
+    measured = {c.scenario: c.numbers for c in claims if c.key == "reduction_within_bounds"}
+    header = ["scenario", "robots", "entities", "n_factorial", "abstract_state_bound", "eq11_upper",
+              "eq12_lower", "eq11_average_h_upper", "measured_state_action_reduction", "measured_state_reduction"]
+    rows = []
+    for scenario, b in bounds.items():
+        numbers = measured.get(scenario, {})
+        rows.append([scenario, b.robots, b.entities, float(b.n_factorial), b.abstract_state_bound,
+                     float(b.eq11_upper), float(b.eq12_lower), float(b.eq11_average_h_upper),
+                     float(numbers.get("state_action_reduction", math.nan)),
+                     float(numbers.get("state_reduction", math.nan))])
+    return header, rows
+
+
+def evaluate_claims(study: StudyResult, bounds: dict[str, ScenarioBounds], paper_numbers: dict) -> list[Claim]:
+    """Every claim: per scenario of the main study, then the paper's printed numbers."""
+    claims: list[Claim] = []
+    for scenario in (scenario_label(s) for s in study.config.scenarios):
+        claims += evaluate_scenario(scenario, study.conditions[(scenario, SOCIAL)],
+                                    study.conditions[(scenario, NON_SOCIAL)], bounds[scenario],
+                                    significance=study.config.significance, confidence=study.config.confidence)
+    claims.append(claim_paper_numbers(paper_numbers))
+    return claims
+
+
+def _markdown_table(header: list[str], rows: list[list]) -> str:
+    lines = ["| " + " | ".join(header) + " |", "|" + "---|" * len(header)]
+    lines += ["| " + " | ".join(str(cell) for cell in row) + " |" for row in rows]
+    return "\n".join(lines)
+
+
+def _ci_text(samples: np.ndarray, confidence: float, digits: int = 4) -> str:
+    ci = mean_ci(samples, confidence)
+    if not math.isfinite(ci.mean):
+        return "n/a"
+    if not math.isfinite(ci.half_width):
+        return f"{ci.mean:.{digits}g}"
+    return f"{ci.mean:.{digits}g} ± {ci.half_width:.2g}"
+
+
+def report_markdown(study: StudyResult, bounds: dict[str, ScenarioBounds], claims: list[Claim],
+                    robots_entities: dict) -> str:
+    """report.md: the claims with their verdicts and numbers, the tables, the figures."""
+    config = study.config
+    confidence = config.confidence
+    scenarios = [scenario_label(s) for s in config.scenarios]
+    held = sum(c.holds for c in claims)
+    parts = [
+        "# Socially augmented hierarchical Q-learning: the paper's Monte Carlo study",
+        "",
+        f"Scenarios {', '.join(scenarios)}; {config.experiments} experiments x {config.trials} trials per "
+        f"condition; seed {config.seed}. Final performance = mean over the last {config.effective_final_window} "
+        f"trials of an experiment; intervals are {confidence:.0%} t intervals over experiments; a comparison "
+        f"holds when the direction is the paper's and a one-sided Welch t-test gives p < {config.significance}. "
+        f"Convergence trial = first trial at which the {config.moving_average}-trial moving average of min_V "
+        f"has covered {config.convergence_fraction:.0%} of its change from the first trial to its final level. "
+        "Run facts (versions, workers, wall time) are in `run.json`.",
+        "",
+        f"## The paper's claims ({held} of {len(claims)} hold)",
+        "",
+        _markdown_table(["claim", "scenario", "verdict", "evidence"],
+                        [[c.statement, c.scenario or "-", "**holds**" if c.holds else "**does not hold**",
+                          c.evidence] for c in claims]),
+        "",
+        "## Results",
+        "",
+    ]
+    result_rows = []
+    for scenario in scenarios:
+        robots, entities = robots_entities[scenario]
+        for condition in (SOCIAL, NON_SOCIAL):
+            r = study.conditions[(scenario, condition)]
+            result_rows.append([
+                scenario, f"{robots}/{entities}", condition, _ci_text(r.final_completion_time, confidence),
+                _ci_text(r.convergence_trial, confidence), _num(curve_convergence_trial(study, r)),
+                _ci_text(r.final_distinct_states, confidence), _ci_text(r.final_distinct_state_actions, confidence),
+                _ci_text(r.conflicts_avoided, confidence), _ci_text(r.aborted_actions, confidence),
+            ])
+    parts += [
+        _markdown_table(["scenario", "robots/entities", "condition", "final completion time (s)",
+                         "convergence trial (per experiment)", "convergence trial (mean curve)", "distinct states",
+                         "distinct state-action pairs", "conflicts avoided / trial", "aborted actions / trial"],
+                        result_rows),
+        "",
+        "## Complexity: the paper's numbers, computed",
+        "",
+        _markdown_table(["scenario", "m", "n", "n! (eq. 1-2)", "abstract-state bound", "eq. 11 upper",
+                         "eq. 12 lower", "eq. 11 with average h", "measured state-action reduction"],
+                        [[row[0], row[1], row[2], f"{row[3]:.3g}", row[4], _num(row[5]), _num(row[6]),
+                          _num(row[7]), _num(row[8])] for row in complexity_rows(bounds, claims)[1]]),
+        "",
+        "## Figures",
+        "",
+        f"- Fig. 6 analogue, team completion time: `{FIGURE_FILES['completion_time']}`",
+        f"- Fig. 7 analogue, min_V convergence: `{FIGURE_FILES['min_value']}`",
+        f"- Fig. 8 analogue, distinct states: `{FIGURE_FILES['distinct_states']}`",
+    ]
+    if config.ablation:
+        header, rows = ablation_rows(study)
+        parts += [f"- Ablation: `{FIGURE_FILES['ablation']}`", "",
+                  f"## Ablation on {scenario_label(config.ablation_scenario)}", "",
+                  "Each social component switched off in turn; change = mean minus the full social mean.", "",
+                  _markdown_table(["condition", "final completion time (s)", "change", "convergence trial",
+                                   "change", "distinct states", "change"],
+                                  [[row[1], _num(round(row[3], 6)), _num(round(row[6], 6)),
+                                    _num(round(row[7], 6)), _num(round(row[10], 6)), _num(round(row[11], 6)),
+                                    _num(round(row[14], 6))] for row in rows])]
+    parts += ["", "Tables: `summary.csv`, `curves_<scenario>.csv`, `complexity.csv`"
+              + (", `ablation.csv`" if config.ablation else "") + "; claims: `claims.json`.", ""]
+    return "\n".join(parts)
+
+
+def _git_commit() -> str:
+    try:
+        completed = subprocess.run(["git", "rev-parse", "HEAD"], capture_output=True, text=True, timeout=10,
+                                   cwd=Path(__file__).resolve().parent)
+    except (OSError, subprocess.SubprocessError):
+        return "unknown"
+    return completed.stdout.strip() if completed.returncode == 0 else "unknown"
+
+
+def run_facts(study: StudyResult, argv: list[str]) -> dict:
+    """run.json: config, seed, versions, worker count, jobs and wall time of this run."""
+    import matplotlib
+    import numba
+
+    import social_foraging
+
+    return {
+        "config": study.config.to_json(),
+        "seed": study.config.seed,
+        "command": argv,
+        "finished_utc": datetime.now(timezone.utc).strftime("%Y-%m-%dT%H:%M:%SZ"),
+        "wall_time_s": round(study.wall_time_s, 3),
+        "jobs": study.jobs,
+        "workers": study.config.workers,
+        "versions": {
+            "python": platform.python_version(), "numpy": np.__version__, "numba": numba.__version__,
+            "matplotlib": matplotlib.__version__, "social_foraging": social_foraging.__version__,
+            "git_commit": _git_commit(),
+        },
+        "platform": platform.platform(),
+    }
+
+
+def write_outputs(study: StudyResult, out: Path, bounds: dict[str, ScenarioBounds], paper_numbers: dict,
+                  robots_entities: dict[str, tuple[int, int]], argv: list[str] | None = None) -> list[Claim]:
+    """Write every output file of the study to ``out`` (which must exist); return the claims."""
+    out = Path(out)
+    config = study.config
+    scenarios = [scenario_label(s) for s in config.scenarios]
+    claims = evaluate_claims(study, bounds, paper_numbers)
+
+    write_text_atomic(out / "summary.csv", _csv_text(*summary_rows(study, robots_entities)))
+    for scenario in scenarios:
+        write_text_atomic(out / f"curves_{scenario}.csv", _csv_text(*curve_rows(study, scenario)))
+    write_text_atomic(out / "complexity.csv", _csv_text(*complexity_rows(bounds, claims)))
+    write_text_atomic(out / "claims.json",
+                      json.dumps([c.to_json() for c in claims], indent=2, sort_keys=True) + "\n")
+
+    figure_scenarios = [s for s in scenarios if s in config.convergence_scenarios] or scenarios
+    figures.completion_time_figure(study, scenarios, robots_entities, out / FIGURE_FILES["completion_time"])
+    figures.min_value_figure(study, figure_scenarios, robots_entities, out / FIGURE_FILES["min_value"])
+    figures.distinct_states_figure(study, figure_scenarios, robots_entities, out / FIGURE_FILES["distinct_states"])
+    if config.ablation:
+        write_text_atomic(out / "ablation.csv", _csv_text(*ablation_rows(study)))
+        figures.ablation_figure(study, scenario_label(config.ablation_scenario), ablation_conditions(study),
+                                out / FIGURE_FILES["ablation"])
+
+    write_text_atomic(out / "report.md", report_markdown(study, bounds, claims, robots_entities))
+    write_text_atomic(out / "run.json", json.dumps(run_facts(study, argv or sys.argv), indent=2) + "\n")
+    return claims

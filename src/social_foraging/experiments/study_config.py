@@ -1,0 +1,128 @@
+"""The one configuration of the paper's Monte Carlo study (Sec. IV), CleanRL style: every knob in a
+documented dataclass, filled from the command line by ``scripts/reproduce_paper.py``."""
+
+from __future__ import annotations
+
+import dataclasses
+import os
+from dataclasses import dataclass, field
+from pathlib import Path
+
+from social_foraging.errors import InputError
+
+REPO_ROOT = Path(__file__).resolve().parents[3]
+DEFAULT_SCENARIO_DIR = REPO_ROOT / "config" / "scenarios"
+PAPER_SCENARIOS = ("scenario_1", "scenario_2", "scenario_3")
+# The components a social condition can switch off one at a time (Sec. III.C, Table I).
+ABLATION_COMPONENTS = ("role_preference", "filtering", "leader_reward", "optimistic_update", "temporal_tiebreak")
+
+
+@dataclass(frozen=True)
+class StudyConfig:
+    """Everything that defines one run of the study; the same config and seed give the same data."""
+
+    scenarios: tuple[str, ...] = PAPER_SCENARIOS
+    """Scenario names (files ``<scenario_dir>/<name>.yaml``) or paths to scenario YAML files."""
+    scenario_dir: str = str(DEFAULT_SCENARIO_DIR)
+    """Directory holding the named scenario files."""
+    experiments: int = 200
+    """Monte Carlo experiments per scenario: one random placement each, fresh learners (paper: 200)."""
+    trials: int = 10000
+    """Learning trials per experiment; a trial ends when every entity is home (paper: 10,000)."""
+    seed: int = 0
+    """Root seed; experiment e of scenario s draws from SeedSequence(seed, spawn_key=(key(s), e))."""
+    workers: int = field(default_factory=lambda: os.cpu_count() or 1)
+    """Worker processes; results do not depend on it."""
+    out: str = "results/paper"
+    """Output directory for figures, CSVs, report.md and run.json."""
+    ablation: bool = True
+    """Also run the ablation: each social component switched off in turn."""
+    ablation_scenario: str = "scenario_3"
+    """Scenario of the ablation (paper's hardest case: 5 robots, 50 entities)."""
+    ablation_components: tuple[str, ...] = ABLATION_COMPONENTS
+    """Components switched off one at a time in the ablation."""
+    convergence_scenarios: tuple[str, ...] = ("scenario_2", "scenario_3")
+    """Scenarios drawn in the Fig. 7 and Fig. 8 analogues (the paper's 5-robot cases), when run."""
+    final_window: int = 100
+    """Final performance = mean over the last this-many trials (capped at a tenth of the trials)."""
+    convergence_fraction: float = 0.9
+    """Fraction of the total change of the smoothed min_V curve that marks convergence (Fig. 7: ~90%)."""
+    moving_average: int = 5
+    """Trailing moving-average window of the min_V convergence curve (Fig. 7: five periods)."""
+    confidence: float = 0.95
+    """Confidence level of every interval and band."""
+    significance: float = 0.05
+    """A claim comparing two conditions holds when the one-sided Welch p-value is below this."""
+    fast: bool = True
+    """Use the core's compiled path (False: the plain-Python reference; same outcomes, slower)."""
+
+    @property
+    def effective_final_window(self) -> int:
+        """The final-performance window actually used: ``final_window`` capped at trials/10, at least 1."""
+        return max(1, min(self.final_window, self.trials // 10))
+
+    def scenario_path(self, scenario: str) -> Path:
+        """Path of a scenario given by name or by path."""
+        candidate = Path(scenario)
+        if candidate.suffix in (".yaml", ".yml"):
+            return candidate
+        return Path(self.scenario_dir) / f"{scenario}.yaml"
+
+    def to_json(self) -> dict:
+        """The config as JSON-ready data (tuples as lists)."""
+        return {key: list(value) if isinstance(value, tuple) else value
+                for key, value in dataclasses.asdict(self).items()}
+
+
+QUICK_OVERRIDES = {"experiments": 3, "trials": 40, "final_window": 10}
+"""A tiny run for tests and smoke checks (``--quick``); explicit values still take precedence."""
+
+
+def scenario_label(scenario: str) -> str:
+    """Stable short name of a scenario (file stem): used in file names, tables and seeds."""
+    return Path(scenario).stem if Path(scenario).suffix in (".yaml", ".yml") else scenario
+
+
+def validate(config: StudyConfig) -> StudyConfig:
+    """Check every value; raise InputError naming the option on the first bad one. Writes nothing."""
+    for name in ("experiments", "trials", "workers", "final_window", "moving_average"):
+        value = getattr(config, name)
+        if isinstance(value, bool) or not isinstance(value, int) or value < 1:
+            raise InputError(f"--{name.replace('_', '-')}", name, f"must be a positive integer, got {value!r}")
+    if isinstance(config.seed, bool) or not isinstance(config.seed, int) or config.seed < 0:
+        raise InputError("--seed", "seed", f"must be a non-negative integer, got {config.seed!r}")
+    for name in ("convergence_fraction", "confidence", "significance"):
+        value = getattr(config, name)
+        if not 0.0 < value < 1.0:
+            raise InputError(f"--{name.replace('_', '-')}", name, f"must be in (0, 1), got {value!r}")
+    if not config.scenarios:
+        raise InputError("--scenario", "scenario", "no scenario given")
+    labels = [scenario_label(s) for s in config.scenarios]
+    if len(set(labels)) != len(labels):
+        raise InputError("--scenario", "scenario", f"given twice: {sorted(labels)}")
+    needed = list(config.scenarios) + ([config.ablation_scenario] if config.ablation else [])
+    for scenario in needed:
+        path = config.scenario_path(scenario)
+        if not path.is_file():
+            known = sorted(p.stem for p in Path(config.scenario_dir).glob("*.yaml"))
+            raise InputError("--scenario", "scenario",
+                             f"unknown scenario {scenario!r} (no file {path}; known: {', '.join(known) or 'none'})")
+    unknown = [c for c in config.ablation_components if c not in ABLATION_COMPONENTS]
+    if unknown:
+        raise InputError("ablation_components", "component", f"unknown {unknown}; known {list(ABLATION_COMPONENTS)}")
+    return config
+
+
+def check_output_dir(out: Path) -> Path:
+    """Create ``out`` if needed and prove it writable (a probe file), or raise InputError."""
+    out = Path(out)
+    if out.exists() and not out.is_dir():
+        raise InputError("--out", "out", f"{out} exists and is not a directory")
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+        probe = out / f".write_probe_{os.getpid()}"
+        probe.write_bytes(b"")
+        probe.unlink()
+    except OSError as exc:
+        raise InputError("--out", "out", f"cannot write to {out}: {exc.strerror or exc}") from None
+    return out
