@@ -1,0 +1,25 @@
+"""What every team process derives the same way from the one scenario file and the experiment seed.
+
+world_sim, each robot node and run_team must agree on the entity placement of an experiment; they
+all compute it here from (scenario, seed), so no copy of it travels between processes.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from social_foraging.core.scenario import Scenario, place_entities
+from social_foraging.errors import InputError
+from social_foraging.scenario_file import load_scenario
+
+
+def load_team_scenario(path: str) -> Scenario:
+    """Load and validate a scenario file (InputError naming file and field when it is wrong)."""
+    if not path:
+        raise InputError("parameters", "scenario_file", "not set")
+    return load_scenario(path)
+
+
+def experiment_placement(scenario: Scenario, seed: int) -> np.ndarray:
+    """The experiment's entity positions, shape (n, 2), kept for all its trials (Sec. IV)."""
+    return place_entities(scenario, np.random.default_rng(int(seed)))

@@ -1,0 +1,560 @@
+"""The physical foraging field: a pymunk space with walls, a home disc, robots and entities.
+
+No ROS and no drawing here: ``world_sim`` wraps this class in a node. Everything is in SI units in
+the ``map`` frame (home disc centre at the origin). Time advances only through :meth:`PhysicsWorld.step`
+in whole substeps of the constant ``physics_dt``, so a run is a pure function of its inputs.
+
+Model (the physical counterpart of the abstract simulator's temporally abstract actions, paper
+Sec. IV): a robot is a unicycle whose commanded linear and angular speeds are clamped to its type's
+limits (unloaded ``speed``, loaded ``carry_speed``, pushing ``sweep_speed``). A grip of entities within
+reach holds the robot still for its type's ``grip_time``, then the entities ride on it; a release holds
+it still for ``release_time`` and puts them down where it stands, inside the home disc meaning
+delivered (removed). A sweeper pushes a single in front of it; two lying singles whose centres come
+within ``cluster_distance`` form a cluster (pymunk sensor shapes of radius ``cluster_distance / 2``
+overlap exactly then).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+import pymunk
+
+from social_foraging.core.scenario import Scenario
+
+SINGLE = 0
+CLUSTERED = 1
+CARRIED = 2
+DELIVERED = 3
+
+# Collision categories: robots collide with walls and each other; entity shapes are sensors that
+# only serve contact queries (robots drive up to an entity and grip it, they do not shove it).
+_CAT_WALL = 0b001
+_CAT_ROBOT = 0b010
+_CAT_ENTITY = 0b100
+_ROBOT_FILTER = pymunk.ShapeFilter(categories=_CAT_ROBOT, mask=_CAT_WALL | _CAT_ROBOT)
+_ENTITY_FILTER = pymunk.ShapeFilter(categories=_CAT_ENTITY, mask=_CAT_ENTITY)
+_ENTITY_QUERY = pymunk.ShapeFilter(mask=_CAT_ENTITY)
+
+# Extra distance (m) beyond touching at which a gripper still reaches an entity.
+GRIP_MARGIN = 0.15
+
+
+@dataclass(frozen=True)
+class RobotPhysics:
+    """One robot's physical parameters (from its type in the scenario file)."""
+
+    robot_id: int
+    type_name: str
+    radius: float
+    speed: float
+    carry_speed: float
+    sweep_speed: float
+    capacity: int
+    can_sweep: bool
+    grip_time: float
+    release_time: float
+
+
+@dataclass(frozen=True)
+class FieldGeometry:
+    """The field rectangle, the home disc and the entity geometry."""
+
+    width: float
+    height: float
+    home_x: float
+    home_y: float
+    home_radius: float
+    entity_radius: float
+    cluster_distance: float
+
+
+@dataclass(frozen=True)
+class WorldEvent:
+    """Something that happened during a step, for logs and counters."""
+
+    time: float
+    kind: str            # gripped, released, delivered, clustered, push_started, push_ended, rejected, stopped
+    robot_id: int
+    entity_ids: tuple[int, ...] = ()
+    detail: str = ""
+
+
+@dataclass(frozen=True)
+class EntityView:
+    """An entity as published on /world/entities."""
+
+    entity_id: int
+    x: float
+    y: float
+    state: int
+    cluster_id: int
+    carrier_id: int
+
+
+@dataclass
+class _Entity:
+    entity_id: int
+    body: pymunk.Body
+    shape: pymunk.Circle
+    state: int = SINGLE
+    cluster_id: int = 0
+    carrier_id: int = 0
+    pushed_by: int = 0
+    reserved_by: int = 0
+
+
+@dataclass
+class _Robot:
+    spec: RobotPhysics
+    body: pymunk.Body
+    shape: pymunk.Circle
+    linear: float = 0.0
+    angular: float = 0.0
+    carried: list[int] = field(default_factory=list)
+    pushing: int = 0
+    busy_steps: int = 0          # substeps left of a grip or release
+    pending: tuple[str, tuple[int, ...]] | None = None
+    active: bool = True
+    distance: float = 0.0
+
+
+class PhysicsWorld:
+    """The pymunk field with robots and entities, stepped at a constant ``physics_dt``."""
+
+    def __init__(self, field_spec: FieldGeometry, robots: list[RobotPhysics], physics_dt: float,
+                 max_angular_speed: float = math.pi) -> None:
+        """Build the space: four walls, one body per robot. Entities come with :meth:`reset`."""
+        if not physics_dt > 0.0:
+            raise ValueError("physics_dt must be positive")
+        self.field = field_spec
+        self.physics_dt = float(physics_dt)
+        self.max_angular_speed = float(max_angular_speed)
+        self.space = pymunk.Space()
+        self.space.gravity = (0.0, 0.0)
+        self.space.iterations = 10
+        self._add_walls()
+        self.robots: dict[int, _Robot] = {}
+        for spec in robots:
+            body = pymunk.Body(mass=10.0, moment=pymunk.moment_for_circle(10.0, 0.0, spec.radius))
+            shape = pymunk.Circle(body, spec.radius)
+            shape.filter = _ROBOT_FILTER
+            shape.friction = 0.0
+            self.space.add(body, shape)
+            self.robots[spec.robot_id] = _Robot(spec=spec, body=body, shape=shape)
+        self.entities: dict[int, _Entity] = {}
+        self._entity_of_shape: dict[int, _Entity] = {}
+        self._events: list[WorldEvent] = []
+        self.substeps = 0
+        self.version = 0            # bumped whenever an entity's state or a resting position changes
+        self.trial_start = 0.0
+        self.last_delivery = 0.0
+
+    # -- setup -------------------------------------------------------------------------------
+    def _add_walls(self) -> None:
+        half_w, half_h = self.field.width / 2.0, self.field.height / 2.0
+        corners = [(-half_w, -half_h), (half_w, -half_h), (half_w, half_h), (-half_w, half_h)]
+        for a, b in zip(corners, corners[1:] + corners[:1]):
+            wall = pymunk.Segment(self.space.static_body, a, b, 0.05)
+            wall.filter = pymunk.ShapeFilter(categories=_CAT_WALL)
+            wall.friction = 0.0
+            self.space.add(wall)
+
+    @property
+    def time(self) -> float:
+        """Sim time in seconds (a whole number of substeps, so no drift)."""
+        return self.substeps * self.physics_dt
+
+    def reset(self, entity_positions: np.ndarray, robot_poses: np.ndarray, entity_ids: list[int] | None = None) -> None:
+        """Start a trial: every robot active at its pose (x, y, yaw), entities lying at the positions."""
+        entity_positions = np.asarray(entity_positions, dtype=float).reshape(-1, 2)
+        robot_poses = np.asarray(robot_poses, dtype=float).reshape(-1, 3)
+        if len(robot_poses) != len(self.robots):
+            raise ValueError(f"expected {len(self.robots)} robot poses, got {len(robot_poses)}")
+        for entity in self.entities.values():
+            if entity.body.space is not None:
+                self.space.remove(entity.body, entity.shape)
+        self.entities = {}
+        self._entity_of_shape = {}
+        ids = list(range(1, len(entity_positions) + 1)) if entity_ids is None else list(entity_ids)
+        for entity_id, (x, y) in zip(ids, entity_positions):
+            body = pymunk.Body(body_type=pymunk.Body.KINEMATIC)
+            body.position = (float(x), float(y))
+            shape = pymunk.Circle(body, self.field.cluster_distance / 2.0)
+            shape.sensor = True
+            shape.filter = _ENTITY_FILTER
+            self.space.add(body, shape)
+            entity = _Entity(entity_id=int(entity_id), body=body, shape=shape)
+            self.entities[entity.entity_id] = entity
+            self._entity_of_shape[id(shape)] = entity
+        for robot, (x, y, yaw) in zip(self.robots.values(), robot_poses):
+            robot.body.position = (float(x), float(y))
+            robot.body.angle = float(yaw)
+            robot.body.velocity = (0.0, 0.0)
+            robot.body.angular_velocity = 0.0
+            robot.linear = robot.angular = 0.0
+            robot.carried = []
+            robot.pushing = 0
+            robot.busy_steps = 0
+            robot.pending = None
+            robot.distance = 0.0
+            if not robot.active:
+                self.space.add(robot.body, robot.shape)
+                robot.active = True
+        self.space.reindex_shapes_for_body(self.space.static_body)
+        self.trial_start = self.time
+        self.last_delivery = self.time
+        self.version += 1
+        self._cluster_all()
+
+    # -- commands ----------------------------------------------------------------------------
+    def speed_limit(self, robot_id: int) -> float:
+        """The robot's current linear speed limit: loaded, pushing or unloaded."""
+        robot = self.robots[robot_id]
+        if robot.carried:
+            return robot.spec.carry_speed
+        if robot.pushing:
+            return robot.spec.sweep_speed
+        return robot.spec.speed
+
+    def set_command(self, robot_id: int, linear: float, angular: float) -> None:
+        """Set a robot's velocity command, clamped to its current limits (non-finite values -> 0)."""
+        robot = self.robots[robot_id]
+        limit = self.speed_limit(robot_id)
+        linear = float(linear) if math.isfinite(linear) else 0.0
+        angular = float(angular) if math.isfinite(angular) else 0.0
+        robot.linear = min(max(linear, -limit), limit)
+        robot.angular = min(max(angular, -self.max_angular_speed), self.max_angular_speed)
+
+    def _reach(self, robot: _Robot, entity: _Entity) -> bool:
+        dx, dy = entity.body.position - robot.body.position
+        return math.hypot(dx, dy) <= robot.spec.radius + self.field.entity_radius + GRIP_MARGIN
+
+    def request_grip(self, robot_id: int, entity_ids: list[int]) -> WorldEvent | None:
+        """Start gripping the entities (within reach, lying, unreserved, within capacity).
+
+        Returns a ``rejected`` event naming the reason, or None when the grip started. A cluster is
+        taken whole: asking for one member of a cluster takes both.
+        """
+        robot = self.robots[robot_id]
+        wanted: list[int] = []
+        for entity_id in entity_ids:
+            entity = self.entities.get(int(entity_id))
+            if entity is None:
+                return self._rejected(robot_id, entity_ids, "unknown entity")
+            if entity.entity_id not in wanted:
+                wanted.append(entity.entity_id)
+            if entity.state == CLUSTERED and entity.cluster_id not in wanted:
+                wanted.append(entity.cluster_id)
+        problem = None
+        if not robot.active:
+            problem = "robot stopped"
+        elif robot.busy_steps or robot.pushing:
+            problem = "robot busy"
+        elif not wanted:
+            problem = "no entity named"
+        elif len(robot.carried) + len(wanted) > robot.spec.capacity:
+            problem = "over capacity"
+        else:
+            for entity_id in wanted:
+                entity = self.entities[entity_id]
+                if entity.state not in (SINGLE, CLUSTERED) or entity.pushed_by or entity.reserved_by:
+                    problem = f"entity {entity_id} not free"
+                    break
+                if not self._reach(robot, entity):
+                    problem = f"entity {entity_id} out of reach"
+                    break
+        if problem:
+            return self._rejected(robot_id, wanted, problem)
+        for entity_id in wanted:
+            self.entities[entity_id].reserved_by = robot_id
+        robot.pending = ("grip", tuple(wanted))
+        robot.busy_steps = max(1, round(robot.spec.grip_time / self.physics_dt))
+        return None
+
+    def request_release(self, robot_id: int) -> WorldEvent | None:
+        """Start putting down everything the robot carries (delivered when it stands in the home disc)."""
+        robot = self.robots[robot_id]
+        if not robot.active or robot.busy_steps or not robot.carried:
+            return self._rejected(robot_id, tuple(robot.carried), "nothing to release" if robot.active else "robot stopped")
+        robot.pending = ("release", tuple(robot.carried))
+        robot.busy_steps = max(1, round(robot.spec.release_time / self.physics_dt))
+        return None
+
+    def request_push_start(self, robot_id: int, entity_id: int) -> WorldEvent | None:
+        """A sweeper starts pushing a lying single within reach."""
+        robot = self.robots[robot_id]
+        entity = self.entities.get(int(entity_id))
+        problem = None
+        if not robot.active:
+            problem = "robot stopped"
+        elif not robot.spec.can_sweep:
+            problem = "robot type cannot sweep"
+        elif robot.busy_steps or robot.carried or robot.pushing:
+            problem = "robot busy"
+        elif entity is None:
+            problem = "unknown entity"
+        elif entity.state != SINGLE or entity.pushed_by or entity.reserved_by:
+            problem = f"entity {entity_id} not a free single"
+        elif not self._reach(robot, entity):
+            problem = f"entity {entity_id} out of reach"
+        if problem:
+            return self._rejected(robot_id, (int(entity_id),), problem)
+        robot.pushing = entity.entity_id
+        entity.pushed_by = robot_id
+        self._events.append(WorldEvent(self.time, "push_started", robot_id, (entity.entity_id,)))
+        return None
+
+    def request_push_end(self, robot_id: int) -> WorldEvent | None:
+        """The sweeper leaves the single it pushes where it is."""
+        robot = self.robots[robot_id]
+        if not robot.pushing:
+            return self._rejected(robot_id, (), "not pushing")
+        entity_id = self._end_push(robot)
+        self._events.append(WorldEvent(self.time, "push_ended", robot_id, (entity_id,)))
+        return None
+
+    def stop_robot(self, robot_id: int, reason: str) -> WorldEvent:
+        """Take a robot out (fault): what it carries or pushes is dropped where it stands."""
+        robot = self.robots[robot_id]
+        if not robot.active:
+            return WorldEvent(self.time, "stopped", robot_id, (), reason)
+        dropped = tuple(robot.carried)
+        if robot.pushing:
+            self._end_push(robot)
+        if robot.pending and robot.pending[0] == "grip":
+            for entity_id in robot.pending[1]:
+                self.entities[entity_id].reserved_by = 0
+        robot.pending = None
+        robot.busy_steps = 0
+        self._put_down(robot, deliver=False)
+        robot.linear = robot.angular = 0.0
+        robot.active = False
+        self.space.remove(robot.body, robot.shape)
+        return WorldEvent(self.time, "stopped", robot_id, dropped, reason)
+
+    # -- stepping ----------------------------------------------------------------------------
+    def step(self, duration: float) -> list[WorldEvent]:
+        """Advance by ``duration`` (rounded to whole substeps, at least one); return what happened."""
+        for _ in range(max(1, round(duration / self.physics_dt))):
+            self._substep()
+        events, self._events = self._events, []
+        return events
+
+    def _substep(self) -> None:
+        dt = self.physics_dt
+        for robot in self.robots.values():
+            if not robot.active:
+                continue
+            if robot.busy_steps:
+                robot.body.velocity = (0.0, 0.0)
+                robot.body.angular_velocity = 0.0
+            else:
+                limit = self.speed_limit(robot.spec.robot_id)
+                linear = min(max(robot.linear, -limit), limit)
+                heading = robot.body.angle
+                robot.body.velocity = (linear * math.cos(heading), linear * math.sin(heading))
+                robot.body.angular_velocity = robot.angular
+        before = {rid: robot.body.position for rid, robot in self.robots.items() if robot.active}
+        self.space.step(dt)
+        self.substeps += 1
+        self._separate_robots(list(before))
+        for rid, start in before.items():
+            robot = self.robots[rid]
+            # Velocity control pushes a body into a wall faster than contacts resolve: hold it inside.
+            half_w = self.field.width / 2.0 - robot.spec.radius
+            half_h = self.field.height / 2.0 - robot.spec.radius
+            x, y = robot.body.position
+            if abs(x) > half_w or abs(y) > half_h:
+                robot.body.position = (min(max(x, -half_w), half_w), min(max(y, -half_h), half_h))
+            # Distance is the body's actual displacement, so pushes by other robots count too.
+            robot.distance += (robot.body.position - start).length
+            self._carry_along(robot)
+            if robot.busy_steps:
+                robot.busy_steps -= 1
+                if robot.busy_steps == 0:
+                    self._finish_pending(robot)
+
+    def _separate_robots(self, robot_ids: list[int]) -> None:
+        """Undo overlaps left by velocity control: each pair moves apart by half the overlap."""
+        for k, first in enumerate(robot_ids):
+            a = self.robots[first]
+            for second in robot_ids[k + 1:]:
+                b = self.robots[second]
+                delta = b.body.position - a.body.position
+                gap = delta.length
+                overlap = a.spec.radius + b.spec.radius - gap
+                if overlap <= 0.0:
+                    continue
+                direction = delta / gap if gap > 1e-9 else pymunk.Vec2d(1.0, 0.0)
+                a.body.position -= direction * (overlap / 2.0)
+                b.body.position += direction * (overlap / 2.0)
+
+    def _carry_along(self, robot: _Robot) -> None:
+        position = robot.body.position
+        for entity_id in robot.carried:
+            self.entities[entity_id].body.position = position
+        if robot.pushing:
+            entity = self.entities[robot.pushing]
+            ahead = robot.spec.radius + self.field.entity_radius
+            x = position.x + ahead * math.cos(robot.body.angle)
+            y = position.y + ahead * math.sin(robot.body.angle)
+            half_w = self.field.width / 2.0 - self.field.entity_radius
+            half_h = self.field.height / 2.0 - self.field.entity_radius
+            entity.body.position = (min(max(x, -half_w), half_w), min(max(y, -half_h), half_h))
+            self.space.reindex_shapes_for_body(entity.body)
+            partner = self._touching_single(entity)
+            if partner is not None:
+                self._end_push(robot)
+                self._make_cluster(entity, partner, robot.spec.robot_id)
+
+    def _finish_pending(self, robot: _Robot) -> None:
+        kind, entity_ids = robot.pending
+        robot.pending = None
+        if kind == "grip":
+            for entity_id in entity_ids:
+                entity = self.entities[entity_id]
+                entity.reserved_by = 0
+                entity.state = CARRIED
+                entity.carrier_id = robot.spec.robot_id
+                entity.cluster_id = 0
+                entity.body.position = robot.body.position
+                self.space.remove(entity.body, entity.shape)
+                robot.carried.append(entity_id)
+            self.version += 1
+            self._events.append(WorldEvent(self.time, "gripped", robot.spec.robot_id, entity_ids))
+        else:
+            delivered = self._put_down(robot, deliver=True)
+            self._events.append(WorldEvent(self.time, "released", robot.spec.robot_id, entity_ids))
+            if delivered:
+                self._events.append(WorldEvent(self.time, "delivered", robot.spec.robot_id, entity_ids))
+
+    def _put_down(self, robot: _Robot, deliver: bool) -> bool:
+        """Put the carried entities down at the robot; True when they were delivered home."""
+        if not robot.carried:
+            return False
+        x, y = robot.body.position
+        at_home = math.hypot(x - self.field.home_x, y - self.field.home_y) <= self.field.home_radius
+        placed = []
+        for k, entity_id in enumerate(robot.carried):
+            entity = self.entities[entity_id]
+            entity.carrier_id = 0
+            if deliver and at_home:
+                entity.state = DELIVERED
+                entity.body.position = (x, y)
+                self.last_delivery = self.time
+                continue
+            # Two entities put down side by side, a cluster's width apart, so they stay one cluster.
+            offset = (k - (len(robot.carried) - 1) / 2.0) * 2.0 * self.field.entity_radius
+            entity.body.position = (x + offset * -math.sin(robot.body.angle), y + offset * math.cos(robot.body.angle))
+            entity.state = SINGLE
+            self.space.add(entity.body, entity.shape)
+            placed.append(entity)
+        robot.carried = []
+        self.version += 1
+        for entity in placed:
+            if entity.state == SINGLE:
+                partner = self._touching_single(entity)
+                if partner is not None:
+                    self._make_cluster(entity, partner, robot.spec.robot_id)
+        return deliver and at_home
+
+    def _end_push(self, robot: _Robot) -> int:
+        entity = self.entities[robot.pushing]
+        entity.pushed_by = 0
+        robot.pushing = 0
+        self.version += 1
+        return entity.entity_id
+
+    def _touching_single(self, entity: _Entity) -> _Entity | None:
+        """The lowest-id free single whose cluster sensor overlaps this entity's (None if none)."""
+        touching = []
+        for hit in self.space.shape_query(entity.shape):
+            other = self._entity_of_shape.get(id(hit.shape))
+            if other is not None and other is not entity and other.state == SINGLE and not other.pushed_by \
+                    and not other.reserved_by:
+                touching.append(other)
+        return min(touching, key=lambda e: e.entity_id) if touching else None
+
+    def _make_cluster(self, a: _Entity, b: _Entity, robot_id: int) -> None:
+        a.state = b.state = CLUSTERED
+        a.cluster_id, b.cluster_id = b.entity_id, a.entity_id
+        self.version += 1
+        self._events.append(WorldEvent(self.time, "clustered", robot_id, (a.entity_id, b.entity_id)))
+
+    def _cluster_all(self) -> None:
+        for entity in sorted(self.entities.values(), key=lambda e: e.entity_id):
+            if entity.state == SINGLE:
+                partner = self._touching_single(entity)
+                if partner is not None:
+                    self._make_cluster(entity, partner, 0)
+
+    def _rejected(self, robot_id: int, entity_ids, problem: str) -> WorldEvent:
+        return WorldEvent(self.time, "rejected", robot_id, tuple(int(e) for e in entity_ids), problem)
+
+    # -- observation -------------------------------------------------------------------------
+    def robot_pose(self, robot_id: int) -> tuple[float, float, float]:
+        """(x, y, yaw) of a robot, yaw wrapped to (-pi, pi]."""
+        body = self.robots[robot_id].body
+        yaw = math.atan2(math.sin(body.angle), math.cos(body.angle))
+        return float(body.position.x), float(body.position.y), yaw
+
+    def active_robot_ids(self) -> list[int]:
+        """Ids of the robots still stepped, ascending."""
+        return sorted(rid for rid, robot in self.robots.items() if robot.active)
+
+    def entity_views(self) -> list[EntityView]:
+        """Every entity of the trial, ascending id (delivered ones included, at their drop point)."""
+        return [EntityView(e.entity_id, float(e.body.position.x), float(e.body.position.y), e.state, e.cluster_id,
+                           e.carrier_id) for e in sorted(self.entities.values(), key=lambda e: e.entity_id)]
+
+    def all_delivered(self) -> bool:
+        """True when every entity of the trial is home."""
+        return bool(self.entities) and all(e.state == DELIVERED for e in self.entities.values())
+
+    def distance_travelled(self, robot_id: int) -> float:
+        """Path length the robot has driven this trial, m."""
+        return self.robots[robot_id].distance
+
+    def is_busy(self, robot_id: int) -> bool:
+        """True while the robot grips or releases (it cannot move)."""
+        return self.robots[robot_id].busy_steps > 0
+
+    def pushing(self, robot_id: int) -> int:
+        """Id of the single the robot pushes, 0 when none."""
+        return self.robots[robot_id].pushing
+
+
+def robot_physics_from_scenario(scenario: Scenario) -> list[RobotPhysics]:
+    """Each robot's physical parameters from its type in the scenario, in robot-id order."""
+    result = []
+    for robot in scenario.robots:
+        kind = scenario.robot_types[robot.type]
+        result.append(RobotPhysics(robot.id, kind.name, kind.radius, kind.speed, kind.carry_speed, kind.sweep_speed,
+                                   kind.capacity, kind.can_sweep, kind.grip_time, kind.release_time))
+    return result
+
+
+def field_geometry_from_scenario(scenario: Scenario) -> FieldGeometry:
+    """Field, home disc and entity geometry of the scenario."""
+    f, e = scenario.field, scenario.entities
+    return FieldGeometry(f.width, f.height, f.home_x, f.home_y, f.home_radius, e.radius, e.cluster_distance)
+
+
+def start_poses(scenario: Scenario) -> np.ndarray:
+    """Where robots stand at the start of every trial, shape (m, 3): evenly on a ring inside the home
+    disc, facing outward (the abstract simulator starts them at home, so this stays within half a
+    home radius of its assumption)."""
+    m = scenario.n_robots
+    ring = 0.5 * scenario.field.home_radius if m > 1 else 0.0
+    angles = 2.0 * math.pi * np.arange(m) / m
+    return np.column_stack([scenario.field.home_x + ring * np.cos(angles),
+                            scenario.field.home_y + ring * np.sin(angles), angles])
+
+
+def world_from_scenario(scenario: Scenario, physics_dt: float, max_angular_speed: float = math.pi) -> PhysicsWorld:
+    """A PhysicsWorld with the scenario's field and robots (entities come with ``reset``)."""
+    return PhysicsWorld(field_geometry_from_scenario(scenario), robot_physics_from_scenario(scenario), physics_dt,
+                        max_angular_speed)

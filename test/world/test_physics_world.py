@@ -1,0 +1,170 @@
+"""PhysicsWorld without ROS: limits, handling times, delivery, clusters, faults, determinism."""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+import numpy as np
+import pytest
+import yaml
+
+from social_foraging.core.scenario import validate_scenario
+from social_foraging.world.physics_world import (CARRIED, CLUSTERED, DELIVERED, SINGLE, start_poses,
+                                                 world_from_scenario)
+
+SCENARIO_2 = Path(__file__).resolve().parents[2] / "config" / "scenarios" / "scenario_2.yaml"
+P2, S_P1 = 1, 4   # robot ids of a P2 and an S_P1 in scenario 2
+
+
+@pytest.fixture()
+def scenario():
+    return validate_scenario(yaml.safe_load(SCENARIO_2.read_text()), str(SCENARIO_2))
+
+
+def make_world(scenario, entities, poses=None):
+    world = world_from_scenario(scenario, 0.05)
+    if poses is None:
+        poses = np.array([[-8.0 + 2.0 * k, -8.0, 0.0] for k in range(scenario.n_robots)])
+    world.reset(np.asarray(entities, dtype=float), np.asarray(poses, dtype=float))
+    return world
+
+
+def drive(world, robot_id, linear, angular, seconds):
+    world.set_command(robot_id, linear, angular)
+    world.step(seconds)
+    world.set_command(robot_id, 0.0, 0.0)
+
+
+def entity(world, entity_id):
+    return next(e for e in world.entity_views() if e.entity_id == entity_id)
+
+
+def test_speed_is_clamped_to_type_limits(scenario):
+    world = make_world(scenario, [[5.0, 5.0]])
+    drive(world, P2, 10.0, 0.0, 2.0)
+    x, _, _ = world.robot_pose(P2)
+    assert x - (-8.0) == pytest.approx(2.0 * 0.5, abs=1e-6)     # P2 unloaded speed 0.5 m/s
+    drive(world, S_P1, -10.0, 0.0, 1.0)
+    assert world.robot_pose(S_P1)[0] - (-2.0) == pytest.approx(-0.6, abs=1e-6)
+    world.set_command(P2, 0.0, 100.0)
+    assert world.robots[P2].angular == pytest.approx(math.pi)
+
+
+def test_non_finite_command_stops_the_robot(scenario):
+    world = make_world(scenario, [[5.0, 5.0]])
+    world.set_command(P2, float("nan"), float("inf"))
+    world.step(1.0)
+    assert world.robot_pose(P2) == pytest.approx((-8.0, -8.0, 0.0))
+
+
+def test_grip_needs_reach_holds_still_for_grip_time_then_carries_at_carry_speed(scenario):
+    world = make_world(scenario, [[-7.0, -8.0]])
+    assert world.request_grip(P2, [1]).detail == "entity 1 out of reach"
+    drive(world, P2, 0.5, 0.0, 1.2)                       # to x = -7.4, 0.6 m from the entity
+    assert world.request_grip(P2, [1]) is None
+    world.set_command(P2, 0.5, 0.0)
+    events = world.step(1.95)
+    assert entity(world, 1).state == SINGLE and not events
+    assert world.robot_pose(P2)[0] == pytest.approx(-7.4, abs=1e-6)   # held still while gripping
+    events = world.step(0.05)
+    assert [e.kind for e in events] == ["gripped"]
+    assert entity(world, 1).state == CARRIED and entity(world, 1).carrier_id == P2
+    drive(world, P2, 10.0, 0.0, 1.0)
+    assert world.robot_pose(P2)[0] == pytest.approx(-7.4 + 0.4, abs=1e-6)   # carry speed 0.4
+    assert entity(world, 1).x == pytest.approx(world.robot_pose(P2)[0])
+
+
+def test_release_at_home_delivers_and_outside_leaves_a_single(scenario):
+    world = make_world(scenario, [[0.5, 0.0], [2.9, 0.0]], poses=[[0.0, 0.0, 0.0]] + [[-8.0 + 2 * k, -8.0, 0.0]
+                                                                                   for k in range(1, 5)])
+    assert world.request_grip(P2, [1]) is None
+    world.step(2.0)
+    assert world.request_release(P2) is None
+    events = world.step(1.0)
+    assert [e.kind for e in events] == ["released", "delivered"]
+    assert entity(world, 1).state == DELIVERED and not world.all_delivered()
+    world.set_command(P2, 0.5, 0.0)
+    world.step(5.0)                                         # to x = 2.5, within reach of entity 2
+    world.set_command(P2, 0.0, 0.0)
+    assert world.request_grip(P2, [2]) is None
+    world.step(2.0)
+    assert world.request_release(P2) is None
+    world.step(1.0)
+    assert entity(world, 2).state == SINGLE and entity(world, 2).x == pytest.approx(2.5, abs=1e-6)
+    assert world.last_delivery == pytest.approx(3.0)
+
+
+def test_sweeper_push_makes_a_cluster_that_a_p2_takes_whole(scenario):
+    poses = [[-8.0 + 2 * k, -8.0, 0.0] for k in range(5)]
+    poses[S_P1 - 1] = [0.0, 5.0, 0.0]
+    world = make_world(scenario, [[0.45, 5.0], [2.0, 5.0]], poses)
+    assert world.request_push_start(P2, 1).detail == "robot type cannot sweep"
+    assert world.request_push_start(S_P1, 1) is None
+    world.set_command(S_P1, 1.0, 0.0)
+    events = world.step(0.05)
+    for _ in range(100):
+        events += world.step(0.05)
+        if entity(world, 1).state == CLUSTERED:
+            break
+    assert [e.kind for e in events] == ["push_started", "clustered"]
+    first, second = entity(world, 1), entity(world, 2)
+    assert first.cluster_id == 2 and second.cluster_id == 1 and second.state == CLUSTERED
+    assert math.hypot(first.x - second.x, first.y - second.y) <= scenario.entities.cluster_distance + 1e-9
+    assert world.pushing(S_P1) == 0                       # the push ends with the cluster
+    assert world.request_grip(S_P1, [1]).detail == "over capacity"   # an S_P1 carries one
+    world.robots[P2].body.position = (second.x - 0.3, second.y)
+    assert world.request_grip(P2, [2]) is None
+    world.step(2.0)
+    assert {entity(world, 1).state, entity(world, 2).state} == {CARRIED}
+
+
+def test_stopped_robot_drops_its_load_where_it_stands_and_leaves_the_team(scenario):
+    world = make_world(scenario, [[-7.6, -8.0]])
+    assert world.request_grip(P2, [1]) is None
+    world.step(2.0)
+    drive(world, P2, 0.4, 0.0, 2.0)
+    event = world.stop_robot(P2, "test")
+    assert event.entity_ids == (1,)
+    assert entity(world, 1).state == SINGLE and entity(world, 1).x == pytest.approx(-7.2, abs=1e-6)
+    assert P2 not in world.active_robot_ids()
+    world.set_command(P2, 0.5, 0.0)
+    world.step(1.0)
+    assert world.robot_pose(P2)[0] == pytest.approx(-7.2, abs=1e-6)
+    world.reset(np.array([[5.0, 5.0]]), start_poses(scenario))
+    assert P2 in world.active_robot_ids()
+
+
+def test_walls_and_other_robots_are_solid(scenario):
+    poses = [[-8.0 + 2 * k, -8.0, 0.0] for k in range(5)]
+    poses[0] = [9.0, 0.0, 0.0]
+    poses[1] = [0.0, 0.0, 0.0]
+    poses[2] = [3.0, 0.0, math.pi]
+    world = make_world(scenario, [[5.0, 5.0]], poses)
+    world.set_command(1, 0.5, 0.0)
+    world.set_command(2, 0.5, 0.0)
+    world.set_command(3, 0.5, 0.0)
+    world.step(10.0)
+    assert world.robot_pose(1)[0] <= 10.0 - 0.25 + 0.06
+    (x2, y2, _), (x3, y3, _) = world.robot_pose(2), world.robot_pose(3)
+    assert math.hypot(x3 - x2, y3 - y2) >= 0.5 - 0.05
+
+
+def test_same_inputs_same_trajectory(scenario):
+    def run():
+        world = make_world(scenario, [[1.0, 3.0], [2.0, 2.0]], start_poses(scenario))
+        trace = []
+        for k in range(200):
+            for rid in world.active_robot_ids():
+                world.set_command(rid, 0.6 * math.sin(0.1 * k + rid), math.cos(0.05 * k * rid))
+            world.step(0.25)
+            trace.append([world.robot_pose(rid) for rid in world.active_robot_ids()])
+        return np.array(trace)
+    assert np.array_equal(run(), run())
+
+
+def test_start_poses_inside_home_disc_without_overlap(scenario):
+    poses = start_poses(scenario)
+    assert np.all(np.hypot(poses[:, 0], poses[:, 1]) < scenario.field.home_radius)
+    gaps = [math.dist(poses[i, :2], poses[j, :2]) for i in range(5) for j in range(i + 1, 5)]
+    assert min(gaps) > 2 * 0.25
