@@ -1,0 +1,447 @@
+"""Event-driven abstract simulator of foraging trials (Sec. IV), written once as plain kernels.
+
+A trial: robots start on the home disc's rim; every entity starts as a single. Each robot
+repeatedly observes its eq. 6 state, chooses a role (Boltzmann) and a path action (eq. 8 or
+argmax), and executes the temporally abstract action: pick = drive to the target, grip, carry to the
+nearest point of the home disc, release; sweep = drive to single A, grip, push A next to single B,
+release (A and B become a cluster). Durations follow from distances and the type's speeds and
+handling times. The trial ends when every entity is home; the team completion time is the last
+release. Rewards are the negated durations of the episodes (non-positive).
+
+Conflicts: the first robot to arrive takes an entity; every other robot driving to it ends its
+action at that moment (it sees the entity gone) with its wasted time as reward. In the social
+condition a robot also filters out the entity each higher-ranked approaching robot is estimated to
+head to (eq. 9, via ``intent_estimate.aligned_target`` on that robot's position and heading), and
+a lower-ranked robot driving to the entity a higher-ranked robot just turned towards ends its
+action and chooses again (abort rule).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from social_foraging.core.abstract_state import encode_state
+from social_foraging.core.actions import select_target
+from social_foraging.core.intent_estimate import aligned_target
+from social_foraging.core.path_learner import path_choice, path_update
+from social_foraging.core.role_learner import boltzmann_choice, masked_max, q_update_standard
+
+KERNELS = ("robot_xy", "abort_action", "simulate_trial", "run_trials")
+
+# Robot parameter columns (float).
+P_SPEED, P_CARRY, P_SWEEP, P_GRIP, P_RELEASE, P_RADIUS, P_START_X, P_START_Y, P_LEADER_KIN = range(9)
+N_PF = 9
+# Robot parameter columns (int).
+IP_CAPACITY, IP_RANK, IP_LEADER = range(3)
+N_PI = 3
+# Robot state columns (float): motion segment (x0, y0, t0) -> (x1, y1, t1), next event, episode data.
+F_X0, F_Y0, F_T0, F_X1, F_Y1, F_T1, F_NEXT, F_START, F_REWARD, F_FACTOR, F_AUX_X, F_AUX_Y = range(12)
+N_RF = 12
+# Robot state columns (int).
+I_PHASE, I_ACTION, I_ROLE, I_T1, I_T2, I_STATE, I_PENDING, I_S0 = range(8)
+N_RI = 8
+# Phases.
+WAIT, DECIDE, APPROACH, HOLD = range(4)
+# Entity status.
+SINGLE, CLUSTERED, HELD, DELIVERED = range(4)
+# Condition flags (int array).
+FLAG_ROLE_PREFERENCE, FLAG_FILTERING, FLAG_LEADER_REWARD, FLAG_OPTIMISTIC, FLAG_TEMPORAL, FLAG_MU = range(6)
+N_FLAGS = 6
+# Learning parameters (float array).
+L_ALPHA, L_GAMMA, L_W, L_LEADER_WEIGHT, L_LEADER_RADIUS = range(5)
+N_LEARN = 5
+# Per-trial outputs (float array columns).
+R_COMPLETION, R_STATES, R_STATE_ACTIONS, R_MIN_VALUE, R_CONFLICTS_AVOIDED, R_ABORTS, R_DECISIONS = range(7)
+N_RESULTS = 7
+FIRST_SWEEP_ACTION = 6
+FIRST_CLUSTER_ACTION = 3
+MAX_DECISIONS_PER_ENTITY = 1000
+
+
+def robot_xy(rs_f, i, t, out):
+    """Position of robot i at time t along its current motion segment, into out[0], out[1]."""
+    t0 = rs_f[i, F_T0]
+    t1 = rs_f[i, F_T1]
+    if t >= t1 or t1 <= t0:
+        out[0] = rs_f[i, F_X1]
+        out[1] = rs_f[i, F_Y1]
+    elif t <= t0:
+        out[0] = rs_f[i, F_X0]
+        out[1] = rs_f[i, F_Y0]
+    else:
+        frac = (t - t0) / (t1 - t0)
+        out[0] = rs_f[i, F_X0] + frac * (rs_f[i, F_X1] - rs_f[i, F_X0])
+        out[1] = rs_f[i, F_Y0] + frac * (rs_f[i, F_Y1] - rs_f[i, F_Y0])
+
+
+def abort_action(rs_f, rs_i, k, t, pos):
+    """End robot k's approach at time t where it stands; its wasted time becomes its reward."""
+    robot_xy(rs_f, k, t, pos)
+    rs_f[k, F_X0] = pos[0]
+    rs_f[k, F_Y0] = pos[1]
+    rs_f[k, F_X1] = pos[0]
+    rs_f[k, F_Y1] = pos[1]
+    rs_f[k, F_T0] = t
+    rs_f[k, F_T1] = t
+    rs_f[k, F_REWARD] = -(t - rs_f[k, F_START])
+    rs_i[k, I_PENDING] = 1
+    rs_i[k, I_PHASE] = DECIDE
+    rs_f[k, F_NEXT] = t
+
+
+def simulate_trial(entity_start, rp_f, rp_i, static_masks, role_pref, rank_order, home, entity_radius,
+                   cluster_gap, flags, learn, dims, sweeping_useful, q_role, q_path, eta, visited_s,
+                   visited_sa, counters, tau, epsilon, trial_index, rng, role_counts, result):
+    """Run one trial, learning online; write its outputs into ``result`` (see R_* columns).
+
+    ``q_role`` (m, S, 2), ``q_path`` (m, S, 8) and ``eta`` (m, S, 8) are updated in place;
+    ``visited_s`` / ``visited_sa`` and ``counters`` (distinct states, distinct state-actions)
+    accumulate over trials; ``role_counts`` (m, 2) receives this trial's role choices.
+    """
+    n = entity_start.shape[0]
+    m = rp_f.shape[0]
+    n_actions = static_masks.shape[1]
+    ent = entity_start.copy()
+    status = np.zeros(n, dtype=np.int64)
+    partner = np.full(n, -1, dtype=np.int64)
+    rs_f = np.zeros((m, N_RF))
+    rs_i = np.zeros((m, N_RI), dtype=np.int64)
+    for i in range(m):
+        rs_f[i, F_X0] = rp_f[i, P_START_X]
+        rs_f[i, F_Y0] = rp_f[i, P_START_Y]
+        rs_f[i, F_X1] = rp_f[i, P_START_X]
+        rs_f[i, F_Y1] = rp_f[i, P_START_Y]
+        rs_i[i, I_PHASE] = DECIDE
+        rs_i[i, I_S0] = -1
+        rs_i[i, I_T1] = -1
+        rs_i[i, I_T2] = -1
+    on_field = np.zeros(n, dtype=np.bool_)
+    filtered = np.zeros(n, dtype=np.bool_)
+    single_ok = np.zeros(n, dtype=np.bool_)
+    cluster_ok = np.zeros(n, dtype=np.bool_)
+    single_raw = np.zeros(n, dtype=np.bool_)
+    cluster_raw = np.zeros(n, dtype=np.bool_)
+    action_mask = np.zeros(n_actions, dtype=np.bool_)
+    path_mask = np.zeros(n_actions, dtype=np.bool_)
+    role_mask = np.zeros(2, dtype=np.bool_)
+    ones2 = np.ones(2)
+    targets = np.full(2, -1, dtype=np.int64)
+    raw_targets = np.full(2, -1, dtype=np.int64)
+    pos = np.zeros(2)
+    other = np.zeros(2)
+    leader_pos = np.zeros(2)
+    alpha = learn[L_ALPHA]
+    gamma = learn[L_GAMMA]
+    w = learn[L_W]
+    optimistic = flags[FLAG_OPTIMISTIC] != 0
+    temporal = flags[FLAG_TEMPORAL] != 0
+    filtering = flags[FLAG_FILTERING] != 0
+    delivered = 0
+    last_delivery = 0.0
+    conflicts_avoided = 0
+    aborts = 0
+    decisions = 0
+    while delivered < n:
+        j = -1
+        t = math.inf
+        for r in range(m):
+            i = rank_order[r]
+            if rs_i[i, I_PHASE] != WAIT and rs_f[i, F_NEXT] < t:
+                t = rs_f[i, F_NEXT]
+                j = i
+        if j < 0:
+            raise RuntimeError("abstract simulator deadlock: entities left but no robot can act")
+        phase = rs_i[j, I_PHASE]
+        wake = False
+        if phase == APPROACH:
+            a = rs_i[j, I_ACTION]
+            first = rs_i[j, I_T1]
+            second = rs_i[j, I_T2]
+            if a < FIRST_CLUSTER_ACTION or a >= FIRST_SWEEP_ACTION:
+                valid = status[first] == SINGLE
+            else:
+                valid = status[first] == CLUSTERED and partner[first] == second
+            if not valid:
+                # The target changed on the way (a sweep turned the single into a cluster part).
+                abort_action(rs_f, rs_i, j, t, other)
+                aborts += 1
+                continue
+            px = ent[first, 0]
+            py = ent[first, 1]
+            status[first] = HELD
+            if FIRST_CLUSTER_ACTION <= a < FIRST_SWEEP_ACTION:
+                status[second] = HELD
+            for k in range(m):
+                if k == j or rs_i[k, I_PHASE] != APPROACH:
+                    continue
+                if (rs_i[k, I_T1] == first or rs_i[k, I_T2] == first
+                        or (FIRST_CLUSTER_ACTION <= a < FIRST_SWEEP_ACTION
+                            and (rs_i[k, I_T1] == second or rs_i[k, I_T2] == second))):
+                    abort_action(rs_f, rs_i, k, t, other)
+                    aborts += 1
+            grip_end = t + rp_f[j, P_GRIP]
+            if a < FIRST_SWEEP_ACTION:
+                dx = px - home[0]
+                dy = py - home[1]
+                dist = math.sqrt(dx * dx + dy * dy)
+                carry = dist - home[2]
+                if carry < 0.0:
+                    carry = 0.0
+                hx = home[0]
+                hy = home[1]
+                if dist > 0.0:
+                    hx = home[0] + dx / dist * home[2]
+                    hy = home[1] + dy / dist * home[2]
+                move_end = grip_end + carry / rp_f[j, P_CARRY]
+                rs_f[j, F_X1] = hx
+                rs_f[j, F_Y1] = hy
+            else:
+                bx = ent[second, 0]
+                by = ent[second, 1]
+                dx = px - bx
+                dy = py - by
+                dist = math.sqrt(dx * dx + dy * dy)
+                ux = 1.0
+                uy = 0.0
+                if dist > 0.0:
+                    ux = dx / dist
+                    uy = dy / dist
+                fx = bx + ux * cluster_gap
+                fy = by + uy * cluster_gap
+                push = math.sqrt((fx - px) ** 2 + (fy - py) ** 2)
+                move_end = grip_end + push / rp_f[j, P_SWEEP]
+                rs_f[j, F_AUX_X] = fx
+                rs_f[j, F_AUX_Y] = fy
+                rs_f[j, F_X1] = fx
+                rs_f[j, F_Y1] = fy
+            rs_f[j, F_X0] = px
+            rs_f[j, F_Y0] = py
+            rs_f[j, F_T0] = grip_end
+            rs_f[j, F_T1] = move_end
+            rs_f[j, F_NEXT] = move_end + rp_f[j, P_RELEASE]
+            rs_i[j, I_PHASE] = HOLD
+            wake = True
+        elif phase == HOLD:
+            a = rs_i[j, I_ACTION]
+            first = rs_i[j, I_T1]
+            second = rs_i[j, I_T2]
+            duration = t - rs_f[j, F_START]
+            reward = -duration * rs_f[j, F_FACTOR]
+            if a < FIRST_SWEEP_ACTION:
+                status[first] = DELIVERED
+                delivered += 1
+                if a >= FIRST_CLUSTER_ACTION:
+                    status[second] = DELIVERED
+                    delivered += 1
+                last_delivery = t
+            else:
+                ent[first, 0] = rs_f[j, F_AUX_X]
+                ent[first, 1] = rs_f[j, F_AUX_Y]
+                if status[second] == SINGLE:
+                    status[first] = CLUSTERED
+                    status[second] = CLUSTERED
+                    partner[first] = second
+                    partner[second] = first
+                else:
+                    # B was taken during the push: A is left where it was pushed, as a single.
+                    status[first] = SINGLE
+                    reward = -duration
+                    aborts += 1
+            rs_f[j, F_X0] = rs_f[j, F_X1]
+            rs_f[j, F_Y0] = rs_f[j, F_Y1]
+            rs_f[j, F_T0] = t
+            rs_f[j, F_T1] = t
+            rs_f[j, F_REWARD] = reward
+            rs_i[j, I_PENDING] = 1
+            rs_i[j, I_PHASE] = DECIDE
+            rs_f[j, F_NEXT] = t
+            wake = True
+        else:
+            decisions += 1
+            if decisions > MAX_DECISIONS_PER_ENTITY * n:
+                raise RuntimeError("abstract simulator: too many decisions in one trial")
+            robot_xy(rs_f, j, t, pos)
+            singles = 0
+            clustered = 0
+            for e in range(n):
+                on_field[e] = status[e] == SINGLE or status[e] == CLUSTERED
+                single_raw[e] = status[e] == SINGLE
+                cluster_raw[e] = status[e] == CLUSTERED and e < partner[e]
+                filtered[e] = False
+                if status[e] == SINGLE:
+                    singles += 1
+                elif status[e] == CLUSTERED:
+                    clustered += 1
+            active_p2 = 0
+            active_s_p1 = 0
+            mu = 0
+            n_filtered = 0
+            for k in range(m):
+                k_phase = rs_i[k, I_PHASE]
+                if k_phase != WAIT:
+                    if rp_i[k, IP_CAPACITY] >= 2:
+                        active_p2 += 1
+                    else:
+                        active_s_p1 += 1
+                if k_phase == APPROACH and rp_i[k, IP_RANK] < rp_i[j, IP_RANK]:
+                    if flags[FLAG_MU] != 0:
+                        mu = 1
+                    if filtering:
+                        robot_xy(rs_f, k, t, other)
+                        hx = rs_f[k, F_X1] - rs_f[k, F_X0]
+                        hy = rs_f[k, F_Y1] - rs_f[k, F_Y0]
+                        norm = math.sqrt(hx * hx + hy * hy)
+                        if norm > 0.0:
+                            e = aligned_target(other[0], other[1], hx / norm, hy / norm, ent, on_field,
+                                               rp_f[k, P_RADIUS] + entity_radius)
+                            if e >= 0:
+                                filtered[e] = True
+                                n_filtered += 1
+                                if status[e] == CLUSTERED:
+                                    filtered[partner[e]] = True
+            s = encode_state(singles, clustered // 2, active_p2, active_s_p1, mu, dims[0], dims[1], dims[2])
+            n_single_ok = 0
+            n_cluster_ok = 0
+            for e in range(n):
+                single_ok[e] = single_raw[e] and not filtered[e]
+                cluster_ok[e] = cluster_raw[e] and not filtered[e] and not filtered[partner[e]]
+                if single_ok[e]:
+                    n_single_ok += 1
+                if cluster_ok[e]:
+                    n_cluster_ok += 1
+            role_mask[0] = False
+            role_mask[1] = False
+            for a in range(n_actions):
+                ok = static_masks[j, a]
+                if a < FIRST_CLUSTER_ACTION:
+                    ok = ok and n_single_ok >= 1
+                elif a < FIRST_SWEEP_ACTION:
+                    ok = ok and n_cluster_ok >= 1
+                else:
+                    ok = ok and n_single_ok >= 2 and sweeping_useful
+                action_mask[a] = ok
+                if ok:
+                    role_mask[0 if a < FIRST_SWEEP_ACTION else 1] = True
+            if rs_i[j, I_PENDING] != 0:
+                reward = rs_f[j, F_REWARD]
+                q_update_standard(q_role[j], rs_i[j, I_STATE], rs_i[j, I_ROLE], reward, s, False, role_mask,
+                                  alpha, gamma)
+                path_update(q_path[j], eta[j], rs_i[j, I_STATE], rs_i[j, I_ACTION], reward, s, False,
+                            action_mask, alpha, gamma, optimistic, trial_index)
+                rs_i[j, I_PENDING] = 0
+            if not role_mask[0] and not role_mask[1]:
+                rs_i[j, I_PHASE] = WAIT
+                rs_f[j, F_NEXT] = math.inf
+                continue
+            if rs_i[j, I_S0] < 0:
+                rs_i[j, I_S0] = s
+            if role_mask[0] and role_mask[1]:
+                if flags[FLAG_ROLE_PREFERENCE] != 0:
+                    role = boltzmann_choice(q_role[j, s], role_pref[j], role_mask, tau, rng)
+                else:
+                    role = boltzmann_choice(q_role[j, s], ones2, role_mask, tau, rng)
+            else:
+                role = 0 if role_mask[0] else 1
+            for a in range(n_actions):
+                path_mask[a] = action_mask[a] and ((a < FIRST_SWEEP_ACTION) == (role == 0))
+            a = path_choice(q_path[j, s], eta[j, s], path_mask, w, temporal, epsilon, rng)
+            leader = rp_i[j, IP_LEADER]
+            if leader >= 0:
+                robot_xy(rs_f, leader, t, leader_pos)
+            else:
+                leader_pos[0] = pos[0]
+                leader_pos[1] = pos[1]
+            select_target(a, ent, single_ok, cluster_ok, home[0], home[1], pos[0], pos[1],
+                          leader_pos[0], leader_pos[1], targets)
+            if FIRST_CLUSTER_ACTION <= a < FIRST_SWEEP_ACTION:
+                targets[1] = partner[targets[0]]
+            if n_filtered > 0:
+                select_target(a, ent, single_raw, cluster_raw, home[0], home[1], pos[0], pos[1],
+                              leader_pos[0], leader_pos[1], raw_targets)
+                if raw_targets[0] != targets[0] or raw_targets[1] != targets[1]:
+                    conflicts_avoided += 1
+            if not visited_s[s]:
+                visited_s[s] = True
+                counters[0] += 1
+            if not visited_sa[s, a]:
+                visited_sa[s, a] = True
+                counters[1] += 1
+            role_counts[j, role] += 1
+            factor = 1.0
+            goal_x = ent[targets[0], 0]
+            goal_y = ent[targets[0], 1]
+            if flags[FLAG_LEADER_REWARD] != 0 and leader >= 0:
+                ldx = goal_x - leader_pos[0]
+                ldy = goal_y - leader_pos[1]
+                if ldx * ldx + ldy * ldy <= learn[L_LEADER_RADIUS] ** 2:
+                    factor = 1.0 - learn[L_LEADER_WEIGHT] * rp_f[j, P_LEADER_KIN]
+            rs_f[j, F_FACTOR] = factor
+            rs_i[j, I_ACTION] = a
+            rs_i[j, I_ROLE] = role
+            rs_i[j, I_T1] = targets[0]
+            rs_i[j, I_T2] = targets[1]
+            rs_i[j, I_STATE] = s
+            rs_f[j, F_START] = t
+            dx = goal_x - pos[0]
+            dy = goal_y - pos[1]
+            dist = math.sqrt(dx * dx + dy * dy)
+            rs_f[j, F_X0] = pos[0]
+            rs_f[j, F_Y0] = pos[1]
+            rs_f[j, F_T0] = t
+            rs_f[j, F_X1] = goal_x
+            rs_f[j, F_Y1] = goal_y
+            rs_f[j, F_T1] = t + dist / rp_f[j, P_SPEED]
+            rs_f[j, F_NEXT] = rs_f[j, F_T1]
+            rs_i[j, I_PHASE] = APPROACH
+            if filtering and dist > 0.0:
+                # Abort rule: lower-ranked robots driving to what this robot now heads for give way.
+                e = aligned_target(pos[0], pos[1], dx / dist, dy / dist, ent, on_field,
+                                   rp_f[j, P_RADIUS] + entity_radius)
+                if e >= 0:
+                    e_partner = partner[e] if status[e] == CLUSTERED else -1
+                    for k in range(m):
+                        if rs_i[k, I_PHASE] != APPROACH or rp_i[k, IP_RANK] <= rp_i[j, IP_RANK]:
+                            continue
+                        k1 = rs_i[k, I_T1]
+                        k2 = rs_i[k, I_T2]
+                        if k1 == e or k2 == e or (e_partner >= 0 and (k1 == e_partner or k2 == e_partner)):
+                            abort_action(rs_f, rs_i, k, t, other)
+                            aborts += 1
+        if wake:
+            for k in range(m):
+                if rs_i[k, I_PHASE] == WAIT:
+                    rs_i[k, I_PHASE] = DECIDE
+                    rs_f[k, F_NEXT] = t
+    min_value = math.inf
+    for i in range(m):
+        if rs_i[i, I_PENDING] != 0:
+            reward = rs_f[i, F_REWARD]
+            q_update_standard(q_role[i], rs_i[i, I_STATE], rs_i[i, I_ROLE], reward, 0, True, role_mask,
+                              alpha, gamma)
+            path_update(q_path[i], eta[i], rs_i[i, I_STATE], rs_i[i, I_ACTION], reward, 0, True,
+                        action_mask, alpha, gamma, optimistic, trial_index)
+            rs_i[i, I_PENDING] = 0
+        if rs_i[i, I_S0] >= 0:
+            value = masked_max(q_path[i, rs_i[i, I_S0]], static_masks[i])
+            if value < min_value:
+                min_value = value
+    result[R_COMPLETION] = last_delivery
+    result[R_STATES] = counters[0]
+    result[R_STATE_ACTIONS] = counters[1]
+    result[R_MIN_VALUE] = min_value
+    result[R_CONFLICTS_AVOIDED] = conflicts_avoided
+    result[R_ABORTS] = aborts
+    result[R_DECISIONS] = decisions
+
+
+def run_trials(entity_start, rp_f, rp_i, static_masks, role_pref, rank_order, home, entity_radius,
+               cluster_gap, flags, learn, dims, sweeping_useful, q_role, q_path, eta, visited_s, visited_sa,
+               counters, taus, epsilons, first_trial, rng, role_counts, results):
+    """Run ``len(taus)`` consecutive trials (indices first_trial, first_trial + 1, ...) of one experiment."""
+    for k in range(taus.shape[0]):
+        simulate_trial(entity_start, rp_f, rp_i, static_masks, role_pref, rank_order, home, entity_radius,
+                       cluster_gap, flags, learn, dims, sweeping_useful, q_role, q_path, eta, visited_s,
+                       visited_sa, counters, taus[k], epsilons[k], first_trial + k, rng, role_counts[k],
+                       results[k])

@@ -1,0 +1,33 @@
+"""Registry of the core's kernels: ``plain()`` (pure Python) and ``fast()`` (numba-compiled twins).
+
+Every rule is written once, in its module (role_learner, path_learner, intent_estimate, actions,
+abstract_sim); this module only collects them. The first ``fast()`` call builds the dispatchers;
+numba compiles each on first use (cached on disk, ``cache=True``).
+"""
+
+from __future__ import annotations
+
+from types import SimpleNamespace
+
+from social_foraging.core import abstract_sim, abstract_state, actions, intent_estimate, path_learner, role_learner
+from social_foraging.core._dual import compile_kernels
+
+_MODULES = (role_learner, path_learner, intent_estimate, actions, abstract_sim)
+PLAIN_FUNCTIONS = {name: getattr(module, name) for module in _MODULES for name in module.KERNELS}
+PLAIN_FUNCTIONS["encode_state"] = abstract_state.encode_state
+
+_fast: SimpleNamespace | None = None
+_plain = SimpleNamespace(**PLAIN_FUNCTIONS)
+
+
+def plain() -> SimpleNamespace:
+    """The kernels as plain Python functions."""
+    return _plain
+
+
+def fast() -> SimpleNamespace:
+    """The numba-compiled kernels (same source, same random draws)."""
+    global _fast
+    if _fast is None:
+        _fast = SimpleNamespace(**compile_kernels(PLAIN_FUNCTIONS))
+    return _fast

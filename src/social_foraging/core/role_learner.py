@@ -1,0 +1,129 @@
+"""Role level of the hierarchy (Table I): Boltzmann role choice and standard Q-learning (eq. 4).
+
+Kernels (plain functions over numpy arrays, compiled by ``core.kernels``):
+``boltzmann_probabilities``, ``boltzmann_choice``, ``q_update_standard``. ``RoleLearner`` wraps
+one robot's role table for the ROS robot node; the batch trainer calls the same kernels.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+KERNELS = ("boltzmann_probabilities", "boltzmann_choice", "masked_max", "q_update_standard")
+
+
+def boltzmann_probabilities(q_row, preference, mask, tau, out):
+    """Fill ``out`` with Pr{a} proportional to preference[a] * exp(Q(s, a) / tau) over masked actions.
+
+    Table I's Boltzmann rule; ``preference`` is the social standing of each role (all ones when
+    role preference is off, which gives the plain Boltzmann distribution). Returns the number of
+    available actions; ``out`` is all zeros when none is available.
+    """
+    best = -math.inf
+    count = 0
+    for a in range(q_row.shape[0]):
+        out[a] = 0.0
+        if mask[a]:
+            count += 1
+            if q_row[a] > best:
+                best = q_row[a]
+    if count == 0:
+        return 0
+    total = 0.0
+    for a in range(q_row.shape[0]):
+        if mask[a]:
+            # Shift by the max so exp never overflows at small temperatures.
+            out[a] = preference[a] * math.exp((q_row[a] - best) / tau)
+            total += out[a]
+    for a in range(q_row.shape[0]):
+        out[a] = out[a] / total
+    return count
+
+
+def boltzmann_choice(q_row, preference, mask, tau, rng):
+    """Draw an action from the Boltzmann distribution (one ``rng.random()`` draw); -1 if none available."""
+    probabilities = np.empty(q_row.shape[0])
+    count = boltzmann_probabilities(q_row, preference, mask, tau, probabilities)
+    if count == 0:
+        return -1
+    u = rng.random()
+    cumulative = 0.0
+    last = -1
+    for a in range(q_row.shape[0]):
+        if mask[a]:
+            cumulative += probabilities[a]
+            last = a
+            if u < cumulative:
+                return a
+    return last
+
+
+def masked_max(q_row, mask):
+    """max_a Q(s, a) over the masked actions (-inf when none)."""
+    best = -math.inf
+    for a in range(q_row.shape[0]):
+        if mask[a] and q_row[a] > best:
+            best = q_row[a]
+    return best
+
+
+def q_update_standard(q, s, a, r, s_next, terminal, next_mask, alpha, gamma):
+    """Standard Q-learning (eq. 4 / Table I role update); returns the TD error.
+
+    Q(s,a) <- (1-alpha) Q(s,a) + alpha [r + gamma max_a' Q(s',a')], the max over the actions
+    available in s' (``next_mask``); no bootstrap when ``terminal`` (or nothing is available).
+    """
+    target = r
+    if not terminal:
+        best = masked_max(q[s_next], next_mask)
+        if best > -math.inf:
+            target = r + gamma * best
+    delta = target - q[s, a]
+    q[s, a] = q[s, a] + alpha * delta
+    return delta
+
+
+class RoleLearner:
+    """One robot's role-level learner: a (n_states, 2) Q table, Boltzmann choice, eq. 4 update.
+
+    ``preference`` is the robot's role standing (``SocialStructure.role_preference[i]``) when role
+    preference is on, else ones. The table starts at 0 (Table I).
+    """
+
+    def __init__(self, n_states: int, preference: np.ndarray, alpha: float, gamma: float,
+                 n_roles: int = 2) -> None:
+        self.q = np.zeros((n_states, n_roles))
+        self.preference = np.ascontiguousarray(preference, dtype=float)
+        self.alpha = float(alpha)
+        self.gamma = float(gamma)
+
+    def probabilities(self, state_index: int, mask: np.ndarray, tau: float) -> np.ndarray:
+        """Boltzmann probabilities of the roles at a state (zeros for masked roles)."""
+        from social_foraging.core import kernels
+        out = np.empty(self.q.shape[1])
+        kernels.fast().boltzmann_probabilities(self.q[state_index], self.preference,
+                                               np.asarray(mask, dtype=np.bool_), float(tau), out)
+        return out
+
+    def choose(self, state_index: int, mask: np.ndarray, rng: np.random.Generator, tau: float) -> int:
+        """Draw a role (0 picker, 1 sweeper) at ``state_index``; -1 when no role is available.
+
+        A single available role is taken without a draw (as the trainer does).
+        """
+        from social_foraging.core import kernels
+        mask = np.asarray(mask, dtype=np.bool_)
+        if mask.sum() == 1:
+            return int(np.flatnonzero(mask)[0])
+        return int(kernels.fast().boltzmann_choice(self.q[state_index], self.preference, mask, float(tau), rng))
+
+    def update(self, s: int, a: int, r: float, s_next: int, terminal: bool,
+               next_mask: np.ndarray | None = None) -> float:
+        """Apply the eq. 4 update for one role episode; returns the TD error."""
+        from social_foraging.core import kernels
+        if next_mask is None:
+            next_mask = np.ones(self.q.shape[1], dtype=np.bool_)
+        return float(kernels.fast().q_update_standard(self.q, int(s), int(a), float(r), int(s_next), bool(terminal),
+                                                      np.asarray(next_mask, dtype=np.bool_),
+                                                      self.alpha, self.gamma))
