@@ -102,12 +102,16 @@ def test_sweeper_push_makes_a_cluster_that_a_p2_takes_whole(scenario):
     assert world.request_push_start(P2, 1).detail == "robot type cannot sweep"
     assert world.request_push_start(S_P1, 1) is None
     world.set_command(S_P1, 1.0, 0.0)
-    events = world.step(0.05)
+    events = world.step(1.5)                              # S_P1 grip time: held still, then pushing
+    assert [e.kind for e in events] == ["push_started"] and world.robot_pose(S_P1)[0] == 0.0
+    assert world.speed_limit(S_P1) == 0.4
     for _ in range(100):
         events += world.step(0.05)
         if entity(world, 1).state == CLUSTERED:
             break
     assert [e.kind for e in events] == ["push_started", "clustered"]
+    # held in front (x = 0.2 + 0.1), pushed until 0.3 m short of x = 2.0 at 0.4 m/s, then the 1 s release
+    assert world.time == pytest.approx(1.5 + (2.0 - 0.3 - 0.3) / 0.4 + 1.0, abs=0.11)
     first, second = entity(world, 1), entity(world, 2)
     assert first.cluster_id == 2 and second.cluster_id == 1 and second.state == CLUSTERED
     assert math.hypot(first.x - second.x, first.y - second.y) <= scenario.entities.cluster_distance + 1e-9
@@ -165,6 +169,6 @@ def test_same_inputs_same_trajectory(scenario):
 
 def test_start_poses_inside_home_disc_without_overlap(scenario):
     poses = start_poses(scenario)
-    assert np.all(np.hypot(poses[:, 0], poses[:, 1]) < scenario.field.home_radius)
+    assert np.allclose(np.hypot(poses[:, 0], poses[:, 1]), scenario.field.home_radius)
     gaps = [math.dist(poses[i, :2], poses[j, :2]) for i in range(5) for j in range(i + 1, 5)]
     assert min(gaps) > 2 * 0.25

@@ -11,7 +11,8 @@ reach holds the robot still for its type's ``grip_time``, then the entities ride
 it still for ``release_time`` and puts them down where it stands, inside the home disc meaning
 delivered (removed). A sweeper pushes a single in front of it; two lying singles whose centres come
 within ``cluster_distance`` form a cluster (pymunk sensor shapes of radius ``cluster_distance / 2``
-overlap exactly then).
+overlap exactly then). A sweep costs the type's grip time when the sweeper takes hold of the single
+and its release time when the single reaches its partner, like the abstract sweep.
 """
 
 from __future__ import annotations
@@ -23,6 +24,7 @@ import numpy as np
 import pymunk
 
 from social_foraging.core.scenario import Scenario
+from social_foraging.core.trainer import start_positions
 
 SINGLE = 0
 CLUSTERED = 1
@@ -302,9 +304,10 @@ class PhysicsWorld:
             problem = f"entity {entity_id} out of reach"
         if problem:
             return self._rejected(robot_id, (int(entity_id),), problem)
-        robot.pushing = entity.entity_id
-        entity.pushed_by = robot_id
-        self._events.append(WorldEvent(self.time, "push_started", robot_id, (entity.entity_id,)))
+        # Taking hold of the single costs the type's grip time, as in the abstract sweep.
+        entity.reserved_by = robot_id
+        robot.pending = ("push", (entity.entity_id,))
+        robot.busy_steps = max(1, round(robot.spec.grip_time / self.physics_dt))
         return None
 
     def request_push_end(self, robot_id: int) -> WorldEvent | None:
@@ -324,9 +327,10 @@ class PhysicsWorld:
         dropped = tuple(robot.carried)
         if robot.pushing:
             self._end_push(robot)
-        if robot.pending and robot.pending[0] == "grip":
+        if robot.pending:
             for entity_id in robot.pending[1]:
-                self.entities[entity_id].reserved_by = 0
+                if self.entities[entity_id].reserved_by == robot_id:
+                    self.entities[entity_id].reserved_by = 0
         robot.pending = None
         robot.busy_steps = 0
         self._put_down(robot, deliver=False)
@@ -405,15 +409,31 @@ class PhysicsWorld:
             half_h = self.field.height / 2.0 - self.field.entity_radius
             entity.body.position = (min(max(x, -half_w), half_w), min(max(y, -half_h), half_h))
             self.space.reindex_shapes_for_body(entity.body)
-            partner = self._touching_single(entity)
-            if partner is not None:
-                self._end_push(robot)
-                self._make_cluster(entity, partner, robot.spec.robot_id)
+            if robot.pending is None:
+                partner = self._touching_single(entity)
+                if partner is not None:
+                    # A reached B: the sweeper lets go (release time); then they are a cluster.
+                    robot.pending = ("cluster", (entity.entity_id, partner.entity_id))
+                    robot.busy_steps = max(1, round(robot.spec.release_time / self.physics_dt))
 
     def _finish_pending(self, robot: _Robot) -> None:
         kind, entity_ids = robot.pending
         robot.pending = None
-        if kind == "grip":
+        if kind == "push":
+            entity = self.entities[entity_ids[0]]
+            entity.reserved_by = 0
+            entity.pushed_by = robot.spec.robot_id
+            robot.pushing = entity.entity_id
+            self._carry_along(robot)
+            self._events.append(WorldEvent(self.time, "push_started", robot.spec.robot_id, entity_ids))
+        elif kind == "cluster":
+            moved, partner = (self.entities[e] for e in entity_ids)
+            self._end_push(robot)
+            if partner.state == SINGLE and not partner.pushed_by and not partner.reserved_by:
+                self._make_cluster(moved, partner, robot.spec.robot_id)
+            else:
+                self._events.append(WorldEvent(self.time, "push_ended", robot.spec.robot_id, (moved.entity_id,)))
+        elif kind == "grip":
             for entity_id in entity_ids:
                 entity = self.entities[entity_id]
                 entity.reserved_by = 0
@@ -544,14 +564,11 @@ def field_geometry_from_scenario(scenario: Scenario) -> FieldGeometry:
 
 
 def start_poses(scenario: Scenario) -> np.ndarray:
-    """Where robots stand at the start of every trial, shape (m, 3): evenly on a ring inside the home
-    disc, facing outward (the abstract simulator starts them at home, so this stays within half a
-    home radius of its assumption)."""
-    m = scenario.n_robots
-    ring = 0.5 * scenario.field.home_radius if m > 1 else 0.0
-    angles = 2.0 * math.pi * np.arange(m) / m
-    return np.column_stack([scenario.field.home_x + ring * np.cos(angles),
-                            scenario.field.home_y + ring * np.sin(angles), angles])
+    """Where robots stand at the start of every trial, shape (m, 3): the abstract simulator's start
+    positions (evenly on the home disc's rim, ``core.trainer.start_positions``), facing outward."""
+    xy = start_positions(scenario)
+    yaw = np.arctan2(xy[:, 1] - scenario.field.home_y, xy[:, 0] - scenario.field.home_x)
+    return np.column_stack([xy, yaw])
 
 
 def world_from_scenario(scenario: Scenario, physics_dt: float, max_angular_speed: float = math.pi) -> PhysicsWorld:
