@@ -1,0 +1,49 @@
+"""The team without ROS: the world sequencer and every robot agent stepped in one process.
+
+Same frames, same agents and the same tick rule as the ROS lockstep run (world_sim + robot nodes), so
+it predicts that run exactly; tests and quick checks use it to study the physical layer fast.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from social_foraging.core.scenario import Scenario
+from social_foraging.nodes.robot_agent import Observation, RobotAgent
+from social_foraging.world.sequencer import TickFrame, TrialRecord, WorldSequencer
+
+
+@dataclass
+class LocalRun:
+    """Outcome of an in-process run."""
+
+    records: list[TrialRecord]
+    agents: dict[int, RobotAgent]
+    ticks: int
+
+
+def observation(frame: TickFrame) -> Observation:
+    """What every robot observes of a frame."""
+    return Observation(frame.stamp_ns / 1e9, frame.trial_index, frame.trial_running, frame.active_ids,
+                       dict(frame.poses), frame.entities)
+
+
+def run_local_team(scenario: Scenario, placement: np.ndarray, agents: dict[int, RobotAgent], trials: int,
+                   control_period: float = 0.25, physics_dt: float = 0.05, trial_timeout: float = 3600.0,
+                   max_ticks: int | None = None) -> LocalRun:
+    """Run ``trials`` trials with the given agents (keyed by robot id) and return the records."""
+    sequencer = WorldSequencer(scenario, placement, trials, control_period, physics_dt, trial_timeout)
+    frame = sequencer.begin()
+    ticks = 0
+    while frame is not None and (max_ticks is None or ticks < max_ticks):
+        obs = observation(frame)
+        commands, requests = {}, {}
+        for rid in frame.active_ids:
+            out = agents[rid].step(obs)
+            commands[rid] = (out.linear, out.angular)
+            requests[rid] = out.gripper
+        frame = sequencer.advance(commands, requests)
+        ticks += 1
+    return LocalRun(sequencer.records, agents, ticks)

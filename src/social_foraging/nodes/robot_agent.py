@@ -1,0 +1,520 @@
+"""One robot's decisions and action execution, without ROS: what the ``robot`` node runs each tick.
+
+The robot node translates its subscriptions into an :class:`Observation` (sim time, the active
+robots' poses, the entity list), calls :meth:`RobotAgent.step`, and publishes the returned command,
+gripper requests and decision records. Everything here is a function of the observations and the
+robot's own seeded generator, so in lockstep the same seed replays the same trial.
+
+Decisions use the core (the same code as the batch trainer): the eq. 6 abstract state from counted
+entities and active robots, the role learner (Boltzmann, eq. 4), the path learner (eq. 7 update,
+eq. 8 choice), the action masks and target rules, and the intent estimator on the other robots'
+pose histories for eq. 9's filtering and the abort rule. Execution (go to the target, grip, go
+home, release; or go behind single A, push it to single B) uses the fixed go-to-goal controller.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from social_foraging.core import actions as act
+from social_foraging.core import kernels
+from social_foraging.core.abstract_state import build_abstract_state, state_encoding
+from social_foraging.core.intent_estimate import IntentEstimator
+from social_foraging.core.path_learner import PathLearner
+from social_foraging.core.role_learner import RoleLearner
+from social_foraging.core.scenario import ROLE_NAMES, Scenario
+from social_foraging.core.social_structure import build_social_structure
+from social_foraging.core.trainer import Condition, q_floor
+from social_foraging.nodes.go_to_goal import ControllerGains, Neighbour, go_to_goal, turn_to, wrap_angle
+from social_foraging.world.physics_world import CARRIED, CLUSTERED, DELIVERED, GRIP_MARGIN, SINGLE, EntityView
+
+GRIP, RELEASE, PUSH_START, PUSH_END = 0, 1, 2, 3     # GripperCommand constants
+STRAIGHT_TOLERANCE = 0.3                              # rad between displacement and yaw for "driving straight"
+STARTED, COMPLETED, ABORTED = 0, 1, 2                 # ActionState status constants
+
+
+@dataclass(frozen=True)
+class Observation:
+    """What a robot sees at one tick."""
+
+    now: float                                       # sim time, s
+    trial_index: int
+    trial_running: bool
+    active_ids: tuple[int, ...]
+    poses: dict[int, tuple[float, float, float]]     # active robots' (x, y, yaw), own included
+    entities: tuple[EntityView, ...]
+
+
+@dataclass(frozen=True)
+class RoleRecord:
+    """A role choice, for /robot_N/role."""
+
+    now: float
+    role: str
+    q_values: tuple[float, ...]
+    probabilities: tuple[float, ...]
+    temperature: float
+    singles: int
+    clusters: int
+    active_p2: int
+    active_s_p1: int
+    mu: bool
+    state_index: int
+
+
+@dataclass(frozen=True)
+class ActionRecord:
+    """An action start, completion or abort, for /robot_N/action."""
+
+    now: float
+    role: str
+    action: str
+    target_ids: tuple[int, ...]
+    episode_index: int
+    trial_index: int
+    status: int
+    last_reward: float
+    filtered_by_higher_rank: bool
+    aborted_by_higher_rank: bool
+
+
+@dataclass
+class StepOutput:
+    """What the robot does at one tick."""
+
+    linear: float = 0.0
+    angular: float = 0.0
+    gripper: list[tuple[int, tuple[int, ...]]] = field(default_factory=list)
+    roles: list[RoleRecord] = field(default_factory=list)
+    actions: list[ActionRecord] = field(default_factory=list)
+
+
+@dataclass
+class TrialTally:
+    """Per-trial counts reported by run_team."""
+
+    roles: list[str] = field(default_factory=list)
+    completed: int = 0
+    aborted: int = 0
+    aborted_by_higher_rank: int = 0
+    filtered_choices: int = 0
+
+
+@dataclass
+class _Action:
+    role: int
+    action: int
+    targets: tuple[int, ...]        # entity ids; sweep: (moved single A, partner B)
+    state_index: int
+    started: float
+    phase: str
+    reward_factor: float = 1.0      # leader-follower factor of the path reward (social condition)
+    deadline: float = math.inf
+    filtered: bool = False
+
+
+@dataclass(frozen=True)
+class _Episode:
+    """An ended episode waiting for its update at the next decision (as in the trainer)."""
+
+    state_index: int
+    role: int
+    action: int
+    reward: float
+
+
+@dataclass(frozen=True)
+class _View:
+    """The entity list as arrays indexed like the trainer's (ascending entity id)."""
+
+    ids: np.ndarray
+    xy: np.ndarray
+    state: np.ndarray
+    partner_index: np.ndarray       # index of the cluster partner, -1 when not clustered
+    carrier: np.ndarray
+
+
+class RobotAgent:
+    """The decision and execution logic of one robot (see module docstring).
+
+    The decision rules mirror ``core.abstract_sim`` one for one, on observed data: the trainer's
+    "higher-ranked robot approaching" becomes "higher-ranked robot seen moving and carrying
+    nothing", its known heading becomes the heading estimated from the pose history.
+    """
+
+    def __init__(self, scenario: Scenario, robot_id: int, rng: np.random.Generator,
+                 condition: Condition | None = None, learn: bool = True, gains: ControllerGains | None = None,
+                 trial_offset: int = 0, role_q: np.ndarray | None = None, path_q: np.ndarray | None = None,
+                 path_eta: np.ndarray | None = None) -> None:
+        """``trial_offset``: trials already learned (a loaded policy's count), for the schedules.
+
+        ``role_q`` / ``path_q`` / ``path_eta``: this robot's tables from a policy (fresh when None).
+        """
+        self.scenario = scenario
+        self.robot_id = int(robot_id)
+        self.index = self.robot_id - 1
+        self.kind = scenario.robot_types[scenario.robots[self.index].type]
+        self.rng = rng
+        self.condition = condition or Condition.social_default()
+        self.learn = bool(learn)
+        self.gains = gains or ControllerGains()
+        self.trial_offset = int(trial_offset)
+        self.structure = build_social_structure(scenario)
+        self.encoding = state_encoding(scenario)
+        self.rank = int(self.structure.rank[self.index])
+        social = self.condition.social
+        leader = int(self.structure.leader[self.index]) if social else -1
+        self.leader_id = leader + 1 if leader >= 0 else 0
+        self.static_mask = act.static_action_mask(self.kind.capacity, self.kind.can_sweep,
+                                                  self.structure.leader[self.index] >= 0, social)
+        learning = scenario.learning
+        preference = (self.structure.role_preference[self.index] if self.condition.role_preference
+                      else np.ones(act.N_ROLES))
+        self.role_learner = RoleLearner(self.encoding.size, preference, learning.alpha, learning.gamma)
+        self.path_learner = PathLearner(self.encoding.size, act.N_ACTIONS, learning.alpha, learning.gamma,
+                                        learning.temporal_weight, q_floor=q_floor(scenario),
+                                        optimistic=self.condition.optimistic_update,
+                                        temporal=self.condition.temporal_tiebreak)
+        for table, given in ((self.role_learner.q, role_q), (self.path_learner.q, path_q),
+                             (self.path_learner.eta, path_eta)):
+            if given is not None:
+                if given.shape != table.shape:
+                    raise ValueError(f"policy table shape {given.shape} does not match {table.shape}")
+                table[...] = given
+        self.intent = IntentEstimator(max_cross=self.kind.radius + scenario.entities.radius)
+        self.reach = self.kind.radius + scenario.entities.radius + GRIP_MARGIN
+        self.trial_index = -1
+        self.trial_closed = False
+        self.current: _Action | None = None
+        self.pending: _Episode | None = None
+        self.episode_index = 0
+        self.last_reward = 0.0
+        self.tally = TrialTally()
+        self.tallies: dict[int, TrialTally] = {}
+
+    # -- observation helpers -----------------------------------------------------------------
+    @staticmethod
+    def _view(obs: Observation) -> _View:
+        entities = sorted(obs.entities, key=lambda e: e.entity_id)
+        ids = np.array([e.entity_id for e in entities], dtype=np.int64)
+        position = {int(e.entity_id): k for k, e in enumerate(entities)}
+        partner = np.array([position.get(e.cluster_id, -1) if e.state == CLUSTERED else -1 for e in entities],
+                           dtype=np.int64)
+        return _View(ids, np.array([[e.x, e.y] for e in entities], dtype=float).reshape(-1, 2),
+                     np.array([e.state for e in entities], dtype=np.int64), partner,
+                     np.array([e.carrier_id for e in entities], dtype=np.int64))
+
+    def _radius_of(self, robot_id: int) -> float:
+        return self.scenario.robot_types[self.scenario.robots[robot_id - 1].type].radius
+
+    def _driving_straight(self, obs: Observation, rid: int) -> tuple | None:
+        """The intent estimator's heading of a robot seen driving straight (its displacement over the
+        window agrees with its yaw), else None: a robot turning on the spot shows no intent yet."""
+        heading = self.intent.heading(rid, obs.now)
+        if heading is None or not heading[4]:
+            return None
+        yaw = obs.poses[rid][2]
+        if abs(wrap_angle(math.atan2(heading[3], heading[2]) - yaw)) > STRAIGHT_TOLERANCE:
+            return None
+        return heading
+
+    def _approaching_superiors(self, obs: Observation, view: _View) -> list[tuple[int, tuple]]:
+        """Higher-ranked active robots seen approaching something: driving straight, carrying nothing."""
+        result = []
+        for rid in obs.active_ids:
+            if rid == self.robot_id or rid not in obs.poses or self.structure.rank[rid - 1] >= self.rank \
+                    or rid in view.carrier:
+                continue
+            heading = self._driving_straight(obs, rid)
+            if heading is not None:
+                result.append((rid, heading))
+        return result
+
+    def _neighbours(self, obs: Observation) -> list[Neighbour]:
+        """Other robots for the controller; a moving higher-ranked robot has right of way."""
+        result = []
+        for rid, (ox, oy, _) in obs.poses.items():
+            if rid == self.robot_id:
+                continue
+            heading = self.intent.heading(rid, obs.now)
+            moving = heading is not None and heading[4]
+            result.append(Neighbour(ox, oy, self._radius_of(rid), moving and self.structure.rank[rid - 1] < self.rank))
+        return result
+
+    def _aligned(self, rid: int, heading: tuple, view: _View, on_field: np.ndarray) -> int:
+        x, y, hx, hy, _ = heading
+        return int(kernels.fast().aligned_target(x, y, hx, hy, view.xy, on_field,
+                                                 self._radius_of(rid) + self.scenario.entities.radius))
+
+    def _decision_inputs(self, obs: Observation, view: _View):
+        """State index, masks and filtered target sets of the trainer's DECIDE step."""
+        single_raw = view.state == SINGLE
+        cluster_raw = (view.state == CLUSTERED) & (np.arange(len(view.ids)) < view.partner_index)
+        on_field = single_raw | (view.state == CLUSTERED)
+        filtered = np.zeros(len(view.ids), dtype=np.bool_)
+        mu = False
+        for rid, heading in self._approaching_superiors(obs, view):
+            mu = mu or self.condition.mu_in_state
+            if self.condition.filtering:
+                e = self._aligned(rid, heading, view, on_field)
+                if e >= 0:
+                    filtered[e] = True
+                    if view.state[e] == CLUSTERED and view.partner_index[e] >= 0:
+                        filtered[view.partner_index[e]] = True
+        singles = int(single_raw.sum())
+        clusters = int((view.state == CLUSTERED).sum()) // 2
+        p2 = sum(1 for rid in obs.active_ids if self.scenario.robots[rid - 1].type == "P2")
+        s_p1 = len(obs.active_ids) - p2
+        state_index = build_abstract_state(self.encoding, singles, clusters, p2, s_p1, mu)
+        single_ok = single_raw & ~filtered
+        partner_filtered = np.array([filtered[p] if p >= 0 else False for p in view.partner_index], dtype=np.bool_)
+        cluster_ok = cluster_raw & ~filtered & ~partner_filtered
+        mask = act.available_actions(self.static_mask, int(single_ok.sum()), int(cluster_ok.sum()), p2 > 0)
+        return (state_index, mask, act.role_mask(mask), single_raw, cluster_raw, single_ok, cluster_ok,
+                bool(filtered.any()), (singles, clusters, p2, s_p1, mu))
+
+    # -- the tick ----------------------------------------------------------------------------
+    def step(self, obs: Observation) -> StepOutput:
+        """One control tick: learn from what ended, choose what to do next, and steer."""
+        out = StepOutput()
+        if obs.trial_index != self.trial_index:
+            if not self.trial_closed and self.trial_index >= 0:
+                self._close_trial(obs, out)
+            self.trial_index = obs.trial_index
+            self.trial_closed = False
+            self.tally = TrialTally()
+            self.tallies[self.trial_index] = self.tally
+            self.episode_index = 0
+            self.last_reward = 0.0
+            for rid in range(1, self.scenario.n_robots + 1):
+                self.intent.forget(rid)
+        for rid, (x, y, yaw) in obs.poses.items():
+            if rid != self.robot_id:
+                self.intent.observe(rid, obs.now, x, y, yaw)
+        if self.robot_id not in obs.poses:
+            return out
+        if not obs.trial_running:
+            if not self.trial_closed:
+                if self.current is not None:
+                    self._progress(obs, self._view(obs), out)
+                self._close_trial(obs, out)
+            return out
+        view = self._view(obs)
+        if self.current is not None:
+            self._progress(obs, view, out)
+        if self.current is None:
+            self._choose(obs, view, out)
+        if self.current is not None:
+            self._steer(obs, view, out)
+        else:
+            self._park(obs, out)
+        return out
+
+    def _close_trial(self, obs: Observation, out: StepOutput) -> None:
+        """The trial is over: an action still running ends with it; the last episode is terminal."""
+        if self.current is not None:
+            self._end(obs, out, ABORTED)
+        if self.pending is not None and self.learn:
+            episode = self.pending
+            no_roles = np.zeros(act.N_ROLES, dtype=np.bool_)
+            self.role_learner.update(episode.state_index, episode.role, episode.reward, 0, True, no_roles)
+            self.path_learner.update(episode.state_index, episode.action, episode.reward, 0, True,
+                                     self.trial_offset + self.trial_index,
+                                     np.zeros(act.N_ACTIONS, dtype=np.bool_))
+        self.pending = None
+        self.trial_closed = True
+
+    # -- choosing ----------------------------------------------------------------------------
+    def _choose(self, obs: Observation, view: _View, out: StepOutput) -> None:
+        (state_index, mask, roles, single_raw, cluster_raw, single_ok, cluster_ok, any_filtered,
+         counts) = self._decision_inputs(obs, view)
+        if self.pending is not None:
+            if self.learn:
+                episode = self.pending
+                self.role_learner.update(episode.state_index, episode.role, episode.reward, state_index, False, roles)
+                self.path_learner.update(episode.state_index, episode.action, episode.reward, state_index, False,
+                                         self.trial_offset + self.trial_index, mask)
+            self.pending = None
+        if not roles.any():
+            return
+        trial = self.trial_offset + self.trial_index
+        tau = self.scenario.learning.temperature.at(trial)
+        role = self.role_learner.choose(state_index, roles, self.rng, tau)
+        probabilities = self.role_learner.probabilities(state_index, roles, tau)
+        singles, clusters, p2, s_p1, mu = counts
+        out.roles.append(RoleRecord(obs.now, ROLE_NAMES[role], tuple(float(q) for q in self.role_learner.q[state_index]),
+                                    tuple(float(p) for p in probabilities), float(tau), singles, clusters, p2, s_p1,
+                                    bool(mu), state_index))
+        self.tally.roles.append(ROLE_NAMES[role])
+        path_mask = mask & (act.ROLE_OF_ACTION == role)
+        epsilon = self.scenario.learning.exploration.at(trial) if self.learn else 0.0
+        action = self.path_learner.choose(state_index, path_mask, self.rng, epsilon)
+        me = obs.poses[self.robot_id]
+        leader = obs.poses.get(self.leader_id, me) if self.leader_id else me
+        targets = self._select(action, view, single_ok, cluster_ok, me, leader)
+        if targets[0] < 0:
+            return
+        filtered = False
+        if any_filtered:
+            raw = self._select(action, view, single_raw, cluster_raw, me, leader)
+            filtered = bool(raw[0] != targets[0] or raw[1] != targets[1])
+            self.tally.filtered_choices += int(filtered)
+        factor = 1.0
+        if self.condition.leader_reward and self.condition.social and self.leader_id:
+            gx, gy = view.xy[targets[0]]
+            if (gx - leader[0]) ** 2 + (gy - leader[1]) ** 2 <= self.scenario.social.leader_radius ** 2:
+                factor = 1.0 - self.scenario.social.leader_reward_weight * self.structure.leader_kinship[self.index]
+        ids = tuple(int(view.ids[k]) for k in targets if k >= 0)
+        phase = "to_sweep_start" if action >= act.SWEEP_HOME else "to_target"
+        self.current = _Action(role, action, ids, state_index, obs.now, phase, factor, filtered=filtered)
+        self.episode_index += 1
+        out.actions.append(self._record(obs, STARTED, False))
+
+    def _select(self, action: int, view: _View, single_ok, cluster_ok, me, leader) -> tuple[int, int]:
+        """Target indices of the trainer's rule (a cluster pick names anchor and partner)."""
+        chosen = np.full(2, -1, dtype=np.int64)
+        home = self.scenario.field
+        act.select_target(action, view.xy, single_ok, cluster_ok, home.home_x, home.home_y, me[0], me[1],
+                          leader[0], leader[1], chosen)
+        if act.PICK_CLUSTER_HOME <= action < act.SWEEP_HOME and chosen[0] >= 0:
+            chosen[1] = view.partner_index[chosen[0]]
+        return int(chosen[0]), int(chosen[1])
+
+    # -- executing ---------------------------------------------------------------------------
+    def _progress(self, obs: Observation, view: _View, out: StepOutput) -> None:
+        """Advance the running action's phase; complete or abort it when the world says so."""
+        action = self.current
+        index = {int(eid): k for k, eid in enumerate(view.ids)}
+        if any(eid not in index for eid in action.targets):
+            self._end(obs, out, ABORTED)
+            return
+        ks = [index[eid] for eid in action.targets]
+        states = [int(view.state[k]) for k in ks]
+        sweep = action.action >= act.SWEEP_HOME
+        if action.phase == "pushing":
+            moved, partner = ks
+            if view.state[moved] == CLUSTERED and view.partner_index[moved] == partner:
+                self._end(obs, out, COMPLETED)
+            elif states[1] != SINGLE or obs.now > action.deadline:
+                out.gripper.append((PUSH_END, ()))
+                self._end(obs, out, ABORTED)
+            return
+        if action.phase in ("to_target", "to_sweep_start"):
+            wanted = SINGLE if sweep or action.action < act.PICK_CLUSTER_HOME else CLUSTERED
+            if any(state != wanted for state in states):
+                self._end(obs, out, ABORTED)         # the target changed on the way (taken or swept)
+                return
+            if self.condition.filtering and self._superior_heads_for(obs, view, ks):
+                self._end(obs, out, ABORTED, by_rank=True)
+            return
+        carriers = [int(view.carrier[k]) for k in ks]
+        if action.phase == "gripping":
+            if all(c == self.robot_id for c in carriers):
+                action.phase = "to_home"
+            elif obs.now > action.deadline or any(c not in (0, self.robot_id) for c in carriers):
+                self._end(obs, out, ABORTED)
+        elif action.phase == "releasing":
+            if all(state == DELIVERED for state in states):
+                self._end(obs, out, COMPLETED)
+            elif obs.now > action.deadline:
+                action.phase = "to_home"             # the release was refused: try again
+
+    def _push_distance(self, view: _View, ks: list[int]) -> float:
+        (ax, ay), (bx, by) = view.xy[ks[0]], view.xy[ks[1]]
+        return math.hypot(bx - ax, by - ay)
+
+    def _superior_heads_for(self, obs: Observation, view: _View, ks: list[int]) -> bool:
+        """Abort rule: a higher-ranked robot seen approaching one of my targets."""
+        on_field = (view.state == SINGLE) | (view.state == CLUSTERED)
+        for rid, heading in self._approaching_superiors(obs, view):
+            if self._aligned(rid, heading, view, on_field) in ks:
+                return True
+        return False
+
+    def _steer(self, obs: Observation, view: _View, out: StepOutput) -> None:
+        """Command for the running action's phase (and the gripper requests that start a phase)."""
+        action = self.current
+        x, y, yaw = obs.poses[self.robot_id]
+        others = self._neighbours(obs)
+        index = {int(eid): k for k, eid in enumerate(view.ids)}
+        ks = [index[eid] for eid in action.targets]
+        home = self.scenario.field
+        if action.phase == "to_target":
+            # A cluster is approached at its midpoint so that both entities end up within reach.
+            tx, ty = view.xy[ks].mean(axis=0)
+            half_span = float(np.max(np.hypot(view.xy[ks, 0] - tx, view.xy[ks, 1] - ty)))
+            stop = self.reach - half_span - 0.05
+            if math.hypot(tx - x, ty - y) <= stop + 1e-6:
+                out.gripper.append((GRIP, action.targets))
+                action.phase = "gripping"
+                action.deadline = obs.now + self.kind.grip_time + 3.0 * self.gains.control_period
+                return
+            out.linear, out.angular = go_to_goal(x, y, yaw, self.kind.radius, tx, ty, stop, self.kind.speed,
+                                                 others, self.gains)
+        elif action.phase == "to_home":
+            # Release as soon as the robot stands inside the home disc (the trainer carries to its rim).
+            stop = home.home_radius - 0.1
+            if math.hypot(home.home_x - x, home.home_y - y) <= stop + 1e-6:
+                out.gripper.append((RELEASE, ()))
+                action.phase = "releasing"
+                action.deadline = obs.now + self.kind.release_time + 3.0 * self.gains.control_period
+                return
+            out.linear, out.angular = go_to_goal(x, y, yaw, self.kind.radius, home.home_x, home.home_y, stop,
+                                                 self.kind.carry_speed, others, self.gains)
+        elif action.phase == "to_sweep_start":
+            (ax, ay), (bx, by) = view.xy[ks[0]], view.xy[ks[1]]
+            norm = math.hypot(bx - ax, by - ay) or 1.0
+            ux, uy = (bx - ax) / norm, (by - ay) / norm
+            behind = self.kind.radius + self.scenario.entities.radius
+            sx, sy = ax - behind * ux, ay - behind * uy
+            if math.hypot(sx - x, sy - y) <= 0.1:
+                out.angular, aligned = turn_to(yaw, math.atan2(uy, ux), self.gains)
+                if aligned:
+                    out.gripper.append((PUSH_START, (action.targets[0],)))
+                    action.phase = "pushing"
+                    action.deadline = (obs.now + self.kind.grip_time + self.kind.release_time + 5.0
+                                       + 2.0 * self._push_distance(view, ks) / self.kind.sweep_speed)
+                return
+            out.linear, out.angular = go_to_goal(x, y, yaw, self.kind.radius, sx, sy, 0.05, self.kind.speed,
+                                                 others, self.gains)
+        elif action.phase == "pushing":
+            bx, by = view.xy[ks[1]]
+            out.linear, out.angular = go_to_goal(x, y, yaw, self.kind.radius, bx, by, 0.0, self.kind.sweep_speed,
+                                                 [], self.gains)
+
+    def _park(self, obs: Observation, out: StepOutput) -> None:
+        """Nothing to do: wait on a ring just outside home, out of the way of deliveries."""
+        x, y, yaw = obs.poses[self.robot_id]
+        f = self.scenario.field
+        angle = 2.0 * math.pi * self.index / self.scenario.n_robots
+        ring = f.home_radius + 1.0
+        others = self._neighbours(obs)
+        out.linear, out.angular = go_to_goal(x, y, yaw, self.kind.radius, f.home_x + ring * math.cos(angle),
+                                             f.home_y + ring * math.sin(angle), 0.1, self.kind.speed, others,
+                                             self.gains)
+
+    # -- ending an episode -------------------------------------------------------------------
+    def _end(self, obs: Observation, out: StepOutput, status: int, by_rank: bool = False) -> None:
+        """End the running action; its reward (-duration, times the leader factor when completed,
+        Sec. IV and the trainer) waits for the update at the next decision."""
+        action = self.current
+        duration = obs.now - action.started
+        reward = -duration * action.reward_factor if status == COMPLETED else -duration
+        self.last_reward = reward
+        self.pending = _Episode(action.state_index, action.role, action.action, reward)
+        if status == COMPLETED:
+            self.tally.completed += 1
+        else:
+            self.tally.aborted += 1
+            self.tally.aborted_by_higher_rank += int(by_rank)
+        out.actions.append(self._record(obs, status, by_rank))
+        self.current = None
+
+    def _record(self, obs: Observation, status: int, by_rank: bool) -> ActionRecord:
+        action = self.current
+        return ActionRecord(obs.now, ROLE_NAMES[action.role], act.ACTION_NAMES[action.action], action.targets,
+                            self.episode_index, max(self.trial_index, 0), status, self.last_reward, action.filtered,
+                            by_rank)
