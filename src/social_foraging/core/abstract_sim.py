@@ -93,8 +93,11 @@ def abort_action(rs_f, rs_i, k, t, pos):
 
 def simulate_trial(entity_start, rp_f, rp_i, static_masks, role_pref, rank_order, home, entity_radius,
                    cluster_gap, flags, learn, dims, sweeping_useful, q_role, q_path, eta, visited_s,
-                   visited_sa, counters, tau, epsilon, trial_index, rng, role_counts, result):
+                   visited_sa, counters, tau, epsilon, trial_index, rng, role_counts, result, deliveries):
     """Run one trial, learning online; write its outputs into ``result`` (see R_* columns).
+
+    ``deliveries`` (n, 3) is overwritten with, per entity, the number of times it was delivered,
+    the delivery time and the delivering robot's index (a record of the trial for checks).
 
     ``q_role`` (m, S, 2), ``q_path`` (m, S, 8) and ``eta`` (m, S, 8) are updated in place;
     ``visited_s`` / ``visited_sa`` and ``counters`` (distinct states, distinct state-actions)
@@ -143,6 +146,10 @@ def simulate_trial(entity_start, rp_f, rp_i, static_masks, role_pref, rank_order
     conflicts_avoided = 0
     aborts = 0
     decisions = 0
+    for e in range(n):
+        deliveries[e, 0] = 0.0
+        deliveries[e, 1] = -1.0
+        deliveries[e, 2] = -1.0
     while delivered < n:
         j = -1
         t = math.inf
@@ -232,9 +239,15 @@ def simulate_trial(entity_start, rp_f, rp_i, static_masks, role_pref, rank_order
             if a < FIRST_SWEEP_ACTION:
                 status[first] = DELIVERED
                 delivered += 1
+                deliveries[first, 0] += 1.0
+                deliveries[first, 1] = t
+                deliveries[first, 2] = j
                 if a >= FIRST_CLUSTER_ACTION:
                     status[second] = DELIVERED
                     delivered += 1
+                    deliveries[second, 0] += 1.0
+                    deliveries[second, 1] = t
+                    deliveries[second, 2] = j
                 last_delivery = t
             else:
                 ent[first, 0] = rs_f[j, F_AUX_X]
@@ -438,10 +451,13 @@ def simulate_trial(entity_start, rp_f, rp_i, static_masks, role_pref, rank_order
 
 def run_trials(entity_start, rp_f, rp_i, static_masks, role_pref, rank_order, home, entity_radius,
                cluster_gap, flags, learn, dims, sweeping_useful, q_role, q_path, eta, visited_s, visited_sa,
-               counters, taus, epsilons, first_trial, rng, role_counts, results):
-    """Run ``len(taus)`` consecutive trials (indices first_trial, first_trial + 1, ...) of one experiment."""
+               counters, taus, epsilons, first_trial, rng, role_counts, results, deliveries):
+    """Run ``len(taus)`` consecutive trials (indices first_trial, first_trial + 1, ...) of one experiment.
+
+    ``deliveries`` ends up holding the record of the last trial.
+    """
     for k in range(taus.shape[0]):
         simulate_trial(entity_start, rp_f, rp_i, static_masks, role_pref, rank_order, home, entity_radius,
                        cluster_gap, flags, learn, dims, sweeping_useful, q_role, q_path, eta, visited_s,
                        visited_sa, counters, taus[k], epsilons[k], first_trial + k, rng, role_counts[k],
-                       results[k])
+                       results[k], deliveries)

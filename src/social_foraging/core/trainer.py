@@ -81,6 +81,8 @@ class ExperimentResult:
     ``distinct_state_actions``: cumulative number of distinct abstract states / (state, path action)
     pairs visited by the team. ``role_counts``: (n_trials, m, 2) role choices per trial.
     ``q_role`` (m, S, 2), ``q_path`` (m, S, 8), ``eta`` (m, S, 8): final tables.
+    ``last_trial_deliveries`` (n, 3): per entity of the last trial, times delivered, delivery time,
+    delivering robot index.
     """
 
     completion_time: np.ndarray
@@ -94,6 +96,7 @@ class ExperimentResult:
     q_role: np.ndarray
     q_path: np.ndarray
     eta: np.ndarray
+    last_trial_deliveries: np.ndarray
 
 
 @dataclass(frozen=True)
@@ -225,11 +228,12 @@ def run_experiment(scenario: Scenario, condition: Condition, placement: np.ndarr
     taus, epsilons = trial_schedules(scenario, 0, n_trials)
     role_counts = np.zeros((n_trials, m, N_ROLES), dtype=np.int64)
     results = np.zeros((n_trials, sim.N_RESULTS))
+    deliveries = np.zeros((scenario.entities.count, 3))
     kernel_set = kernels.fast() if fast else kernels.plain()
     kernel_set.run_trials(placement, team.rp_f, team.rp_i, team.static_masks, team.role_pref, team.rank_order,
                           team.home, team.entity_radius, team.cluster_gap, team.flags, team.learn, team.dims,
                           team.sweeping_useful, q_role, q_path, eta, visited_s, visited_sa, counters, taus,
-                          epsilons, 0, rng, role_counts, results)
+                          epsilons, 0, rng, role_counts, results, deliveries)
     return ExperimentResult(
         completion_time=results[:, sim.R_COMPLETION].copy(),
         distinct_states=results[:, sim.R_STATES].astype(np.int64),
@@ -238,4 +242,5 @@ def run_experiment(scenario: Scenario, condition: Condition, placement: np.ndarr
         conflicts_avoided=results[:, sim.R_CONFLICTS_AVOIDED].astype(np.int64),
         aborted_actions=results[:, sim.R_ABORTS].astype(np.int64),
         decisions=results[:, sim.R_DECISIONS].astype(np.int64),
-        role_counts=role_counts, q_role=q_role, q_path=q_path, eta=eta)
+        role_counts=role_counts, q_role=q_role, q_path=q_path, eta=eta,
+        last_trial_deliveries=deliveries)
