@@ -64,7 +64,7 @@ def test_fast_and_plain_agree_trial_by_trial(scenario_number, condition):
     fast = run_experiment(scenario, condition, placement, 12, np.random.default_rng(21), fast=True)
     plain = run_experiment(scenario, condition, placement, 12, np.random.default_rng(21), fast=False)
     for name in ("completion_time", "distinct_states", "distinct_state_actions", "min_value", "conflicts_avoided",
-                 "aborted_actions", "role_counts", "q_role", "q_path", "eta", "last_trial_deliveries"):
+                 "aborted_actions", "role_counts", "action_counts", "q_role", "q_path", "eta", "last_trial_deliveries"):
         np.testing.assert_array_equal(getattr(fast, name), getattr(plain, name), err_msg=name)
 
 

@@ -93,7 +93,7 @@ def abort_action(rs_f, rs_i, k, t, pos):
 
 def simulate_trial(entity_start, rp_f, rp_i, static_masks, role_pref, rank_order, home, entity_radius,
                    cluster_gap, flags, learn, dims, sweeping_useful, q_role, q_path, eta, visited_s,
-                   visited_sa, counters, tau, epsilon, trial_index, rng, role_counts, result, deliveries):
+                   visited_sa, counters, tau, epsilon, trial_index, rng, role_counts, action_counts, result, deliveries):
     """Run one trial, learning online; write its outputs into ``result`` (see R_* columns).
 
     ``deliveries`` (n, 3) is overwritten with, per entity, the number of times it was delivered,
@@ -101,7 +101,8 @@ def simulate_trial(entity_start, rp_f, rp_i, static_masks, role_pref, rank_order
 
     ``q_role`` (m, S, 2), ``q_path`` (m, S, 8) and ``eta`` (m, S, 8) are updated in place;
     ``visited_s`` / ``visited_sa`` and ``counters`` (distinct states, distinct state-actions)
-    accumulate over trials; ``role_counts`` (m, 2) receives this trial's role choices.
+    accumulate over trials; ``role_counts`` (m, 2) and ``action_counts`` (m, 8) receive this trial's
+    role and path choices.
     """
     n = entity_start.shape[0]
     m = rp_f.shape[0]
@@ -382,6 +383,7 @@ def simulate_trial(entity_start, rp_f, rp_i, static_masks, role_pref, rank_order
                 visited_sa[s, a] = True
                 counters[1] += 1
             role_counts[j, role] += 1
+            action_counts[j, a] += 1
             factor = 1.0
             goal_x = ent[targets[0], 0]
             goal_y = ent[targets[0], 1]
@@ -451,7 +453,7 @@ def simulate_trial(entity_start, rp_f, rp_i, static_masks, role_pref, rank_order
 
 def run_trials(entity_start, rp_f, rp_i, static_masks, role_pref, rank_order, home, entity_radius,
                cluster_gap, flags, learn, dims, sweeping_useful, q_role, q_path, eta, visited_s, visited_sa,
-               counters, taus, epsilons, first_trial, rng, role_counts, results, deliveries):
+               counters, taus, epsilons, first_trial, rng, role_counts, action_counts, results, deliveries):
     """Run ``len(taus)`` consecutive trials (indices first_trial, first_trial + 1, ...) of one experiment.
 
     ``deliveries`` ends up holding the record of the last trial.
@@ -460,4 +462,4 @@ def run_trials(entity_start, rp_f, rp_i, static_masks, role_pref, rank_order, ho
         simulate_trial(entity_start, rp_f, rp_i, static_masks, role_pref, rank_order, home, entity_radius,
                        cluster_gap, flags, learn, dims, sweeping_useful, q_role, q_path, eta, visited_s,
                        visited_sa, counters, taus[k], epsilons[k], first_trial + k, rng, role_counts[k],
-                       results[k], deliveries)
+                       action_counts[k], results[k], deliveries)

@@ -79,7 +79,8 @@ class ExperimentResult:
     ``min_value``: min over robots of V(s_0) = max_a Q^(p)(s_0, a) after the trial (the paper's
     min_V), s_0 being the robot's first state of the trial. ``distinct_states`` /
     ``distinct_state_actions``: cumulative number of distinct abstract states / (state, path action)
-    pairs visited by the team. ``role_counts``: (n_trials, m, 2) role choices per trial.
+    pairs visited by the team. ``role_counts``: (n_trials, m, 2) role choices per trial;
+    ``action_counts``: (n_trials, m, 8) path actions chosen per trial (``actions.ACTION_NAMES``).
     ``q_role`` (m, S, 2), ``q_path`` (m, S, 8), ``eta`` (m, S, 8): final tables.
     ``last_trial_deliveries`` (n, 3): per entity of the last trial, times delivered, delivery time,
     delivering robot index.
@@ -93,6 +94,7 @@ class ExperimentResult:
     aborted_actions: np.ndarray
     decisions: np.ndarray
     role_counts: np.ndarray
+    action_counts: np.ndarray
     q_role: np.ndarray
     q_path: np.ndarray
     eta: np.ndarray
@@ -227,13 +229,14 @@ def run_experiment(scenario: Scenario, condition: Condition, placement: np.ndarr
     counters = np.zeros(2, dtype=np.int64)
     taus, epsilons = trial_schedules(scenario, 0, n_trials)
     role_counts = np.zeros((n_trials, m, N_ROLES), dtype=np.int64)
+    action_counts = np.zeros((n_trials, m, N_ACTIONS), dtype=np.int64)
     results = np.zeros((n_trials, sim.N_RESULTS))
     deliveries = np.zeros((scenario.entities.count, 3))
     kernel_set = kernels.fast() if fast else kernels.plain()
     kernel_set.run_trials(placement, team.rp_f, team.rp_i, team.static_masks, team.role_pref, team.rank_order,
                           team.home, team.entity_radius, team.cluster_gap, team.flags, team.learn, team.dims,
                           team.sweeping_useful, q_role, q_path, eta, visited_s, visited_sa, counters, taus,
-                          epsilons, 0, rng, role_counts, results, deliveries)
+                          epsilons, 0, rng, role_counts, action_counts, results, deliveries)
     return ExperimentResult(
         completion_time=results[:, sim.R_COMPLETION].copy(),
         distinct_states=results[:, sim.R_STATES].astype(np.int64),
@@ -242,5 +245,5 @@ def run_experiment(scenario: Scenario, condition: Condition, placement: np.ndarr
         conflicts_avoided=results[:, sim.R_CONFLICTS_AVOIDED].astype(np.int64),
         aborted_actions=results[:, sim.R_ABORTS].astype(np.int64),
         decisions=results[:, sim.R_DECISIONS].astype(np.int64),
-        role_counts=role_counts, q_role=q_role, q_path=q_path, eta=eta,
+        role_counts=role_counts, action_counts=action_counts, q_role=q_role, q_path=q_path, eta=eta,
         last_trial_deliveries=deliveries)
