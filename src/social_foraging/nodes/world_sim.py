@@ -19,9 +19,8 @@ import json
 import math
 import os
 import sys
-from dataclasses import dataclass, field
+from dataclasses import asdict, dataclass, field
 
-import numpy as np
 import rclpy
 from geometry_msgs.msg import Point, PoseStamped, Twist
 from rcl_interfaces.msg import ParameterDescriptor
@@ -36,14 +35,15 @@ from visualization_msgs.msg import Marker, MarkerArray
 
 from social_foraging.errors import EXIT_BAD_INPUT, InputError
 from social_foraging.nodes import qos
-from social_foraging.nodes.convert import (entity_array_msg, pose_msg, time_msg, twist_from_msg)
+from social_foraging.nodes.convert import entity_array_msg, pose_msg, time_msg, twist_from_msg
 from social_foraging.nodes.team_setup import experiment_placement, load_team_scenario
-from social_foraging.world.physics_world import (CARRIED, CLUSTERED, DELIVERED, SINGLE, PhysicsWorld,
-                                                 start_poses, world_from_scenario)
+from social_foraging.world.physics_world import CARRIED, CLUSTERED, SINGLE
+from social_foraging.world.sequencer import TickFrame, TrialEventFrame, WorldSequencer
 
 AFFILIATION_COLORS = {"blue": (0.2, 0.4, 1.0), "red": (1.0, 0.25, 0.2), "yellow": (1.0, 0.85, 0.1),
                       "green": (0.2, 0.8, 0.3)}
 ENTITY_COLORS = {SINGLE: (0.1, 0.8, 0.2), CLUSTERED: (1.0, 0.6, 0.0), CARRIED: (0.7, 0.2, 0.9)}
+WARN_PERIOD = 2.0   # s between repeats of the same warning
 
 
 @dataclass
@@ -55,7 +55,7 @@ class _RobotLink:
     cmd_received: int = 0
     grip_received: int = 0
     latest_cmd: tuple[float, float] = (0.0, 0.0)
-    grip_queue: list[GripperCommand] = field(default_factory=list)
+    grip_queue: list[tuple[int, tuple[int, ...]]] = field(default_factory=list)
     ack_tick: int = -1
     ack_cmd_count: int = 0
     ack_grip_count: int = 0
@@ -90,10 +90,10 @@ class WorldSim(Node):
 
         self.scenario = load_team_scenario(self.scenario_file)
         self._check_numbers()
-        self.world: PhysicsWorld = world_from_scenario(self.scenario, self.physics_dt, self.max_angular_speed)
-        self.dt_ns = round(self.physics_dt * 1e9)
-        self.substeps_per_tick = max(1, round(self.control_period / self.physics_dt))
-        self.placement = experiment_placement(self.scenario, self.seed)
+        self.sequencer = WorldSequencer(self.scenario, experiment_placement(self.scenario, self.seed), self.trials,
+                                        self.control_period, self.physics_dt, self.trial_timeout,
+                                        self.entities_period, self.max_angular_speed)
+        self.world = self.sequencer.world
         self.affiliation = {r.id: r.affiliation for r in self.scenario.robots}
 
         self.clock_pub = self.create_publisher(ClockMsg, "/clock", qos.CLOCK)
@@ -112,36 +112,23 @@ class WorldSim(Node):
             self.create_subscription(StepAck, f"{ns}/step_ack", lambda m, l=link: self._on_ack(l, m), qos.LOCKSTEP)
 
         self.steady = Clock(clock_type=ClockType.STEADY_TIME)
-        self.tick = 0
-        self.trial_index = 0
-        self.trial_running = False
         self.finished = False
         self.done = Future()
         self.exit_code = 0
-        self.entities_version_sent = -1
-        self.entities_stamp = 0
-        self.last_entities_ns = 0
-        self.last_markers_ns = -(10 ** 18)
-        self.tick_sent_at = self.steady.now()
-        self.last_resend_at = self.tick_sent_at
+        self.last_markers_ns = None
         self.wall_start = None
-        self.sim_seconds_stepped = 0.0
-        self.trial_records: list[dict] = []
-        self.faults: list[dict] = []
-        self.trial_rejections = 0
         self.trial_wall_start = self.steady.now()
-
-        self._begin_trial()
-        self._publish_tick()
+        self.trial_wall: dict[int, float] = {}
+        self.frame: TickFrame = self.sequencer.begin()
+        self._publish_frame(self.frame)
         if self.lockstep:
             self.create_timer(0.05, self._watchdog, clock=self.steady)
         else:
-            wall_period = self.control_period / max(self.real_time_factor, 1e-6)
-            self.create_timer(wall_period, self._advance, clock=self.steady)
+            self.create_timer(self.control_period / self.real_time_factor, self._advance, clock=self.steady)
         self.get_logger().info(
             f"world_sim: {self.scenario.name}, seed {self.seed}, {self.trials or 'unlimited'} trials, "
             f"{'lockstep' if self.lockstep else f'free-running x{self.real_time_factor:g}'}, "
-            f"tick {self.control_period:g} s = {self.substeps_per_tick} x {self.physics_dt:g} s")
+            f"tick {self.control_period:g} s = {self.sequencer.substeps} x {self.physics_dt:g} s")
 
     def _check_numbers(self) -> None:
         source = "world_sim parameters"
@@ -158,27 +145,25 @@ class WorldSim(Node):
         link.cmd_received += 1
         command = twist_from_msg(msg)
         if command is None:
-            self.get_logger().warning(f"robot_{link.robot_id}/cmd_vel: non-finite command ignored",
-                                      throttle_duration_sec=2.0)
+            self.get_logger().warning(f"/robot_{link.robot_id}/cmd_vel: non-finite command ignored",
+                                      throttle_duration_sec=WARN_PERIOD)
             return
         link.latest_cmd = command
-        if not self.lockstep:
-            self.world.set_command(link.robot_id, *command)
 
     def _on_gripper(self, link: _RobotLink, msg: GripperCommand) -> None:
         link.grip_received += 1
         if msg.robot_id != link.robot_id or msg.command > GripperCommand.PUSH_END:
-            self.get_logger().warning(f"robot_{link.robot_id}/gripper: request with robot_id {msg.robot_id} "
-                                      f"command {msg.command} ignored", throttle_duration_sec=2.0)
+            self.get_logger().warning(f"/robot_{link.robot_id}/gripper: request with robot_id {msg.robot_id} "
+                                      f"command {msg.command} ignored", throttle_duration_sec=WARN_PERIOD)
             return
-        link.grip_queue.append(msg)
+        link.grip_queue.append((int(msg.command), tuple(int(e) for e in msg.entity_ids)))
 
     def _on_ack(self, link: _RobotLink, msg: StepAck) -> None:
         if msg.robot_id != link.robot_id:
-            self.get_logger().warning(f"robot_{link.robot_id}/step_ack: ack of robot {msg.robot_id} ignored",
-                                      throttle_duration_sec=2.0)
+            self.get_logger().warning(f"/robot_{link.robot_id}/step_ack: ack of robot {msg.robot_id} ignored",
+                                      throttle_duration_sec=WARN_PERIOD)
             return
-        if msg.tick != self.tick:
+        if msg.tick != self.frame.tick:
             return
         link.ack_tick = int(msg.tick)
         link.ack_cmd_count = int(msg.cmd_vel_count)
@@ -187,176 +172,121 @@ class WorldSim(Node):
             self._advance()
 
     def _answered(self, link: _RobotLink) -> bool:
-        return (link.ack_tick == self.tick and link.cmd_received >= link.ack_cmd_count
+        return (link.ack_tick == self.frame.tick and link.cmd_received >= link.ack_cmd_count
                 and link.grip_received >= link.ack_grip_count)
 
     def _all_answered(self) -> bool:
-        return all(self._answered(self.links[rid]) for rid in self.world.active_robot_ids())
+        return all(self._answered(self.links[rid]) for rid in self.frame.active_ids)
 
     def _watchdog(self) -> None:
-        """Lockstep: re-send an unanswered tick, stop robots that stay silent past their timeout."""
+        """Lockstep: re-send an unanswered tick; stop robots that stay silent past their timeout."""
         if self.finished:
             return
         now = self.steady.now()
         waited = (now - self.tick_sent_at).nanoseconds / 1e9
-        limit = self.startup_timeout if self.tick == 0 else self.step_timeout
+        limit = self.startup_timeout if self.frame.tick == 0 else self.step_timeout
         if waited > limit:
-            silent = [rid for rid in self.world.active_robot_ids() if not self._answered(self.links[rid])]
+            silent = [rid for rid in self.frame.active_ids if not self._answered(self.links[rid])]
             for rid in silent:
-                self._stop_robot(rid, f"no answer to tick {self.tick} within {limit:g} s")
+                reason = f"no answer to tick {self.frame.tick} within {limit:g} s"
+                self.sequencer.stop_robot(rid, reason)
+                self.get_logger().error(f"robot_{rid} stopped at t={self.world.time:.2f} s: {reason}; "
+                                        f"dropped {self.sequencer.faults[-1].dropped}")
             if silent:
-                if self.world.active_robot_ids():
-                    self._advance()
-                else:
-                    self._finish(1, "every robot stopped")
-                return
+                self._write_summary()
+                self._advance()
+            return
         if (now - self.last_resend_at).nanoseconds / 1e9 > self.resend_period:
             self.last_resend_at = now
-            self._publish_tick(resend=True)
-
-    def _stop_robot(self, robot_id: int, reason: str) -> None:
-        event = self.world.stop_robot(robot_id, reason)
-        self.faults.append({"robot_id": robot_id, "sim_time": self.world.time, "trial_index": self.trial_index,
-                            "reason": reason, "dropped": list(event.entity_ids)})
-        self.get_logger().error(f"robot_{robot_id} stopped at t={self.world.time:.2f} s: {reason}; "
-                                f"dropped {list(event.entity_ids)}")
+            self._publish_frame(self.frame, resend=True)
 
     # -- stepping ----------------------------------------------------------------------------
-    def _apply_requests(self) -> None:
-        """Commands of the tick, in robot-id order so the outcome does not depend on arrival order."""
-        for rid in self.world.active_robot_ids():
-            link = self.links[rid]
-            if self.lockstep:
-                self.world.set_command(rid, *link.latest_cmd)
-            queue, link.grip_queue = link.grip_queue, []
-            for request in queue:
-                if request.command == GripperCommand.GRIP:
-                    result = self.world.request_grip(rid, list(request.entity_ids))
-                elif request.command == GripperCommand.RELEASE:
-                    result = self.world.request_release(rid)
-                elif request.command == GripperCommand.PUSH_START:
-                    result = self.world.request_push_start(rid, request.entity_ids[0] if request.entity_ids else 0)
-                else:
-                    result = self.world.request_push_end(rid)
-                if result is not None and result.kind == "rejected":
-                    self.trial_rejections += 1
-                    self.get_logger().debug(f"robot_{rid}: request rejected: {result.detail}")
-
     def _advance(self) -> None:
-        """Compute one control tick and publish its observations."""
+        """Compute one control tick from the robots' latest commands and publish its frame."""
         if self.finished:
             return
         if self.wall_start is None:
             self.wall_start = self.steady.now()
-        if self.trial_running:
-            self._apply_requests()
-            self.world.step(self.substeps_per_tick * self.physics_dt)
-            self.sim_seconds_stepped += self.substeps_per_tick * self.physics_dt
-            trial_time = self.world.time - self.world.trial_start
-            if self.world.all_delivered():
-                self._end_trial(completed=True)
-            elif trial_time >= self.trial_timeout:
-                self._end_trial(completed=False)
-            elif not self.world.active_robot_ids():
-                self._end_trial(completed=False)
-        else:
-            # The closing tick has been answered by everyone: the run is over.
-            self._finish(0 if all(t["completed"] for t in self.trial_records) else 1, "trials done")
+        commands, requests = {}, {}
+        for rid, link in self.links.items():
+            commands[rid] = link.latest_cmd
+            requests[rid], link.grip_queue = link.grip_queue, []
+        frame = self.sequencer.advance(commands, requests)
+        for rejected in self.sequencer.rejection_log:
+            self.get_logger().debug(f"robot_{rejected.robot_id}: request rejected: {rejected.detail}")
+        self.sequencer.rejection_log.clear()
+        if frame is None:
+            completed = all(r.completed for r in self.sequencer.records) and len(self.sequencer.records) == self.trials
+            self._finish(0 if completed else 1)
             return
-        self.tick += 1
-        self._publish_tick()
+        self.frame = frame
+        self._publish_frame(frame)
 
-    def _begin_trial(self) -> None:
-        self.world.reset(self.placement, start_poses(self.scenario))
-        for rid in sorted(r["robot_id"] for r in self.faults):
-            # A robot lost in an earlier trial stays out (the team finishes without it).
-            if rid in self.world.active_robot_ids():
-                self.world.stop_robot(rid, "lost in an earlier trial")
-        self.trial_running = True
-        self.trial_rejections = 0
-        self.trial_wall_start = self.steady.now()
-        self._publish_trial_event(TrialEvent.EVENT_START, 0.0, False)
-
-    def _end_trial(self, completed: bool) -> None:
-        completion = self.world.last_delivery - self.world.trial_start if completed else \
-            self.world.time - self.world.trial_start
-        wall = (self.steady.now() - self.trial_wall_start).nanoseconds / 1e9
-        self.trial_records.append({
-            "trial_index": self.trial_index, "completed": completed, "completion_time": completion,
-            "start_time": self.world.trial_start, "wall_seconds": wall,
-            "distance": {str(rid): self.world.distance_travelled(rid) for rid in self.links},
-            "active_robot_ids": self.world.active_robot_ids(), "rejected_requests": self.trial_rejections,
-            "delivered": sum(1 for e in self.world.entity_views() if e.state == DELIVERED),
-            "entities": len(self.world.entities)})
-        self._publish_trial_event(TrialEvent.EVENT_END, completion, completed)
-        self.get_logger().info(f"trial {self.trial_index} {'completed' if completed else 'ended incomplete'} "
-                               f"in {completion:.2f} s sim ({wall:.1f} s wall)")
-        self._write_summary()
-        self.trial_index += 1
-        if self.trials and self.trial_index >= self.trials:
-            self.trial_running = False
-        else:
-            self._begin_trial()
-
-    def _finish(self, code: int, why: str) -> None:
+    def _finish(self, code: int) -> None:
         self.finished = True
         self.exit_code = code
         self._write_summary()
+        self.get_logger().info(f"world_sim done: {len(self.sequencer.records)} trials, "
+                               f"{sum(r.completed for r in self.sequencer.records)} completed")
         self.done.set_result(code)
-        self.get_logger().info(f"world_sim done: {why}")
 
-    def _publish_trial_event(self, event: int, completion: float, completed: bool) -> None:
-        msg = TrialEvent()
-        msg.header.stamp = time_msg(self.world.substeps * self.dt_ns)
-        msg.header.frame_id = "map"
-        msg.experiment = f"{self.scenario.name} seed {self.seed}"
-        msg.trial_index = self.trial_index
-        msg.event = event
-        msg.start_time = self.world.trial_start
-        msg.completion_time = float(completion)
-        msg.completed = completed
-        msg.active_robot_ids = self.world.active_robot_ids()
-        self.trial_pub.publish(msg)
-
-    def _publish_tick(self, resend: bool = False) -> None:
-        stamp = self.world.substeps * self.dt_ns
+    def _publish_frame(self, frame: TickFrame, resend: bool = False) -> None:
+        """Publish a frame: /clock, poses, entities (when changed), markers (at their rate), events, tick."""
         if not resend:
-            self.clock_pub.publish(ClockMsg(clock=time_msg(stamp)))
-        for rid in self.world.active_robot_ids():
-            self.links[rid].pose_pub.publish(pose_msg(stamp, *self.world.robot_pose(rid)))
-        pushing = any(self.world.pushing(rid) for rid in self.world.active_robot_ids())
-        if (self.world.version != self.entities_version_sent
-                or (pushing and stamp - self.last_entities_ns >= self.entities_period * 1e9)):
-            self.entities_version_sent = self.world.version
-            self.entities_stamp = stamp
-            self.last_entities_ns = stamp
-            self.entities_pub.publish(entity_array_msg(stamp, self.trial_index, self.world.entity_views()))
-        elif resend:
-            self.entities_pub.publish(entity_array_msg(self.entities_stamp, self.trial_index,
-                                                       self.world.entity_views()))
-        if not resend and stamp - self.last_markers_ns >= self.markers_period * 1e9:
-            self.last_markers_ns = stamp
-            self.markers_pub.publish(self._markers(stamp))
+            self.clock_pub.publish(ClockMsg(clock=time_msg(frame.stamp_ns)))
+        for rid in frame.active_ids:
+            self.links[rid].pose_pub.publish(pose_msg(frame.stamp_ns, *frame.poses[rid]))
+        if frame.entities_changed or resend:
+            self.entities_pub.publish(entity_array_msg(frame.entities_stamp_ns, frame.trial_index, list(frame.entities)))
+        if not resend and (self.last_markers_ns is None
+                           or frame.stamp_ns - self.last_markers_ns >= self.markers_period * 1e9):
+            self.last_markers_ns = frame.stamp_ns
+            self.markers_pub.publish(self._markers(frame))
+        if not resend:
+            for event in frame.trial_events:
+                self._publish_trial_event(frame.stamp_ns, event)
         tick = WorldTick()
-        tick.header.stamp = time_msg(stamp)
+        tick.header.stamp = time_msg(frame.stamp_ns)
         tick.header.frame_id = "map"
-        tick.trial_index = self.trial_index
-        tick.tick = self.tick
-        tick.entities_stamp_ns = self.entities_stamp
-        tick.active_robot_ids = self.world.active_robot_ids()
-        tick.trial_running = self.trial_running
+        tick.trial_index = frame.trial_index
+        tick.tick = frame.tick
+        tick.entities_stamp_ns = frame.entities_stamp_ns
+        tick.active_robot_ids = list(frame.active_ids)
+        tick.trial_running = frame.trial_running
         self.tick_pub.publish(tick)
         if not resend:
             self.tick_sent_at = self.steady.now()
             self.last_resend_at = self.tick_sent_at
 
-    def _markers(self, stamp: int) -> MarkerArray:
-        """Field outline, home disc, robots colored by affiliation, entities colored by state."""
+    def _publish_trial_event(self, stamp: int, event: TrialEventFrame) -> None:
+        msg = TrialEvent()
+        msg.header.stamp = time_msg(stamp)
+        msg.header.frame_id = "map"
+        msg.experiment = f"{self.scenario.name} seed {self.seed}"
+        msg.trial_index = event.trial_index
+        msg.event = event.event
+        msg.start_time = event.start_time
+        msg.completion_time = float(event.completion_time)
+        msg.completed = event.completed
+        msg.active_robot_ids = list(event.active_robot_ids)
+        self.trial_pub.publish(msg)
+        now = self.steady.now()
+        if event.event == TrialEvent.EVENT_START:
+            self.trial_wall_start = now
+        else:
+            self.trial_wall[event.trial_index] = (now - self.trial_wall_start).nanoseconds / 1e9
+            self.get_logger().info(f"trial {event.trial_index} {'completed' if event.completed else 'ended incomplete'}"
+                                   f" in {event.completion_time:.2f} s sim "
+                                   f"({self.trial_wall[event.trial_index]:.1f} s wall)")
+            self._write_summary()
+
+    def _markers(self, frame: TickFrame) -> MarkerArray:
+        """Field outline, home disc, robots colored by affiliation (grey once stopped), entities by state."""
         markers = []
 
         def marker(ns: str, mid: int, kind: int) -> Marker:
             m = Marker()
-            m.header.stamp = time_msg(stamp)
+            m.header.stamp = time_msg(frame.stamp_ns)
             m.header.frame_id = "map"
             m.ns, m.id, m.type, m.action = ns, mid, kind, Marker.ADD
             m.pose.orientation.w = 1.0
@@ -377,14 +307,13 @@ class WorldSim(Node):
         markers.append(home)
         for rid in self.links:
             body = marker("robots", rid, Marker.CYLINDER)
-            active = rid in self.world.active_robot_ids()
             x, y, _ = self.world.robot_pose(rid)
             body.pose.position.x, body.pose.position.y, body.pose.position.z = x, y, 0.1
             radius = self.world.robots[rid].spec.radius
             body.scale.x = body.scale.y = 2.0 * radius
             body.scale.z = 0.2
-            r, g, b = AFFILIATION_COLORS.get(self.affiliation[rid], (0.6, 0.6, 0.6)) if active else (0.3, 0.3, 0.3)
-            body.color.r, body.color.g, body.color.b = r, g, b
+            color = AFFILIATION_COLORS.get(self.affiliation[rid], (0.6, 0.6, 0.6))
+            body.color.r, body.color.g, body.color.b = color if rid in frame.active_ids else (0.3, 0.3, 0.3)
             markers.append(body)
         dots = marker("entities", 0, Marker.SPHERE_LIST)
         dots.scale.x = dots.scale.y = dots.scale.z = 2.0 * self.scenario.entities.radius
@@ -397,12 +326,19 @@ class WorldSim(Node):
         return MarkerArray(markers=markers)
 
     def _write_summary(self) -> None:
+        """The run so far as JSON for run_team (atomic: temporary file, then rename)."""
         if not self.summary_file:
             return
         wall = (self.steady.now() - self.wall_start).nanoseconds / 1e9 if self.wall_start else 0.0
+        trials = []
+        for record in self.sequencer.records:
+            entry = asdict(record)
+            entry["distance"] = {str(k): v for k, v in record.distance.items()}
+            entry["wall_seconds"] = self.trial_wall.get(record.trial_index, 0.0)
+            trials.append(entry)
         summary = {"scenario": self.scenario.name, "seed": self.seed, "lockstep": self.lockstep,
-                   "control_period": self.control_period, "physics_dt": self.physics_dt,
-                   "trials": self.trial_records, "faults": self.faults, "sim_seconds": self.sim_seconds_stepped,
+                   "control_period": self.control_period, "physics_dt": self.physics_dt, "trials": trials,
+                   "faults": [asdict(f) for f in self.sequencer.faults], "sim_seconds": self.sequencer.sim_seconds,
                    "wall_seconds": wall, "finished": self.finished, "exit_code": self.exit_code}
         directory = os.path.dirname(os.path.abspath(self.summary_file))
         tmp = os.path.join(directory, f".{os.path.basename(self.summary_file)}.tmp")

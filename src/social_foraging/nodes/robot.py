@@ -1,0 +1,307 @@
+"""robot: one team member as a ROS 2 node (run one process per robot, namespace ``/robot_<id>``).
+
+Subscribes only to what a robot can observe: ``/clock`` (sim time), ``/world/entities``, every robot's
+``/robot_<j>/pose`` and the lockstep ``/world/tick``. It never subscribes to another robot's role,
+action, command or gripper topic (indirect communication, Sec. IV). Each tick it builds an
+:class:`~social_foraging.nodes.robot_agent.Observation`, calls the agent (the core's learners and
+rules, the same code as the trainer) and publishes, relative to its namespace: ``cmd_vel``
+(geometry_msgs/Twist), ``gripper`` (GripperCommand), ``role`` (RoleState), ``action`` (ActionState)
+and, last, ``step_ack`` (StepAck) so the world knows the tick's commands are out.
+
+In lockstep the tick is computed only once every active robot's pose with the tick's stamp and the
+entity snapshot the tick names have arrived, so the command is a function of message content alone.
+Messages with non-finite numbers, unknown robots or stamps older than what was seen are ignored with
+a throttled warning.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+import sys
+from dataclasses import asdict, replace
+
+import numpy as np
+import rclpy
+from geometry_msgs.msg import PoseStamped, Twist
+from rcl_interfaces.msg import ParameterDescriptor
+from rclpy.executors import ExternalShutdownException
+from rclpy.node import Node
+from social_foraging_interfaces.msg import (ActionState, EntityArray, GripperCommand, RoleState, StepAck,
+                                            WorldTick)
+
+from social_foraging.core.abstract_state import state_encoding
+from social_foraging.core.policy_table import PolicyTables, load_policy, save_policy
+from social_foraging.core.scenario import ScheduleSpec
+from social_foraging.core.trainer import Condition
+from social_foraging.errors import EXIT_BAD_INPUT, InputError
+from social_foraging.nodes import qos
+from social_foraging.nodes.convert import entities_from_msg, pose_from_msg, stamp_ns, time_msg, twist_msg
+from social_foraging.nodes.go_to_goal import ControllerGains
+from social_foraging.nodes.robot_agent import Observation, RobotAgent, StepOutput
+from social_foraging.nodes.team_setup import load_team_scenario
+
+CONDITIONS = {"social": Condition.social_default, "non_social": Condition.non_social}
+WARN_PERIOD = 2.0   # s between repeats of the same warning
+
+
+def _declare(node: Node, name: str, default, description: str):
+    return node.declare_parameter(name, default, ParameterDescriptor(description=description, read_only=True)).value
+
+
+class RobotNode(Node):
+    """A robot of the team: observations in, commands and decision records out."""
+
+    def __init__(self) -> None:
+        super().__init__("robot")
+        source = f"{self.get_namespace()}/robot parameters"
+        self.robot_id = _declare(self, "robot_id", 0, "robot id in the scenario (1..m)")
+        scenario_file = _declare(self, "scenario_file", "", "scenario YAML the team runs")
+        robot_type = _declare(self, "type", "", "robot type, must match the scenario (P2 or S_P1)")
+        rank = _declare(self, "rank", 0, "task-force rank (1 = highest), must match the scenario's social structure")
+        affiliation = _declare(self, "affiliation", "", "coalition label, must match the scenario")
+        alpha = _declare(self, "alpha", 0.99, "learning rate alpha of Table I")
+        gamma = _declare(self, "gamma", 0.9, "discount factor gamma of Table I")
+        temperature_initial = _declare(self, "temperature_initial", 5.0, "Boltzmann temperature at trial 0")
+        temperature_final = _declare(self, "temperature_final", 0.05, "Boltzmann temperature after the decay")
+        temperature_decay = _declare(self, "temperature_decay_trials", 2000, "trials of the temperature decay")
+        self.policy_file = _declare(self, "policy_file", "", "Q tables to start from ('' = fresh tables)")
+        self.learn = _declare(self, "learn", False, "keep learning online (else act on the tables as they are)")
+        self.save_policy_file = _declare(self, "save_policy_file", "", "where to save this robot's tables ('' = no)")
+        condition_name = _declare(self, "condition", "social", "social or non_social")
+        self.seed = _declare(self, "seed", 0, "experiment seed; the robot's generator is seeded (seed, robot_id)")
+        self.lockstep = _declare(self, "lockstep", True, "wait for every pose of a tick before computing it")
+        control_period = _declare(self, "control_period", 0.25, "sim s per tick (as world_sim's)")
+        self.summary_file = _declare(self, "summary_file", "", "JSON of per-trial tallies ('' = none)")
+
+        scenario = load_team_scenario(scenario_file)
+        if not 1 <= self.robot_id <= scenario.n_robots:
+            raise InputError(source, "robot_id", f"must be in 1..{scenario.n_robots}, got {self.robot_id}")
+        if condition_name not in CONDITIONS:
+            raise InputError(source, "condition", f"must be social or non_social, got {condition_name!r}")
+        spec = scenario.robots[self.robot_id - 1]
+        if robot_type != spec.type:
+            raise InputError(source, "type", f"robot {self.robot_id} is a {spec.type} in {scenario_file}, "
+                                             f"got {robot_type!r}")
+        if affiliation != spec.affiliation:
+            raise InputError(source, "affiliation", f"robot {self.robot_id} is '{spec.affiliation}' in "
+                                                    f"{scenario_file}, got {affiliation!r}")
+        for name, value, low, high in (("alpha", alpha, 1e-12, 1.0), ("gamma", gamma, 0.0, 0.999999),
+                                       ("temperature_initial", temperature_initial, 1e-9, math.inf),
+                                       ("temperature_final", temperature_final, 1e-9, math.inf),
+                                       ("control_period", control_period, 1e-6, math.inf)):
+            if not (isinstance(value, (int, float)) and math.isfinite(value) and low <= value <= high):
+                raise InputError(source, name, f"must be in [{low:g}, {high:g}], got {value!r}")
+        if temperature_decay < 0:
+            raise InputError(source, "temperature_decay_trials", f"must be >= 0, got {temperature_decay}")
+        learning = replace(scenario.learning, alpha=float(alpha), gamma=float(gamma),
+                           temperature=ScheduleSpec(float(temperature_initial), float(temperature_final),
+                                                    int(temperature_decay)))
+        self.scenario = replace(scenario, learning=learning)
+        self.condition = CONDITIONS[condition_name]()
+        tables, trial_offset = (None, None, None), 0
+        if self.policy_file:
+            policy = load_policy(self.policy_file, scenario_name=scenario.name, encoding=state_encoding(scenario))
+            try:
+                tables = policy.robot(self.robot_id)
+            except KeyError as exc:
+                raise InputError(self.policy_file, "robot_ids", str(exc)) from None
+            # eta holds the latest trial index at which each action paid off: the tables' age.
+            trial_offset = int(policy.eta.max()) + 1 if policy.eta.size else 0
+        self.agent = RobotAgent(self.scenario, self.robot_id, np.random.default_rng([int(self.seed), self.robot_id]),
+                                self.condition, bool(self.learn), ControllerGains(control_period=control_period),
+                                trial_offset, *tables)
+        if rank != self.agent.rank:
+            raise InputError(source, "rank", f"robot {self.robot_id} has task-force rank {self.agent.rank} in "
+                                             f"{scenario_file}, got {rank}")
+        self.robot_type = spec.type
+
+        self.cmd_pub = self.create_publisher(Twist, "cmd_vel", qos.COMMAND)
+        self.gripper_pub = self.create_publisher(GripperCommand, "gripper", qos.COMMAND)
+        self.role_pub = self.create_publisher(RoleState, "role", qos.EVENT_LOG)
+        self.action_pub = self.create_publisher(ActionState, "action", qos.EVENT_LOG)
+        self.ack_pub = self.create_publisher(StepAck, "step_ack", qos.LOCKSTEP)
+        self.create_subscription(WorldTick, "/world/tick", self._on_tick, qos.LOCKSTEP)
+        self.create_subscription(EntityArray, "/world/entities", self._on_entities, qos.LATEST_STATE)
+        for robot in scenario.robots:
+            self.create_subscription(PoseStamped, f"/robot_{robot.id}/pose",
+                                     lambda msg, rid=robot.id: self._on_pose(rid, msg), qos.POSE_STREAM)
+
+        self.poses: dict[int, tuple[int, tuple[float, float, float]]] = {}
+        self.entities: tuple = ()
+        self.entities_stamp = -1
+        self.pending_tick: WorldTick | None = None
+        self.done_tick = -1
+        self.cmd_count = 0
+        self.gripper_count = 0
+        self.trials_closed: set[int] = set()
+        self.get_logger().info(f"robot {self.robot_id} ({spec.type}, rank {self.agent.rank}, {condition_name}, "
+                               f"{'learning' if self.learn else 'fixed tables'}"
+                               f"{', policy ' + self.policy_file if self.policy_file else ''}) ready")
+
+    # -- input -------------------------------------------------------------------------------
+    def _on_pose(self, robot_id: int, msg: PoseStamped) -> None:
+        pose = pose_from_msg(msg)
+        if pose is None:
+            self.get_logger().warning(f"/robot_{robot_id}/pose: non-finite or invalid pose ignored",
+                                      throttle_duration_sec=WARN_PERIOD)
+            return
+        stamp = stamp_ns(msg.header.stamp)
+        previous = self.poses.get(robot_id)
+        if previous is not None and stamp < previous[0]:
+            self.get_logger().warning(f"/robot_{robot_id}/pose: stamp older than the last one ignored",
+                                      throttle_duration_sec=WARN_PERIOD)
+            return
+        self.poses[robot_id] = (stamp, pose)
+        self._try_compute()
+
+    def _on_entities(self, msg: EntityArray) -> None:
+        views = entities_from_msg(msg)
+        stamp = stamp_ns(msg.header.stamp)
+        if views is None:
+            self.get_logger().warning("/world/entities: list with a non-finite position, unknown state or repeated "
+                                      "id ignored", throttle_duration_sec=WARN_PERIOD)
+            return
+        if stamp < self.entities_stamp:
+            self.get_logger().warning("/world/entities: list older than the last one ignored",
+                                      throttle_duration_sec=WARN_PERIOD)
+            return
+        self.entities = tuple(views)
+        self.entities_stamp = stamp
+        self._try_compute()
+
+    def _on_tick(self, msg: WorldTick) -> None:
+        if msg.tick < self.done_tick:
+            return
+        if msg.tick == self.done_tick:
+            self._ack(msg)              # a re-sent tick: answer again, compute nothing
+            return
+        self.pending_tick = msg
+        self._try_compute()
+
+    # -- the tick ----------------------------------------------------------------------------
+    def _ready(self, tick: WorldTick) -> bool:
+        stamp = stamp_ns(tick.header.stamp)
+        if self.entities_stamp != tick.entities_stamp_ns:
+            return False
+        return all(rid in self.poses and self.poses[rid][0] == stamp for rid in tick.active_robot_ids)
+
+    def _try_compute(self) -> None:
+        tick = self.pending_tick
+        if tick is None or (self.lockstep and not self._ready(tick)):
+            return
+        self.pending_tick = None
+        active = tuple(int(r) for r in tick.active_robot_ids if 1 <= r <= self.scenario.n_robots)
+        obs = Observation(stamp_ns(tick.header.stamp) / 1e9, int(tick.trial_index), bool(tick.trial_running), active,
+                          {rid: self.poses[rid][1] for rid in active if rid in self.poses}, self.entities)
+        out = self.agent.step(obs) if self.robot_id in active else StepOutput()
+        self._publish(tick, out)
+        self.done_tick = int(tick.tick)
+        self._ack(tick)
+        if not tick.trial_running and tick.trial_index not in self.trials_closed:
+            self.trials_closed.add(int(tick.trial_index))
+            self._write_outputs()
+
+    def _publish(self, tick: WorldTick, out: StepOutput) -> None:
+        self.cmd_pub.publish(twist_msg(out.linear, out.angular))
+        self.cmd_count += 1
+        for command, entity_ids in out.gripper:
+            msg = GripperCommand()
+            msg.header.stamp = tick.header.stamp
+            msg.robot_id = self.robot_id
+            msg.command = command
+            msg.entity_ids = [int(e) for e in entity_ids]
+            self.gripper_pub.publish(msg)
+            self.gripper_count += 1
+        for record in out.roles:
+            msg = RoleState()
+            msg.header.stamp = time_msg(round(record.now * 1e9))
+            msg.header.frame_id = "map"
+            msg.robot_id = self.robot_id
+            msg.robot_type = self.robot_type
+            msg.rank = self.agent.rank
+            msg.role = record.role
+            msg.role_names = ["picker", "sweeper"]
+            msg.role_q_values = list(record.q_values)
+            msg.role_probabilities = list(record.probabilities)
+            msg.temperature = record.temperature
+            msg.singles, msg.clusters = record.singles, record.clusters
+            msg.active_p2, msg.active_s_p1 = record.active_p2, record.active_s_p1
+            msg.higher_rank_competing = record.mu
+            msg.state_index = record.state_index
+            self.role_pub.publish(msg)
+        for record in out.actions:
+            msg = ActionState()
+            msg.header.stamp = time_msg(round(record.now * 1e9))
+            msg.header.frame_id = "map"
+            msg.robot_id = self.robot_id
+            msg.role = record.role
+            msg.action = record.action
+            msg.target_ids = [int(e) for e in record.target_ids]
+            msg.episode_index = record.episode_index
+            msg.trial_index = record.trial_index
+            msg.status = record.status
+            msg.last_reward = float(record.last_reward)
+            msg.filtered_by_higher_rank = record.filtered_by_higher_rank
+            msg.aborted_by_higher_rank = record.aborted_by_higher_rank
+            self.action_pub.publish(msg)
+
+    def _ack(self, tick: WorldTick) -> None:
+        msg = StepAck()
+        msg.header.stamp = tick.header.stamp
+        msg.robot_id = self.robot_id
+        msg.tick = tick.tick
+        msg.cmd_vel_count = self.cmd_count
+        msg.gripper_count = self.gripper_count
+        self.ack_pub.publish(msg)
+
+    # -- outputs -----------------------------------------------------------------------------
+    def _write_outputs(self) -> None:
+        """After each trial: the tallies for run_team and, when learning, this robot's tables (atomic)."""
+        if self.summary_file:
+            summary = {"robot_id": self.robot_id, "type": self.robot_type, "rank": self.agent.rank,
+                       "trials": {str(k): asdict(v) for k, v in sorted(self.agent.tallies.items())}}
+            _write_json(self.summary_file, summary)
+        if self.learn and self.save_policy_file:
+            tables = PolicyTables(self.scenario.name, self.agent.encoding.describe(), self.condition.as_dict(),
+                                  np.array([self.robot_id]), self.agent.role_learner.q[None],
+                                  self.agent.path_learner.q[None], self.agent.path_learner.eta[None])
+            save_policy(self.save_policy_file, tables)
+
+    def shutdown_outputs(self) -> None:
+        """Write the tallies and tables once more at shutdown."""
+        self._write_outputs()
+
+
+def _write_json(path: str, data: dict) -> None:
+    directory = os.path.dirname(os.path.abspath(path))
+    tmp = os.path.join(directory, f".{os.path.basename(path)}.tmp")
+    with open(tmp, "w", encoding="utf-8") as handle:
+        json.dump(data, handle, indent=1)
+    os.replace(tmp, path)
+
+
+def main(args: list[str] | None = None) -> None:
+    """Run one robot node until shut down."""
+    rclpy.init(args=args)
+    node = None
+    code = 0
+    try:
+        node = RobotNode()
+        rclpy.spin(node)
+    except InputError as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        code = EXIT_BAD_INPUT
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    finally:
+        if node is not None:
+            node.shutdown_outputs()
+            node.destroy_node()
+        rclpy.try_shutdown()
+    sys.exit(code)
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,457 @@
+"""Run the decentralized team on ROS 2: world_sim, one process per robot, and the recorder.
+
+``run_team(options)`` validates every input first (scenario, policy, numbers: a bad one is one
+``InputError`` line and exit 2 before any node starts), trains a policy with the fast trainer when
+none is given or cached, derives each node's ``ros__parameters`` file from the one scenario file,
+spawns the processes in their own process group on an isolated DDS domain (a free
+``ROS_DOMAIN_ID`` claimed with a lock file, discovery limited to this host), waits for the trials,
+shuts every child down (SIGINT, then SIGTERM, then SIGKILL), and prints the per-trial table with the
+abstract simulator's prediction for the same placement and policy beside the physical time.
+"""
+
+from __future__ import annotations
+
+import fcntl
+import importlib.util
+import json
+import math
+import os
+import signal
+import subprocess
+import sys
+import tempfile
+import time
+from dataclasses import dataclass, field, replace
+from pathlib import Path
+
+import numpy as np
+import yaml
+
+from social_foraging.core import abstract_sim as sim
+from social_foraging.core import kernels
+from social_foraging.core.abstract_state import state_encoding
+from social_foraging.core.actions import N_ACTIONS
+from social_foraging.core.policy_table import PolicyTables, load_policy, save_policy, tables_from_result
+from social_foraging.core.scenario import Scenario
+from social_foraging.core.social_structure import build_social_structure
+from social_foraging.core.trainer import Condition, build_team_arrays, run_experiment, trial_schedules
+from social_foraging.errors import InputError
+from social_foraging.nodes.team_setup import experiment_placement
+from social_foraging.scenario_file import load_scenario
+
+REPO = Path(__file__).resolve().parents[2]
+DEFAULT_SCENARIO = REPO / "config" / "scenarios" / "scenario_2.yaml"
+POLICY_CACHE = REPO / "results" / "policies"
+RUNS_DIR = REPO / "results" / "team_runs"
+DOMAIN_RANGE = range(40, 100)          # ids run_team may claim (tests use 10-39)
+LOCK_DIR = Path(tempfile.gettempdir())
+SHUTDOWN_GRACE = 4.0                  # s after SIGINT before SIGTERM (every child ends within 5 s)
+CONDITIONS = {"social": Condition.social_default, "non_social": Condition.non_social}
+
+
+@dataclass
+class TeamOptions:
+    """What a team run does (the command line of scripts/run_team.py)."""
+
+    scenario: Path = DEFAULT_SCENARIO
+    trials: int = 3
+    seed: int = 0
+    policy: Path | None = None
+    learn: bool = False
+    lockstep: bool = True
+    rtf: float = 20.0
+    record: bool = True
+    bag: Path | None = None
+    condition: str = "social"
+    train_trials: int = 10000
+    control_period: float = 0.25
+    physics_dt: float = 0.05
+    step_timeout: float = 5.0
+    trial_timeout: float = 3600.0
+    domain_id: int | None = None
+    run_dir: Path | None = None
+    progress: bool = True
+
+
+@dataclass
+class TeamResult:
+    """What run_team measured."""
+
+    trials: list[dict] = field(default_factory=list)
+    predictions: list[float] = field(default_factory=list)
+    robots: dict[int, dict] = field(default_factory=dict)
+    faults: list[dict] = field(default_factory=list)
+    sim_seconds: float = 0.0
+    wall_seconds: float = 0.0
+    exit_codes: dict[str, int | None] = field(default_factory=dict)
+    domain_id: int = 0
+    run_dir: Path = Path()
+    policy_path: Path = Path()
+    trained: bool = False
+    problems: list[str] = field(default_factory=list)
+
+    @property
+    def real_time_factor(self) -> float:
+        """Sim seconds per wall second of the world's stepping."""
+        return self.sim_seconds / self.wall_seconds if self.wall_seconds > 0 else 0.0
+
+    @property
+    def all_completed(self) -> bool:
+        """Every requested trial completed."""
+        return bool(self.trials) and all(t["completed"] for t in self.trials) and not self.problems
+
+
+# -- validation and policy -------------------------------------------------------------------
+def validate(options: TeamOptions) -> Scenario:
+    """Check every input before anything starts; InputError names the file or option and the field."""
+    scenario = load_scenario(options.scenario)
+    checks = (("--trials", options.trials >= 1, "must be >= 1"),
+              ("--rtf", math.isfinite(options.rtf) and options.rtf > 0, "must be a positive number"),
+              ("--train-trials", options.train_trials >= 1, "must be >= 1"),
+              ("--control-period", math.isfinite(options.control_period) and options.control_period > 0,
+               "must be positive"),
+              ("--physics-dt", math.isfinite(options.physics_dt) and 0 < options.physics_dt <= options.control_period,
+               "must be positive and at most the control period"),
+              ("--step-timeout", math.isfinite(options.step_timeout) and options.step_timeout > 0, "must be positive"),
+              ("--condition", options.condition in CONDITIONS, "must be social or non_social"),
+              ("--domain-id", options.domain_id is None or 0 <= options.domain_id <= 101, "must be in 0..101"))
+    for name, ok, problem in checks:
+        if not ok:
+            raise InputError("command line", name, problem)
+    if options.policy is not None:
+        load_policy(options.policy, scenario_name=scenario.name, encoding=state_encoding(scenario))
+    return scenario
+
+
+def policy_cache_path(scenario: Scenario, options: TeamOptions) -> Path:
+    """Where the trained policy of (scenario, seed, condition, training length) is cached."""
+    return POLICY_CACHE / f"{scenario.name}_seed{options.seed}_{options.condition}_{options.train_trials}.npz"
+
+
+def ensure_policy(scenario: Scenario, options: TeamOptions, placement: np.ndarray,
+                  say=print) -> tuple[Path, bool]:
+    """The policy file to run: the given one, the cached one, or one trained now (and cached)."""
+    if options.policy is not None:
+        return Path(options.policy), False
+    path = policy_cache_path(scenario, options)
+    if path.is_file():
+        try:
+            load_policy(path, scenario_name=scenario.name, encoding=state_encoding(scenario))
+            return path, False
+        except InputError:
+            say(f"cached policy {path} is unreadable; training a new one")
+    say(f"no policy given: training one with the fast trainer ({options.train_trials} trials on the "
+        f"experiment's placement, seed {options.seed}); cached at {path}")
+    condition = CONDITIONS[options.condition]()
+    result = run_experiment(scenario, condition, placement, options.train_trials, np.random.default_rng(options.seed))
+    save_policy(path, tables_from_result(scenario, condition, result))
+    return path, True
+
+
+def predict_completion(scenario: Scenario, condition: Condition, placement: np.ndarray, tables: PolicyTables,
+                       trial_index: int, learn: bool, seed: int) -> float:
+    """The abstract simulator's completion time for one trial on ``placement`` with these tables.
+
+    The robots' settings are mirrored: exploration off unless learning, the Boltzmann temperature of
+    the trial, and no table change within the trial unless learning (alpha = 0). Works on copies.
+    """
+    team = build_team_arrays(scenario, condition)
+    learn_array = team.learn.copy()
+    if not learn:
+        learn_array[sim.L_ALPHA] = 0.0
+    q_role, q_path, eta = tables.q_role.copy(), tables.q_path.copy(), tables.eta.copy()
+    taus, epsilons = trial_schedules(scenario, trial_index, 1)
+    if not learn:
+        epsilons[:] = 0.0
+    size = team.encoding.size
+    results = np.zeros((1, sim.N_RESULTS))
+    kernels.fast().run_trials(np.ascontiguousarray(placement, dtype=float), team.rp_f, team.rp_i,
+                              team.static_masks, team.role_pref, team.rank_order, team.home, team.entity_radius,
+                              team.cluster_gap, team.flags, learn_array, team.dims, team.sweeping_useful, q_role,
+                              q_path, eta, np.zeros(size, dtype=np.bool_), np.zeros((size, N_ACTIONS), dtype=np.bool_),
+                              np.zeros(2, dtype=np.int64), taus, epsilons, trial_index, np.random.default_rng(seed),
+                              np.zeros((1, scenario.n_robots, 2), dtype=np.int64),
+                              np.zeros((1, scenario.n_robots, N_ACTIONS), dtype=np.int64), results,
+                              np.zeros((scenario.entities.count, 3)))
+    return float(results[0, sim.R_COMPLETION])
+
+
+# -- parameter files -------------------------------------------------------------------------
+def robot_parameters(scenario: Scenario, scenario_path: Path, robot_id: int, options: TeamOptions, policy: Path,
+                     run_dir: Path) -> dict:
+    """The robot node's ros__parameters, derived from the scenario file (no second copy of it)."""
+    structure = build_social_structure(scenario)
+    spec = scenario.robots[robot_id - 1]
+    learning = scenario.learning
+    return {
+        "use_sim_time": True, "robot_id": robot_id, "scenario_file": str(scenario_path.resolve()),
+        "type": spec.type, "rank": int(structure.rank[robot_id - 1]), "affiliation": spec.affiliation,
+        "alpha": learning.alpha, "gamma": learning.gamma,
+        "temperature_initial": learning.temperature.initial, "temperature_final": learning.temperature.final,
+        "temperature_decay_trials": learning.temperature.decay_trials,
+        "policy_file": str(policy.resolve()), "learn": options.learn,
+        "save_policy_file": str(run_dir / f"policy_robot_{robot_id}.npz") if options.learn else "",
+        "condition": options.condition, "seed": options.seed, "lockstep": options.lockstep,
+        "control_period": options.control_period, "summary_file": str(run_dir / f"robot_{robot_id}.json"),
+    }
+
+
+def world_parameters(scenario_path: Path, options: TeamOptions, run_dir: Path) -> dict:
+    """world_sim's ros__parameters."""
+    return {
+        "use_sim_time": True, "scenario_file": str(scenario_path.resolve()), "seed": options.seed,
+        "trials": options.trials, "lockstep": options.lockstep, "real_time_factor": options.rtf,
+        "control_period": options.control_period, "physics_dt": options.physics_dt,
+        "step_timeout": options.step_timeout, "trial_timeout": options.trial_timeout,
+        "summary_file": str(run_dir / "world.json"),
+    }
+
+
+def write_parameter_file(path: Path, parameters: dict) -> None:
+    """One ``/**: ros__parameters:`` YAML file."""
+    path.write_text(yaml.safe_dump({"/**": {"ros__parameters": parameters}}, sort_keys=False), encoding="utf-8")
+
+
+# -- processes -------------------------------------------------------------------------------
+def claim_domain(requested: int | None):
+    """A ROS_DOMAIN_ID no other run_team on this machine holds, and the lock that holds it."""
+    candidates = [requested] if requested is not None else list(DOMAIN_RANGE)
+    if requested is None:
+        start = os.getpid() % len(candidates)
+        candidates = candidates[start:] + candidates[:start]
+    for domain in candidates:
+        handle = open(LOCK_DIR / f"social_foraging_domain_{domain}.lock", "w")
+        try:
+            fcntl.flock(handle, fcntl.LOCK_EX | fcntl.LOCK_NB)
+            return domain, handle
+        except OSError:
+            handle.close()
+    raise InputError("command line", "--domain-id", "no free ROS domain id (another run holds it)")
+
+
+class ProcessGroup:
+    """Children in one process group of their own, so one signal reaches all and Ctrl-C reaches none."""
+
+    def __init__(self, env: dict, log_dir: Path) -> None:
+        self.env = env
+        self.log_dir = log_dir
+        self.children: dict[str, subprocess.Popen] = {}
+        self.pgid: int | None = None
+        self.logs = []
+
+    def start(self, name: str, argv: list[str]) -> subprocess.Popen:
+        """Start a child with stdout/stderr to ``<log_dir>/<name>.log``."""
+        log = open(self.log_dir / f"{name}.log", "w", encoding="utf-8")
+        self.logs.append(log)
+        child = subprocess.Popen(argv, env=self.env, stdout=log, stderr=subprocess.STDOUT, stdin=subprocess.DEVNULL,
+                                 process_group=0 if self.pgid is None else self.pgid)
+        if self.pgid is None:
+            self.pgid = child.pid
+        self.children[name] = child
+        return child
+
+    def signal(self, names, sig: int) -> None:
+        """Send ``sig`` to the named children that still run."""
+        for name in names:
+            child = self.children[name]
+            if child.poll() is None:
+                try:
+                    child.send_signal(sig)
+                except ProcessLookupError:
+                    pass
+
+    def stop(self, names, grace: float = SHUTDOWN_GRACE) -> None:
+        """SIGINT the named children, SIGTERM after ``grace`` s, SIGKILL 1 s later."""
+        names = list(names)
+        for sig, wait in ((signal.SIGINT, grace), (signal.SIGTERM, 1.0), (signal.SIGKILL, 1.0)):
+            self.signal(names, sig)
+            deadline = time.monotonic() + wait
+            while time.monotonic() < deadline and any(self.children[n].poll() is None for n in names):
+                time.sleep(0.05)
+            if all(self.children[n].poll() is not None for n in names):
+                return
+
+    def stop_all(self) -> None:
+        """Stop every child, then make sure nothing of the group is left."""
+        self.stop(self.children)
+        if self.pgid is not None:
+            try:
+                os.killpg(self.pgid, signal.SIGKILL)
+            except (ProcessLookupError, PermissionError):
+                pass
+        for log in self.logs:
+            log.close()
+
+    def codes(self) -> dict[str, int | None]:
+        """Exit code of every child (None while running)."""
+        return {name: child.poll() for name, child in self.children.items()}
+
+
+def _read_json(path: Path) -> dict | None:
+    try:
+        return json.loads(path.read_text(encoding="utf-8"))
+    except (OSError, json.JSONDecodeError):
+        return None
+
+
+def _child_env(domain: int) -> dict:
+    env = dict(os.environ)
+    env["ROS_DOMAIN_ID"] = str(domain)
+    env["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
+    env.pop("ROS_LOCALHOST_ONLY", None)
+    src = str(REPO / "src")
+    env["PYTHONPATH"] = src + (os.pathsep + env["PYTHONPATH"] if env.get("PYTHONPATH") else "")
+    env["PYTHONUNBUFFERED"] = "1"
+    return env
+
+
+# -- the run ---------------------------------------------------------------------------------
+def run_team(options: TeamOptions, say=print) -> TeamResult:
+    """Validate, train if needed, run the team's processes, collect what they report."""
+    scenario = validate(options)
+    placement = experiment_placement(scenario, options.seed)
+    policy_path, trained = ensure_policy(scenario, options, placement, say)
+    policy = load_policy(policy_path, scenario_name=scenario.name, encoding=state_encoding(scenario))
+    stamp = time.strftime("%Y%m%d-%H%M%S")
+    run_dir = Path(options.run_dir) if options.run_dir else RUNS_DIR / f"{scenario.name}_seed{options.seed}_{stamp}"
+    run_dir.mkdir(parents=True, exist_ok=True)
+    domain, domain_lock = claim_domain(options.domain_id)
+    result = TeamResult(domain_id=domain, run_dir=run_dir, policy_path=policy_path, trained=trained)
+    scenario_path = Path(options.scenario)
+    write_parameter_file(run_dir / "world_sim.yaml", world_parameters(scenario_path, options, run_dir))
+    for robot in scenario.robots:
+        write_parameter_file(run_dir / f"robot_{robot.id}.yaml",
+                             robot_parameters(scenario, scenario_path, robot.id, options, policy_path, run_dir))
+    group = ProcessGroup(_child_env(domain), run_dir)
+    python = sys.executable
+    interrupted = {"signal": None}
+
+    def on_signal(signum, _frame):
+        interrupted["signal"] = signum
+
+    previous = {s: signal.signal(s, on_signal) for s in (signal.SIGINT, signal.SIGTERM)}
+    robot_names = [f"robot_{r.id}" for r in scenario.robots]
+    try:
+        record = options.record and importlib.util.find_spec("social_foraging.nodes.recorder") is not None
+        if record:
+            bag = Path(options.bag) if options.bag else REPO / "bags" / f"{scenario.name}_seed{options.seed}_{stamp}.mcap"
+            bag.parent.mkdir(parents=True, exist_ok=True)
+            group.start("recorder", [python, "-m", "social_foraging.nodes.recorder", "--ros-args", "-p",
+                                     "use_sim_time:=true", "-p", f"bag_path:={bag}", "-p",
+                                     f"scenario_path:={scenario_path.resolve()}"])
+            say(f"recording to {bag}")
+        for robot in scenario.robots:
+            group.start(f"robot_{robot.id}", [python, "-m", "social_foraging.nodes.robot", "--ros-args", "-r",
+                                              f"__ns:=/robot_{robot.id}", "--params-file",
+                                              str(run_dir / f"robot_{robot.id}.yaml")])
+        world = group.start("world_sim", [python, "-m", "social_foraging.nodes.world_sim", "--ros-args",
+                                          "--params-file", str(run_dir / "world_sim.yaml")])
+        say(f"team of {scenario.n_robots} on ROS_DOMAIN_ID={domain} ({'lockstep' if options.lockstep else f'x{options.rtf:g}'}"
+            f"), logs in {run_dir}")
+        _wait_for_world(world, group, robot_names, run_dir, options, interrupted, say)
+        if interrupted["signal"] is not None:
+            result.problems.append(f"interrupted by signal {interrupted['signal']}")
+        elif world.returncode not in (0, 1):
+            result.problems.append(f"world_sim exited with code {world.returncode} (see {run_dir / 'world_sim.log'})")
+    finally:
+        group.stop([n for n in group.children if n != "recorder"])
+        if "recorder" in group.children:
+            group.stop(["recorder"])
+        group.stop_all()
+        for s, handler in previous.items():
+            signal.signal(s, handler)
+        result.exit_codes = group.codes()
+        domain_lock.close()
+    _collect(result, scenario, options, placement, policy, run_dir, robot_names)
+    return result
+
+
+def _wait_for_world(world, group: ProcessGroup, robot_names, run_dir: Path, options: TeamOptions, interrupted,
+                    say) -> None:
+    """Wait for world_sim to finish its trials, with a progress bar; stop early on a signal or a crash."""
+    from tqdm import tqdm
+    bar = tqdm(total=options.trials, desc="trials", unit="trial", disable=not options.progress, file=sys.stderr)
+    done = 0
+    reported: set[str] = set()
+    while world.poll() is None and interrupted["signal"] is None:
+        time.sleep(0.2)
+        summary = _read_json(run_dir / "world.json")
+        if summary is not None and len(summary["trials"]) > done:
+            bar.update(len(summary["trials"]) - done)
+            done = len(summary["trials"])
+        for name in robot_names:
+            code = group.children[name].poll()
+            if code is not None and name not in reported:
+                reported.add(name)
+                say(f"{name} exited with code {code}; the world stops it after its lockstep timeout")
+    bar.close()
+
+
+def _collect(result: TeamResult, scenario: Scenario, options: TeamOptions, placement, policy: PolicyTables,
+             run_dir: Path, robot_names) -> None:
+    world = _read_json(run_dir / "world.json") or {"trials": [], "faults": [], "sim_seconds": 0, "wall_seconds": 0}
+    result.trials = world["trials"]
+    result.faults = world["faults"]
+    result.sim_seconds = world["sim_seconds"]
+    result.wall_seconds = world["wall_seconds"]
+    for name in robot_names:
+        data = _read_json(run_dir / f"{name}.json")
+        if data is not None:
+            result.robots[int(data["robot_id"])] = data
+    offset = int(policy.eta.max()) + 1 if policy.eta.size else 0
+    condition = CONDITIONS[options.condition]()
+    result.predictions = [predict_completion(scenario, condition, placement, policy, offset + t["trial_index"],
+                                             options.learn, options.seed) for t in result.trials]
+    if len(result.trials) < options.trials and not result.problems:
+        result.problems.append(f"only {len(result.trials)} of {options.trials} trials ran")
+    if options.learn:
+        _merge_learned(result, scenario, policy, run_dir)
+
+
+def _merge_learned(result: TeamResult, scenario: Scenario, policy: PolicyTables, run_dir: Path) -> None:
+    """Join the robots' saved tables into one team policy next to the one the run started from."""
+    q_role, q_path, eta = policy.q_role.copy(), policy.q_path.copy(), policy.eta.copy()
+    for i, robot_id in enumerate(policy.robot_ids.tolist()):
+        path = run_dir / f"policy_robot_{robot_id}.npz"
+        if path.is_file():
+            own = load_policy(path, scenario_name=scenario.name, encoding=state_encoding(scenario))
+            q_role[i], q_path[i], eta[i] = own.robot(robot_id)
+    learned = replace(policy, q_role=q_role, q_path=q_path, eta=eta)
+    target = run_dir / "policy_learned.npz"
+    save_policy(target, learned)
+    result.policy_path = target
+
+
+def format_report(result: TeamResult, scenario: Scenario) -> str:
+    """The per-trial table, the faults, and the last line ``real-time factor: <x>``."""
+    lines = []
+    header = (f"{'trial':>5} {'done':>4} {'physical s':>10} {'abstract s':>10} {'gap':>6}  "
+              f"{'roles per robot (picker P / sweeper S)':<44} {'conflicts avoided':>17} {'aborted':>7} "
+              f"{'distance m':>10}")
+    lines.append(header)
+    for trial, predicted in zip(result.trials, result.predictions):
+        k = str(trial["trial_index"])
+        roles, avoided, aborted = [], 0, 0
+        for robot in scenario.robots:
+            tally = result.robots.get(robot.id, {}).get("trials", {}).get(k)
+            if tally is None:
+                roles.append(f"{robot.id}:-")
+                continue
+            p = tally["roles"].count("picker")
+            s = tally["roles"].count("sweeper")
+            roles.append(f"{robot.id}:" + (f"P{p}" if p else "") + (f"S{s}" if s else ""))
+            avoided += tally["filtered_choices"] + tally["aborted_by_higher_rank"]
+            aborted += tally["aborted"]
+        physical = trial["completion_time"]
+        gap = (physical - predicted) / predicted * 100.0 if predicted > 0 else float("nan")
+        distance = sum(trial["distance"].values())
+        lines.append(f"{trial['trial_index']:>5} {'yes' if trial['completed'] else 'NO':>4} {physical:>10.1f} "
+                     f"{predicted:>10.1f} {gap:>+5.0f}%  {' '.join(roles):<44} {avoided:>17} {aborted:>7} "
+                     f"{distance:>10.1f}")
+    for fault in result.faults:
+        lines.append(f"robot {fault['robot_id']} lost at t={fault['sim_time']:.1f} s in trial {fault['trial_index']}: "
+                     f"{fault['reason']} (dropped {fault['dropped']})")
+    for problem in result.problems:
+        lines.append(f"problem: {problem}")
+    lines.append(f"real-time factor: {result.real_time_factor:.1f}")
+    return "\n".join(lines)
