@@ -12,6 +12,7 @@ from builtin_interfaces.msg import Time
 from geometry_msgs.msg import PoseStamped, Twist
 from social_foraging_interfaces.msg import Entity, EntityArray
 
+from social_foraging.nodes.pose_math import quaternion_yaw, yaw_quaternion
 from social_foraging.world.physics_world import EntityView
 
 NS_PER_S = 1_000_000_000
@@ -34,8 +35,8 @@ def pose_msg(stamp: int, x: float, y: float, yaw: float) -> PoseStamped:
     msg.header.frame_id = "map"
     msg.pose.position.x = float(x)
     msg.pose.position.y = float(y)
-    msg.pose.orientation.z = math.sin(yaw / 2.0)
-    msg.pose.orientation.w = math.cos(yaw / 2.0)
+    q = msg.pose.orientation
+    q.x, q.y, q.z, q.w = yaw_quaternion(yaw)
     return msg
 
 
@@ -48,8 +49,7 @@ def pose_from_msg(msg: PoseStamped) -> tuple[float, float, float] | None:
     norm = math.sqrt(q.x * q.x + q.y * q.y + q.z * q.z + q.w * q.w)
     if norm < 1e-6:
         return None
-    yaw = math.atan2(2.0 * (q.w * q.z + q.x * q.y), 1.0 - 2.0 * (q.y * q.y + q.z * q.z))
-    return float(p.x), float(p.y), yaw
+    return float(p.x), float(p.y), quaternion_yaw(q.x, q.y, q.z, q.w)
 
 
 def twist_msg(linear: float, angular: float) -> Twist:

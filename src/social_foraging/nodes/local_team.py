@@ -11,6 +11,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from social_foraging.core.scenario import Scenario
+from social_foraging.nodes.pose_math import as_received
 from social_foraging.nodes.robot_agent import Observation, RobotAgent
 from social_foraging.world.sequencer import TickFrame, TrialRecord, WorldSequencer
 
@@ -25,9 +26,9 @@ class LocalRun:
 
 
 def observation(frame: TickFrame) -> Observation:
-    """What every robot observes of a frame."""
+    """What every robot observes of a frame (poses after the quaternion round trip, as over ROS)."""
     return Observation(frame.stamp_ns / 1e9, frame.trial_index, frame.trial_running, frame.active_ids,
-                       dict(frame.poses), frame.entities)
+                       {rid: as_received(*pose) for rid, pose in frame.poses.items()}, frame.entities)
 
 
 def run_local_team(scenario: Scenario, placement: np.ndarray, agents: dict[int, RobotAgent], trials: int,

@@ -169,6 +169,10 @@ class PhysicsWorld:
         """Sim time in seconds (a whole number of substeps, so no drift)."""
         return self.substeps * self.physics_dt
 
+    def pass_time(self, substeps: int) -> None:
+        """Let sim time pass without moving anything (the pause between two trials)."""
+        self.substeps += int(substeps)
+
     def reset(self, entity_positions: np.ndarray, robot_poses: np.ndarray, entity_ids: list[int] | None = None) -> None:
         """Start a trial: every robot active at its pose (x, y, yaw), entities lying at the positions."""
         entity_positions = np.asarray(entity_positions, dtype=float).reshape(-1, 2)

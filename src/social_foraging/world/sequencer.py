@@ -141,6 +141,9 @@ class WorldSequencer:
             self.finished = True
             return None
         else:
+            # One tick passes between trials, so every message of the new trial has a later stamp
+            # than the closing tick's: a robot cannot mistake the old field for the new one.
+            self.world.pass_time(self.substeps)
             self.trial_index += 1
             events.append(self._begin_trial())
         self.tick += 1
