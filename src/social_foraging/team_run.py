@@ -346,6 +346,9 @@ def run_team(options: TeamOptions, say=print) -> TeamResult:
                                               str(run_dir / f"robot_{robot.id}.yaml")])
         world = group.start("world_sim", [python, "-m", "social_foraging.nodes.world_sim", "--ros-args",
                                           "--params-file", str(run_dir / "world_sim.yaml")])
+        (run_dir / "processes.json").write_text(json.dumps(
+            {"domain_id": domain, "process_group": group.pgid,
+             "pids": {name: child.pid for name, child in group.children.items()}}, indent=1), encoding="utf-8")
         say(f"team of {scenario.n_robots} on ROS_DOMAIN_ID={domain} ({'lockstep' if options.lockstep else f'x{options.rtf:g}'}"
             f"), logs in {run_dir}")
         _wait_for_world(world, group, robot_names, run_dir, options, interrupted, say)

@@ -1,0 +1,107 @@
+"""Shared pieces of the team's ROS tests: a small scenario, a trained policy, real processes."""
+
+from __future__ import annotations
+
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+REPO = Path(__file__).resolve().parents[2]
+SMALL_SCENARIO = Path(__file__).resolve().parent / "fixtures" / "team_small.yaml"
+RUN_TEAM = REPO / "scripts" / "run_team.py"
+
+
+def train_small_policy(path: Path, seed: int = 0, trials: int = 1500) -> Path:
+    """Train and save a policy for the small scenario with the fast trainer (seconds)."""
+    from social_foraging.core.policy_table import save_policy, tables_from_result
+    from social_foraging.core.trainer import Condition, run_experiment
+    from social_foraging.nodes.team_setup import experiment_placement
+    from social_foraging.scenario_file import load_scenario
+    scenario = load_scenario(SMALL_SCENARIO)
+    condition = Condition.social_default()
+    result = run_experiment(scenario, condition, experiment_placement(scenario, seed), trials,
+                            np.random.default_rng(seed))
+    save_policy(path, tables_from_result(scenario, condition, result))
+    return path
+
+
+def ros_env(domain_id: int) -> dict:
+    """Environment of a child process on its own domain, discovery limited to this host."""
+    env = dict(os.environ)
+    env["ROS_DOMAIN_ID"] = str(domain_id)
+    env["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
+    env["PYTHONPATH"] = str(REPO / "src") + (os.pathsep + env["PYTHONPATH"] if env.get("PYTHONPATH") else "")
+    env["PYTHONUNBUFFERED"] = "1"
+    return env
+
+
+def run_team_cli(args: list[str], domain_id: int, timeout: float = 120.0) -> subprocess.CompletedProcess:
+    """Run scripts/run_team.py to the end and return its output."""
+    return subprocess.run([sys.executable, str(RUN_TEAM), "--no-progress", "--domain-id", str(domain_id), *args],
+                          env=ros_env(domain_id), capture_output=True, text=True, timeout=timeout, cwd=REPO)
+
+
+def table_rows(stdout: str) -> list[list[str]]:
+    """The per-trial rows of run_team's table (split on whitespace)."""
+    lines = stdout.splitlines()
+    start = next(i for i, line in enumerate(lines) if line.lstrip().startswith("trial"))
+    rows = []
+    for line in lines[start + 1:]:
+        if line.startswith("real-time factor") or line.startswith("robot ") or line.startswith("problem"):
+            break
+        rows.append(line.split())
+    return rows
+
+
+class TeamProcesses:
+    """world_sim and the robot nodes started directly from run_team's parameter files."""
+
+    def __init__(self, run_dir: Path, domain_id: int, robot_ids: list[int]) -> None:
+        self.run_dir = run_dir
+        self.env = ros_env(domain_id)
+        self.robot_ids = robot_ids
+        self.children: dict[str, subprocess.Popen] = {}
+        self.logs = []
+
+    def start(self) -> None:
+        """Start the robots, then the world (each in its own process group)."""
+        for rid in self.robot_ids:
+            self._start(f"robot_{rid}", ["-m", "social_foraging.nodes.robot", "--ros-args", "-r",
+                                         f"__ns:=/robot_{rid}", "--params-file",
+                                         str(self.run_dir / f"robot_{rid}.yaml")])
+        self._start("world_sim", ["-m", "social_foraging.nodes.world_sim", "--ros-args", "--params-file",
+                                  str(self.run_dir / "world_sim.yaml")])
+
+    def _start(self, name: str, argv: list[str]) -> None:
+        log = open(self.run_dir / f"{name}.log", "w", encoding="utf-8")
+        self.logs.append(log)
+        self.children[name] = subprocess.Popen([sys.executable, *argv], env=self.env, stdout=log,
+                                               stderr=subprocess.STDOUT, start_new_session=True, cwd=REPO)
+
+    def log(self, name: str) -> str:
+        """Everything a child wrote so far."""
+        return (self.run_dir / f"{name}.log").read_text(encoding="utf-8")
+
+    def stop(self) -> None:
+        """SIGINT every child, then SIGKILL its process group if it is still there."""
+        for child in self.children.values():
+            if child.poll() is None:
+                os.killpg(child.pid, signal.SIGINT)
+        deadline = time.monotonic() + 5.0
+        for child in self.children.values():
+            try:
+                child.wait(timeout=max(0.1, deadline - time.monotonic()))
+            except subprocess.TimeoutExpired:
+                pass
+            try:
+                os.killpg(child.pid, signal.SIGKILL)
+            except ProcessLookupError:
+                pass
+            child.wait()
+        for log in self.logs:
+            log.close()

@@ -1,0 +1,98 @@
+"""scripts/run_team.py end to end: real processes on real DDS, lockstep determinism, bad input."""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+pytest.importorskip("rclpy")
+pytest.importorskip("social_foraging_interfaces.msg")
+
+from team_support import REPO, SMALL_SCENARIO, ros_env, run_team_cli, table_rows, train_small_policy  # noqa: E402
+
+
+@pytest.fixture(scope="module")
+def policy(tmp_path_factory):
+    return train_small_policy(tmp_path_factory.mktemp("team_policy") / "policy.npz")
+
+
+def _local_completion_times(policy_path: Path, trials: int, seed: int = 0) -> list[float]:
+    """The same experiment stepped in-process (no ROS): the lockstep run must match it exactly."""
+    from social_foraging.core.policy_table import load_policy
+    from social_foraging.nodes.local_team import run_local_team
+    from social_foraging.nodes.robot_agent import RobotAgent
+    from social_foraging.nodes.team_setup import experiment_placement
+    from social_foraging.scenario_file import load_scenario
+    scenario = load_scenario(SMALL_SCENARIO)
+    tables = load_policy(policy_path)
+    offset = int(tables.eta.max()) + 1
+    agents = {}
+    for robot in scenario.robots:
+        role_q, path_q, eta = tables.robot(robot.id)
+        agents[robot.id] = RobotAgent(scenario, robot.id, np.random.default_rng([seed, robot.id]), learn=False,
+                                      trial_offset=offset, role_q=role_q, path_q=path_q, path_eta=eta)
+    run = run_local_team(scenario, experiment_placement(scenario, seed), agents, trials)
+    return [record.completion_time for record in run.records]
+
+
+def test_two_lockstep_runs_with_the_same_seed_give_the_same_trials(policy, tmp_path):
+    outputs = []
+    for k, domain in enumerate((15, 16)):
+        done = run_team_cli(["--scenario", str(SMALL_SCENARIO), "--trials", "2", "--policy", str(policy),
+                             "--no-record", "--run-dir", str(tmp_path / f"run{k}")], domain)
+        assert done.returncode == 0, done.stdout + done.stderr
+        assert done.stdout.strip().splitlines()[-1].startswith("real-time factor: ")
+        outputs.append(table_rows(done.stdout))
+    first, second = outputs
+    assert len(first) == 2 and all(row[1] == "yes" for row in first)
+    completion = [float(row[2]) for row in first]
+    assert completion == [float(row[2]) for row in second]
+    assert [row[5:] for row in first] == [row[5:] for row in second]      # roles, conflicts, aborts, distance
+    exact = [[t["completion_time"] for t in json.loads((tmp_path / f"run{k}" / "world.json").read_text())["trials"]]
+             for k in (0, 1)]
+    assert exact[0] == exact[1] == _local_completion_times(policy, 2)
+
+
+@pytest.mark.parametrize("edit, message", [
+    (lambda text: text.replace("type: S_P1", "type: X2"), "robots[2].type: unknown robot type 'X2'"),
+    (lambda text: text.replace("name: team_test_small", "name: [unclosed"), "bad YAML"),
+    (lambda text: text.replace("count: 6", "count: -3"), "entities.count"),
+])
+def test_bad_scenario_fails_before_any_node_starts(edit, message, tmp_path):
+    bad = tmp_path / "bad.yaml"
+    bad.write_text(edit(SMALL_SCENARIO.read_text()))
+    done = run_team_cli(["--scenario", str(bad), "--trials", "1", "--no-record", "--run-dir", str(tmp_path / "run")],
+                        17, timeout=60)
+    assert done.returncode == 2
+    lines = done.stderr.strip().splitlines()
+    assert len(lines) == 1 and str(bad) in lines[0] and message in lines[0], done.stderr
+    assert not (tmp_path / "run").exists()
+
+
+def test_missing_scenario_and_wrong_policy_fail_with_one_line(policy, tmp_path):
+    missing = run_team_cli(["--scenario", str(tmp_path / "nope.yaml"), "--no-record"], 17, timeout=60)
+    assert missing.returncode == 2 and "file not found" in missing.stderr
+    assert len(missing.stderr.strip().splitlines()) == 1
+    # A policy learned on the small scenario does not fit scenario 2.
+    wrong = run_team_cli(["--policy", str(policy), "--no-record"], 17, timeout=60)
+    assert wrong.returncode == 2 and "scenario_name" in wrong.stderr and str(policy) in wrong.stderr
+    truncated = tmp_path / "truncated.npz"
+    truncated.write_bytes(policy.read_bytes()[:200])
+    cut = run_team_cli(["--scenario", str(SMALL_SCENARIO), "--policy", str(truncated), "--no-record"], 17,
+                       timeout=60)
+    assert cut.returncode == 2 and "truncated or corrupt" in cut.stderr
+
+
+def test_robot_node_with_a_wrong_parameter_exits_2(tmp_path):
+    params = tmp_path / "robot.yaml"
+    params.write_text((REPO / "config" / "robot_params.yaml").read_text().replace("type: P2", "type: S_P1"))
+    done = subprocess.run([sys.executable, "-m", "social_foraging.nodes.robot", "--ros-args", "-r", "__ns:=/robot_1",
+                           "--params-file", str(params)], env=ros_env(18), capture_output=True, text=True,
+                          timeout=60, cwd=REPO)
+    assert done.returncode == 2
+    assert "type" in done.stderr and "robot 1 is a P2" in done.stderr and "Traceback" not in done.stderr
