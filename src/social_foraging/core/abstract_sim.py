@@ -40,8 +40,8 @@ N_PI = 3
 F_X0, F_Y0, F_T0, F_X1, F_Y1, F_T1, F_NEXT, F_START, F_REWARD, F_FACTOR, F_AUX_X, F_AUX_Y = range(12)
 N_RF = 12
 # Robot state columns (int).
-I_PHASE, I_ACTION, I_ROLE, I_T1, I_T2, I_STATE, I_PENDING, I_S0 = range(8)
-N_RI = 8
+I_PHASE, I_ACTION, I_ROLE, I_T1, I_T2, I_STATE, I_PENDING, I_S0, I_YIELDING = range(9)
+N_RI = 9
 # Phases.
 WAIT, DECIDE, APPROACH, HOLD = range(4)
 # Entity status.
@@ -294,7 +294,8 @@ def simulate_trial(entity_start, rp_f, rp_i, static_masks, role_pref, rank_order
             n_filtered = 0
             for k in range(m):
                 k_phase = rs_i[k, I_PHASE]
-                if k_phase != WAIT:
+                # Active: acting, choosing, or waiting only because superiors cover the work left.
+                if k_phase != WAIT or rs_i[k, I_YIELDING] != 0:
                     if rp_i[k, IP_CAPACITY] >= 2:
                         active_p2 += 1
                     else:
@@ -346,9 +347,23 @@ def simulate_trial(entity_start, rp_f, rp_i, static_masks, role_pref, rank_order
                             action_mask, alpha, gamma, optimistic, trial_index)
                 rs_i[j, I_PENDING] = 0
             if not role_mask[0] and not role_mask[1]:
+                # Yielding when something would be available without the filter (eq. 9).
+                yielding = 0
+                for a in range(n_actions):
+                    if static_masks[j, a]:
+                        if a < FIRST_CLUSTER_ACTION:
+                            if singles >= 1:
+                                yielding = 1
+                        elif a < FIRST_SWEEP_ACTION:
+                            if clustered >= 2:
+                                yielding = 1
+                        elif singles >= 2 and sweeping_useful:
+                            yielding = 1
+                rs_i[j, I_YIELDING] = yielding
                 rs_i[j, I_PHASE] = WAIT
                 rs_f[j, F_NEXT] = math.inf
                 continue
+            rs_i[j, I_YIELDING] = 0
             if rs_i[j, I_S0] < 0:
                 rs_i[j, I_S0] = s
             if role_mask[0] and role_mask[1]:
