@@ -67,7 +67,7 @@ class JobOutcome:
     final_distinct_state_actions: float
     conflicts_avoided: float  # per trial, mean over the final window
     aborted_actions: float  # per trial, mean over the final window
-    role_share: np.ndarray  # fraction of role choices per role over the final window
+    role_share: np.ndarray  # (picker, sweeper) share of all role choices over the final window
 
 
 def scenario_key(label: str) -> int:
@@ -123,7 +123,7 @@ def build_condition(name: str):
     if name == NON_SOCIAL:
         return Condition.non_social()
     if name.startswith(ABLATION_PREFIX):
-        return Condition.social_default().without(name[len(ABLATION_PREFIX):])
+        return Condition.without(name[len(ABLATION_PREFIX):])
     raise ValueError(f"unknown condition {name!r}")
 
 
@@ -135,7 +135,8 @@ def summarize_experiment(job: Job, result) -> JobOutcome:
             raise ValueError(f"ExperimentResult.{name} has shape {curve.shape}, expected ({job.trials},)")
     window = slice(job.trials - job.final_window, job.trials)
     role_counts = np.asarray(result.role_counts, dtype=np.float64)
-    role_totals = role_counts[window].reshape(job.final_window, -1).sum(axis=0)
+    # (trials, robots, roles): share of each role among all role choices of the final window.
+    role_totals = role_counts[window].reshape(-1, role_counts.shape[-1]).sum(axis=0)
     role_share = role_totals / role_totals.sum() if role_totals.sum() > 0 else role_totals
     return JobOutcome(
         scenario=job.scenario,
@@ -155,7 +156,7 @@ def summarize_experiment(job: Job, result) -> JobOutcome:
 
 def run_job(job: Job) -> JobOutcome:
     """Run one experiment with the real core (placement and learning from the experiment's streams)."""
-    from social_foraging.core.abstract_sim import place_entities
+    from social_foraging.core.scenario import place_entities
     from social_foraging.core.trainer import run_experiment
 
     scenario = _load_scenario(job.scenario_path)
