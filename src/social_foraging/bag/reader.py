@@ -57,6 +57,7 @@ class BagContents:
     chunks_read: int = 0
     chunks_damaged: int = 0
     _decoders: DecoderFactory = field(default_factory=DecoderFactory, repr=False)
+    _by_topic: dict[str, list[BagMessage]] | None = field(default=None, repr=False)
 
     def topic_types(self) -> dict[str, str]:
         """Topic name -> ``pkg/msg/Type`` for every channel read."""
@@ -102,8 +103,15 @@ class BagContents:
         if topic not in self.topic_types():
             return []
         decode = self.decoder(topic)
-        return [(message, decode(message.data)) for message in self.messages
-                if message.topic == topic]
+        return [(message, decode(message.data)) for message in self.messages_on(topic)]
+
+    def messages_on(self, topic: str) -> list[BagMessage]:
+        """The messages of one topic, in log-time order."""
+        if self._by_topic is None:
+            self._by_topic = {}
+            for message in self.messages:
+                self._by_topic.setdefault(message.topic, []).append(message)
+        return self._by_topic.get(topic, [])
 
 
 class _Prefix(io.RawIOBase):

@@ -1,0 +1,51 @@
+#!/usr/bin/env python3
+"""Analyse a recorded team run, trial by trial, into JSON and PNG plots.
+
+    python scripts/analyze_bag.py BAG [--out DIR]
+
+Per trial: completion time, each robot's role timeline, action counts, conflicts avoided, aborted
+actions and distance travelled (definitions: social_foraging.bag.analysis). Writes
+DIR/analysis.json, DIR/completion_times.png and, for the first and last trial,
+DIR/trajectories_trial_<k>.png and DIR/roles_trial_<k>.png; DIR defaults to ``<BAG stem>_analysis``
+beside the bag. A bag cut short by a crash is read up to its last complete chunk; the trials it
+holds are reported. A missing or unreadable bag: one line on stderr, exit code 2.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "src"))
+
+from social_foraging.bag.analysis import analyze_bag, write_report  # noqa: E402
+from social_foraging.errors import run_cli  # noqa: E402
+
+
+def main() -> int:
+    """Analyse the bag and print one line per trial."""
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser.add_argument("bag", type=Path, help="MCAP file written by the recorder (or ros2 bag)")
+    parser.add_argument("--out", type=Path, help="output directory (default <BAG stem>_analysis)")
+    args = parser.parse_args()
+    analysis = analyze_bag(args.bag)
+    out_dir = args.out or args.bag.with_name(f"{args.bag.stem}_analysis")
+    written = write_report(analysis, out_dir)
+    if not analysis.complete_file:
+        print(f"note: {args.bag} was cut short; read {analysis.chunks_read} complete chunks"
+              + (f", skipped {analysis.chunks_damaged} damaged" if analysis.chunks_damaged else ""))
+    print(f"{'trial':>5} {'done':>4} {'completion s':>12} {'conflicts avoided':>17} {'aborted':>7} "
+          f"{'distance m':>10}")
+    for trial in analysis.trials:
+        print(f"{trial['trial_index']:>5} {'yes' if trial['completed'] else 'NO':>4} "
+              f"{trial['completion_time']:>12.2f} {trial['conflicts_avoided']:>17} "
+              f"{trial['aborted_actions']:>7} {trial['distance_m']:>10.1f}")
+    for trial in analysis.incomplete_trials:
+        print(f"{trial['trial_index']:>5}  cut short (started at {trial['start_time']:.2f} s)")
+    print(f"wrote {', '.join(str(p) for p in written)}")
+    return 0
+
+
+if __name__ == "__main__":
+    run_cli(main)
