@@ -164,3 +164,15 @@ def test_cli_style_exit_code(tmp_path, capsys):
     assert info.value.code == 2
     err = capsys.readouterr().err
     assert err.count("\n") == 1 and "robots[0].type" in err and str(path) in err
+
+
+def test_unknown_key_is_rejected(tmp_path):
+    raw = raw_scenario()
+    raw["social"]["leader_reward_wieght"] = 0.3
+    expect_error(tmp_path, raw, "social.leader_reward_wieght", "unknown key")
+
+
+def test_leader_weight_must_keep_rewards_non_positive(tmp_path):
+    raw = raw_scenario()
+    raw["social"]["leader_reward_weight"] = 1.0
+    expect_error(tmp_path, raw, "social.leader_reward_weight", "non-positive")

@@ -44,8 +44,11 @@ social:
   kinship:
     - [1.0, 0.5]
     - [0.5, 1.0]
+  leader_reward_weight: 0.2  # follower reward -duration * (1 - weight * kinship) near its leader
+  leader_radius: 3.0         # m, target within this distance of the group leader
 learning:
   alpha: 0.99
   gamma: 0.9
   temporal_weight: 1.0e-6
   temperature: {initial: 5.0, final: 0.05, decay_trials: 2000}
+  exploration: {initial: 0.2, final: 0.01, decay_trials: 2000}   # path-level epsilon-greedy schedule

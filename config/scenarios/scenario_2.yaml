@@ -55,8 +55,11 @@ social:
     - [0.5, 0.2, 1.0, 0.2, 0.0]
     - [0.5, 0.0, 0.2, 1.0, 0.2]
     - [0.0, 0.5, 0.0, 0.2, 1.0]
+  leader_reward_weight: 0.2  # follower reward -duration * (1 - weight * kinship) near its leader
+  leader_radius: 3.0         # m, target within this distance of the group leader
 learning:                # paper Table I defaults
   alpha: 0.99
   gamma: 0.9
   temporal_weight: 1.0e-6   # w of eq. 8: small so w*eta never overtakes a Q difference
   temperature: {initial: 5.0, final: 0.05, decay_trials: 2000}   # Boltzmann tau schedule over trials
+  exploration: {initial: 0.2, final: 0.01, decay_trials: 2000}   # path-level epsilon-greedy schedule

@@ -23,7 +23,7 @@ import math
 import numpy as np
 
 from social_foraging.core.abstract_state import encode_state
-from social_foraging.core.actions import select_target
+from social_foraging.core.actions import fill_masks, leader_reward_factor, select_target
 from social_foraging.core.intent_estimate import aligned_target
 from social_foraging.core.path_learner import path_choice, path_update
 from social_foraging.core.role_learner import boltzmann_choice, masked_max, q_update_standard
@@ -130,6 +130,8 @@ def simulate_trial(entity_start, rp_f, rp_i, static_masks, role_pref, rank_order
     action_mask = np.zeros(n_actions, dtype=np.bool_)
     path_mask = np.zeros(n_actions, dtype=np.bool_)
     role_mask = np.zeros(2, dtype=np.bool_)
+    raw_mask = np.zeros(n_actions, dtype=np.bool_)
+    raw_roles = np.zeros(2, dtype=np.bool_)
     ones2 = np.ones(2)
     targets = np.full(2, -1, dtype=np.int64)
     raw_targets = np.full(2, -1, dtype=np.int64)
@@ -326,19 +328,7 @@ def simulate_trial(entity_start, rp_f, rp_i, static_masks, role_pref, rank_order
                     n_single_ok += 1
                 if cluster_ok[e]:
                     n_cluster_ok += 1
-            role_mask[0] = False
-            role_mask[1] = False
-            for a in range(n_actions):
-                ok = static_masks[j, a]
-                if a < FIRST_CLUSTER_ACTION:
-                    ok = ok and n_single_ok >= 1
-                elif a < FIRST_SWEEP_ACTION:
-                    ok = ok and n_cluster_ok >= 1
-                else:
-                    ok = ok and n_single_ok >= 2 and sweeping_useful
-                action_mask[a] = ok
-                if ok:
-                    role_mask[0 if a < FIRST_SWEEP_ACTION else 1] = True
+            fill_masks(static_masks[j], n_single_ok, n_cluster_ok, sweeping_useful, action_mask, role_mask)
             if rs_i[j, I_PENDING] != 0:
                 reward = rs_f[j, F_REWARD]
                 q_update_standard(q_role[j], rs_i[j, I_STATE], rs_i[j, I_ROLE], reward, s, False, role_mask,
@@ -349,16 +339,9 @@ def simulate_trial(entity_start, rp_f, rp_i, static_masks, role_pref, rank_order
             if not role_mask[0] and not role_mask[1]:
                 # Yielding when something would be available without the filter (eq. 9).
                 yielding = 0
-                for a in range(n_actions):
-                    if static_masks[j, a]:
-                        if a < FIRST_CLUSTER_ACTION:
-                            if singles >= 1:
-                                yielding = 1
-                        elif a < FIRST_SWEEP_ACTION:
-                            if clustered >= 2:
-                                yielding = 1
-                        elif singles >= 2 and sweeping_useful:
-                            yielding = 1
+                if n_filtered > 0 and fill_masks(static_masks[j], singles, clustered // 2, sweeping_useful,
+                                                 raw_mask, raw_roles) > 0:
+                    yielding = 1
                 rs_i[j, I_YIELDING] = yielding
                 rs_i[j, I_PHASE] = WAIT
                 rs_f[j, F_NEXT] = math.inf
@@ -399,14 +382,11 @@ def simulate_trial(entity_start, rp_f, rp_i, static_masks, role_pref, rank_order
                 counters[1] += 1
             role_counts[j, role] += 1
             action_counts[j, a] += 1
-            factor = 1.0
             goal_x = ent[targets[0], 0]
             goal_y = ent[targets[0], 1]
-            if flags[FLAG_LEADER_REWARD] != 0 and leader >= 0:
-                ldx = goal_x - leader_pos[0]
-                ldy = goal_y - leader_pos[1]
-                if ldx * ldx + ldy * ldy <= learn[L_LEADER_RADIUS] ** 2:
-                    factor = 1.0 - learn[L_LEADER_WEIGHT] * rp_f[j, P_LEADER_KIN]
+            factor = leader_reward_factor(flags[FLAG_LEADER_REWARD] != 0, leader >= 0, goal_x, goal_y,
+                                          leader_pos[0], leader_pos[1], learn[L_LEADER_RADIUS],
+                                          learn[L_LEADER_WEIGHT], rp_f[j, P_LEADER_KIN])
             rs_f[j, F_FACTOR] = factor
             rs_i[j, I_ACTION] = a
             rs_i[j, I_ROLE] = role

@@ -15,7 +15,7 @@ import numpy as np
 
 from social_foraging.core.social_structure import PICKER, SWEEPER
 
-KERNELS = ("closest_entity", "two_closest", "select_target")
+KERNELS = ("fill_masks", "leader_reward_factor", "closest_entity", "two_closest", "select_target")
 
 PICK_SINGLE_HOME = 0
 PICK_SINGLE_ME = 1
@@ -50,29 +50,56 @@ def static_action_mask(capacity: int, can_sweep: bool, has_leader: bool, leader_
     return mask
 
 
-def available_actions(static_mask: np.ndarray, n_singles: int, n_clusters: int, sweeping_useful: bool) -> np.ndarray:
-    """Mask of actions available now given the targets left after filtering.
+def fill_masks(static_row, n_singles, n_clusters, sweeping_useful, action_mask, role_mask):
+    """Fill the masks of actions and roles available now; returns the number of available actions.
 
     Picks of a single need one single, picks of a cluster one cluster, sweeps two singles and a
-    teammate able to carry the cluster (``sweeping_useful``).
+    teammate able to carry the cluster (``sweeping_useful``); ``static_row`` is what the robot can
+    ever do (``static_action_mask``). Counts are of the targets left after filtering.
     """
-    mask = static_mask.copy()
-    if n_singles < 1:
-        mask[[PICK_SINGLE_HOME, PICK_SINGLE_ME, PICK_SINGLE_LEADER]] = False
-    if n_clusters < 1:
-        mask[[PICK_CLUSTER_HOME, PICK_CLUSTER_ME, PICK_CLUSTER_LEADER]] = False
-    if n_singles < 2 or not sweeping_useful:
-        mask[[SWEEP_HOME, SWEEP_ME]] = False
-    return mask
+    role_mask[0] = False
+    role_mask[1] = False
+    count = 0
+    for a in range(static_row.shape[0]):
+        ok = static_row[a]
+        if a < 3:
+            ok = ok and n_singles >= 1
+        elif a < 6:
+            ok = ok and n_clusters >= 1
+        else:
+            ok = ok and n_singles >= 2 and sweeping_useful
+        action_mask[a] = ok
+        if ok:
+            count += 1
+            role_mask[0 if a < 6 else 1] = True
+    return count
 
 
-def role_mask(action_mask: np.ndarray) -> np.ndarray:
-    """Roles with at least one available path action."""
+def available_actions(static_mask: np.ndarray, n_singles: int, n_clusters: int,
+                      sweeping_useful: bool) -> tuple[np.ndarray, np.ndarray]:
+    """(action mask, role mask) available now; the same kernel the simulator uses."""
+    from social_foraging.core import kernels
+    action_mask = np.zeros(N_ACTIONS, dtype=np.bool_)
     roles = np.zeros(N_ROLES, dtype=np.bool_)
-    for a in range(N_ACTIONS):
-        if action_mask[a]:
-            roles[ROLE_OF_ACTION[a]] = True
-    return roles
+    kernels.fast().fill_masks(np.asarray(static_mask, dtype=np.bool_), int(n_singles), int(n_clusters),
+                              bool(sweeping_useful), action_mask, roles)
+    return action_mask, roles
+
+
+def leader_reward_factor(enabled, has_leader, goal_x, goal_y, leader_x, leader_y, radius, weight, kinship):
+    """Multiplier of a completed action's -duration reward for the leader-follower effect.
+
+    1 - weight * kinship when the target lay within ``radius`` of the group leader at choice
+    time (a follower working near its leader), else 1; always in (0, 1] so rewards stay
+    non-positive.
+    """
+    if not enabled or not has_leader:
+        return 1.0
+    dx = goal_x - leader_x
+    dy = goal_y - leader_y
+    if dx * dx + dy * dy <= radius * radius:
+        return 1.0 - weight * kinship
+    return 1.0
 
 
 def closest_entity(entity_xy, eligible, x, y):

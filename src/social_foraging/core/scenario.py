@@ -160,6 +160,13 @@ class _Reader:
     def name(self, key: str) -> str:
         return f"{self.prefix}.{key}" if self.prefix else key
 
+    def only(self, *known: str) -> None:
+        """Reject keys outside ``known`` (a typo must not silently fall back to a default)."""
+        for key in self.raw:
+            if key not in known:
+                raise InputError(self.source, self.name(str(key)),
+                                 f"unknown key '{key}' (known: {', '.join(known)})")
+
     def has(self, key: str) -> bool:
         return key in self.raw
 
@@ -231,6 +238,7 @@ def _matrix(source: str, field: str, raw: Any, m: int) -> tuple[tuple[float, ...
 
 def _schedule(reader: _Reader, key: str) -> ScheduleSpec:
     sub = reader.sub(key)
+    sub.only("initial", "final", "decay_trials")
     initial = sub.number("initial", minimum=0.0)
     final = sub.number("final", minimum=0.0)
     decay = sub.integer("decay_trials", minimum=0)
@@ -239,9 +247,11 @@ def _schedule(reader: _Reader, key: str) -> ScheduleSpec:
 
 def _field(root: _Reader) -> FieldSpec:
     field = root.sub("field")
+    field.only("width", "height", "home")
     width = field.number("width", positive=True)
     height = field.number("height", positive=True)
     home = field.sub("home")
+    home.only("x", "y", "radius")
     home_x = home.number("x")
     home_y = home.number("y")
     home_radius = home.number("radius", positive=True)
@@ -254,6 +264,7 @@ def _field(root: _Reader) -> FieldSpec:
 
 def _entities(root: _Reader, field: FieldSpec) -> EntitySpec:
     ent = root.sub("entities")
+    ent.only("count", "radius", "min_spacing", "cluster_distance")
     count = ent.integer("count", minimum=1)
     radius = ent.number("radius", positive=True)
     min_spacing = ent.number("min_spacing", positive=True)
@@ -281,6 +292,8 @@ def _robot_types(root: _Reader) -> dict[str, RobotTypeSpec]:
             raise InputError(root.source, f"robot_types.{name}",
                              f"unknown robot type '{name}' (known: {', '.join(KNOWN_ROBOT_TYPES)})")
         spec = types_reader.sub(name)
+        spec.only("capacity", "can_sweep", "radius", "speed", "carry_speed", "sweep_speed", "grip_time",
+                  "release_time")
         capacity = spec.integer("capacity", minimum=1)
         expected_capacity = 2 if name == "P2" else 1
         if capacity != expected_capacity:
@@ -312,6 +325,7 @@ def _robots(root: _Reader, types: Mapping[str, RobotTypeSpec], features: tuple[s
     seen: set[int] = set()
     for i, item in enumerate(raw):
         robot = _Reader(root.source, item, f"robots[{i}]")
+        robot.only("id", "type", "affiliation", "physical_rank")
         robot_id = robot.integer("id", minimum=1)
         if robot_id in seen:
             raise InputError(root.source, robot.name("id"), f"duplicate robot id {robot_id}")
@@ -346,6 +360,7 @@ def _robots(root: _Reader, types: Mapping[str, RobotTypeSpec], features: tuple[s
 
 def _social(root: _Reader, m: int) -> tuple[SocialSpec, tuple[str, ...]]:
     social = root.sub("social")
+    social.only("features", "role_weights", "affiliation", "kinship", "leader_reward_weight", "leader_radius")
     features_raw = social.get("features")
     if (not isinstance(features_raw, list) or not features_raw
             or not all(isinstance(f, str) and f for f in features_raw)):
@@ -397,6 +412,7 @@ def _social(root: _Reader, m: int) -> tuple[SocialSpec, tuple[str, ...]]:
 
 def _learning(root: _Reader) -> LearningSpec:
     learning = root.sub("learning")
+    learning.only("alpha", "gamma", "temporal_weight", "temperature", "exploration")
     alpha = learning.number("alpha", positive=True)
     if alpha > 1.0:
         raise InputError(root.source, "learning.alpha", f"must be in (0, 1], got {alpha:g}")
@@ -424,6 +440,8 @@ def validate_scenario(raw: dict, source: str) -> Scenario:
     ``InputError(source, "robots[2].type", "unknown robot type 'X' (known: P2, S_P1)")``.
     """
     root = _Reader(source, raw, "")
+    root.only("schema_version", "name", "description", "field", "entities", "robot_types", "robots", "social",
+              "learning")
     version = root.integer("schema_version", minimum=1)
     if version != SCHEMA_VERSION:
         raise InputError(source, "schema_version", f"unsupported version {version} (supported: {SCHEMA_VERSION})")
