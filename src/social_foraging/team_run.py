@@ -149,12 +149,20 @@ def ensure_policy(scenario: Scenario, options: TeamOptions, placement: np.ndarra
 
 
 def predict_completion(scenario: Scenario, condition: Condition, placement: np.ndarray, tables: PolicyTables,
-                       trial_index: int, learn: bool, seed: int) -> float:
-    """The abstract simulator's completion time for one trial on ``placement`` with these tables.
+                       trial_index: int, learn: bool, seed: int, samples: int = 16) -> float:
+    """The abstract simulator's expected completion time for a trial on ``placement`` with these tables.
 
     The robots' settings are mirrored: exploration off unless learning, the Boltzmann temperature of
-    the trial, and no table change within the trial unless learning (alpha = 0). Works on copies.
+    the trial, and no table change within the trial unless learning (alpha = 0). The mean over
+    ``samples`` simulated trials (generators seeded (seed, k)), since role draws make single trials vary.
     """
+    return float(np.mean([_abstract_trial(scenario, condition, placement, tables, trial_index, learn,
+                                          np.random.default_rng([seed, k])) for k in range(samples)]))
+
+
+def _abstract_trial(scenario: Scenario, condition: Condition, placement: np.ndarray, tables: PolicyTables,
+                    trial_index: int, learn: bool, rng: np.random.Generator) -> float:
+    """One abstract-simulator trial on copies of the tables; its completion time."""
     team = build_team_arrays(scenario, condition)
     learn_array = team.learn.copy()
     if not learn:
@@ -169,7 +177,7 @@ def predict_completion(scenario: Scenario, condition: Condition, placement: np.n
                               team.static_masks, team.role_pref, team.rank_order, team.home, team.entity_radius,
                               team.cluster_gap, team.flags, learn_array, team.dims, team.sweeping_useful, q_role,
                               q_path, eta, np.zeros(size, dtype=np.bool_), np.zeros((size, N_ACTIONS), dtype=np.bool_),
-                              np.zeros(2, dtype=np.int64), taus, epsilons, trial_index, np.random.default_rng(seed),
+                              np.zeros(2, dtype=np.int64), taus, epsilons, trial_index, rng,
                               np.zeros((1, scenario.n_robots, 2), dtype=np.int64),
                               np.zeros((1, scenario.n_robots, N_ACTIONS), dtype=np.int64), results,
                               np.zeros((scenario.entities.count, 3)))

@@ -172,3 +172,15 @@ def test_start_poses_inside_home_disc_without_overlap(scenario):
     assert np.allclose(np.hypot(poses[:, 0], poses[:, 1]), scenario.field.home_radius)
     gaps = [math.dist(poses[i, :2], poses[j, :2]) for i in range(5) for j in range(i + 1, 5)]
     assert min(gaps) > 2 * 0.25
+
+
+def test_push_end_while_taking_hold_cancels_the_push(scenario):
+    poses = [[-8.0 + 2 * k, -8.0, 0.0] for k in range(5)]
+    poses[S_P1 - 1] = [0.0, 5.0, 0.0]
+    world = make_world(scenario, [[0.45, 5.0], [2.0, 5.0], [0.0, 5.4]], poses)
+    assert world.request_push_start(S_P1, 1) is None
+    world.step(0.5)
+    assert world.request_push_end(S_P1) is None
+    world.step(2.0)
+    assert world.pushing(S_P1) == 0 and not world.is_busy(S_P1)
+    assert world.request_grip(S_P1, [3]) is None          # free to do something else

@@ -272,8 +272,8 @@ class RobotAgent:
         single_ok = single_raw & ~filtered
         partner_filtered = np.array([filtered[p] if p >= 0 else False for p in view.partner_index], dtype=np.bool_)
         cluster_ok = cluster_raw & ~filtered & ~partner_filtered
-        mask = act.available_actions(self.static_mask, int(single_ok.sum()), int(cluster_ok.sum()), p2 > 0)
-        return (state_index, mask, act.role_mask(mask), single_raw, cluster_raw, single_ok, cluster_ok,
+        mask, roles = act.available_actions(self.static_mask, int(single_ok.sum()), int(cluster_ok.sum()), p2 > 0)
+        return (state_index, mask, roles, single_raw, cluster_raw, single_ok, cluster_ok,
                 bool(filtered.any()), (singles, clusters, p2, s_p1, mu))
 
     # -- the tick ----------------------------------------------------------------------------
@@ -362,11 +362,11 @@ class RobotAgent:
             raw = self._select(action, view, single_raw, cluster_raw, me, leader)
             filtered = bool(raw[0] != targets[0] or raw[1] != targets[1])
             self.tally.filtered_choices += int(filtered)
-        factor = 1.0
-        if self.condition.leader_reward and self.condition.social and self.leader_id:
-            gx, gy = view.xy[targets[0]]
-            if (gx - leader[0]) ** 2 + (gy - leader[1]) ** 2 <= self.scenario.social.leader_radius ** 2:
-                factor = 1.0 - self.scenario.social.leader_reward_weight * self.structure.leader_kinship[self.index]
+        gx, gy = view.xy[targets[0]]
+        social = self.scenario.social
+        factor = float(kernels.fast().leader_reward_factor(
+            self.condition.leader_reward and self.condition.social, self.leader_id > 0, gx, gy, leader[0], leader[1],
+            social.leader_radius, social.leader_reward_weight, self.structure.leader_kinship[self.index]))
         ids = tuple(int(view.ids[k]) for k in targets if k >= 0)
         phase = "to_sweep_start" if action >= act.SWEEP_HOME else "to_target"
         self.current = _Action(role, action, ids, state_index, obs.now, phase, factor, filtered=filtered)
@@ -427,11 +427,21 @@ class RobotAgent:
         return math.hypot(bx - ax, by - ay)
 
     def _superior_heads_for(self, obs: Observation, view: _View, ks: list[int]) -> bool:
-        """Abort rule: a higher-ranked robot seen approaching one of my targets."""
+        """Abort rule: a higher-ranked robot seen approaching one of my targets and nearer to it than me.
+
+        The trainer applies the rule once, when the superior chooses (its heading is then exact); here
+        it is checked every tick on an estimated heading, so a superior only counts when it is nearer
+        ("a higher ranking robot in its proximity approaching the same object", Sec. III.C): a
+        heading estimate that sweeps past my target from afar does not make me give up.
+        """
         on_field = (view.state == SINGLE) | (view.state == CLUSTERED)
+        x, y, _ = obs.poses[self.robot_id]
         for rid, heading in self._approaching_superiors(obs, view):
-            if self._aligned(rid, heading, view, on_field) in ks:
-                return True
+            aligned = self._aligned(rid, heading, view, on_field)
+            if aligned in ks:
+                tx, ty = view.xy[aligned]
+                if math.hypot(tx - heading[0], ty - heading[1]) < math.hypot(tx - x, ty - y):
+                    return True
         return False
 
     def _steer(self, obs: Observation, view: _View, out: StepOutput) -> None:

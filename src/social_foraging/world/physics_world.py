@@ -315,8 +315,15 @@ class PhysicsWorld:
         return None
 
     def request_push_end(self, robot_id: int) -> WorldEvent | None:
-        """The sweeper leaves the single it pushes where it is."""
+        """The sweeper leaves the single it pushes where it is (or lets go of it while taking hold)."""
         robot = self.robots[robot_id]
+        if robot.pending is not None and robot.pending[0] == "push":
+            entity_id = robot.pending[1][0]
+            self.entities[entity_id].reserved_by = 0
+            robot.pending = None
+            robot.busy_steps = 0
+            self._events.append(WorldEvent(self.time, "push_ended", robot_id, (entity_id,)))
+            return None
         if not robot.pushing:
             return self._rejected(robot_id, (), "not pushing")
         entity_id = self._end_push(robot)

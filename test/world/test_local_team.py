@@ -1,0 +1,87 @@
+"""The physical team without ROS (world sequencer + robot agents): completes trials, matches the
+abstract simulator within 25 %, replays exactly, survives the loss of a robot."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from social_foraging.core.policy_table import tables_from_result
+from social_foraging.core.trainer import Condition, run_experiment
+from social_foraging.nodes.local_team import observation, run_local_team
+from social_foraging.nodes.robot_agent import RobotAgent
+from social_foraging.nodes.team_setup import experiment_placement
+from social_foraging.scenario_file import load_scenario
+from social_foraging.team_run import predict_completion
+from social_foraging.world.physics_world import DELIVERED
+from social_foraging.world.sequencer import WorldSequencer
+
+SCENARIOS = Path(__file__).resolve().parents[2] / "config" / "scenarios"
+CONDITION = Condition.social_default()
+
+
+def trained_team(scenario, seed: int, trials: int = 10000):
+    placement = experiment_placement(scenario, seed)
+    tables = tables_from_result(scenario, CONDITION, run_experiment(scenario, CONDITION, placement, trials,
+                                                                     np.random.default_rng(seed)))
+    offset = int(tables.eta.max()) + 1
+
+    def agents():
+        team = {}
+        for robot in scenario.robots:
+            role_q, path_q, eta = tables.robot(robot.id)
+            team[robot.id] = RobotAgent(scenario, robot.id, np.random.default_rng([seed, robot.id]), CONDITION,
+                                        learn=False, trial_offset=offset, role_q=role_q, path_q=path_q, path_eta=eta)
+        return team
+    return placement, tables, offset, agents
+
+
+@pytest.fixture(scope="module")
+def scenario_2():
+    return load_scenario(SCENARIOS / "scenario_2.yaml")
+
+
+@pytest.mark.parametrize("seed", [0, 1, 2])
+def test_physical_completion_time_within_25_percent_of_the_abstract_prediction(scenario_2, seed):
+    placement, tables, offset, agents = trained_team(scenario_2, seed)
+    run = run_local_team(scenario_2, placement, agents(), 1)
+    record = run.records[0]
+    assert record.completed and record.delivered == scenario_2.entities.count
+    predicted = predict_completion(scenario_2, CONDITION, placement, tables, offset, False, seed)
+    assert abs(record.completion_time - predicted) <= 0.25 * predicted, (record.completion_time, predicted)
+
+
+def test_same_seed_same_trials(scenario_2):
+    placement, _, _, agents = trained_team(scenario_2, 3, trials=500)
+    first = run_local_team(scenario_2, placement, agents(), 2)
+    second = run_local_team(scenario_2, placement, agents(), 2)
+    assert [r.completion_time for r in first.records] == [r.completion_time for r in second.records]
+    assert [r.distance for r in first.records] == [r.distance for r in second.records]
+    assert [a.tallies[0].roles for a in first.agents.values()] == [a.tallies[0].roles for a in second.agents.values()]
+
+
+def test_team_finishes_without_a_robot_lost_mid_trial(scenario_2):
+    placement, _, _, agents = trained_team(scenario_2, 0, trials=500)
+    team = agents()
+    sequencer = WorldSequencer(scenario_2, placement, 2)
+    frame = sequencer.begin()
+    seen_active = set()
+    while frame is not None:
+        obs = observation(frame)
+        if frame.trial_index == 0 and frame.stamp_ns == 30 * 10 ** 9:
+            sequencer.stop_robot(1, "test: robot 1 lost")     # a P2, probably carrying something
+        if frame.stamp_ns > 30 * 10 ** 9:
+            seen_active.add(frame.active_ids)
+        commands, requests = {}, {}
+        for rid in frame.active_ids:
+            out = team[rid].step(obs)
+            commands[rid] = (out.linear, out.angular)
+            requests[rid] = out.gripper
+        frame = sequencer.advance(commands, requests)
+    assert seen_active == {(2, 3, 4, 5)}
+    assert [r.completed for r in sequencer.records] == [True, True]
+    assert all(r.active_robot_ids == [2, 3, 4, 5] for r in sequencer.records)
+    assert sequencer.faults[0].robot_id == 1
+    assert all(e.state == DELIVERED for e in sequencer.world.entity_views())
