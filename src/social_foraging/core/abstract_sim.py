@@ -93,7 +93,8 @@ def abort_action(rs_f, rs_i, k, t, pos):
 
 def simulate_trial(entity_start, rp_f, rp_i, static_masks, role_pref, rank_order, home, entity_radius,
                    cluster_gap, flags, learn, dims, sweeping_useful, q_role, q_path, eta, visited_s,
-                   visited_sa, counters, tau, epsilon, trial_index, rng, role_counts, action_counts, result, deliveries):
+                   visited_sa, counters, tau, epsilon, trial_index, rng, role_counts, action_counts, result,
+                   deliveries):
     """Run one trial, learning online; write its outputs into ``result`` (see R_* columns).
 
     ``deliveries`` (n, 3) is overwritten with, per entity, the number of times it was delivered,

@@ -90,7 +90,8 @@ def load_policy(path: str | Path, *, scenario_name: str | None = None,
             raise InputError(source, key, "missing")
     version = int(contents["schema_version"])
     if version != POLICY_SCHEMA_VERSION:
-        raise InputError(source, "schema_version", f"unsupported version {version} (supported: {POLICY_SCHEMA_VERSION})")
+        raise InputError(source, "schema_version",
+                         f"unsupported version {version} (supported: {POLICY_SCHEMA_VERSION})")
     name = str(contents["scenario_name"])
     if scenario_name is not None and name != scenario_name:
         raise InputError(source, "scenario_name", f"policy learned on '{name}', expected '{scenario_name}'")
