@@ -57,7 +57,7 @@ def test_quick_study_writes_every_file_and_valid_images(quick_runs):
     assert "holds" in (out / "report.md").read_text()
     assert "study" in completed.stderr  # the progress bar
     summary = (out / "summary.csv").read_text().splitlines()
-    assert len(summary) == 1 + 3 * 2 + 5  # header, main conditions, ablation conditions
+    assert len(summary) == 1 + 3 * 2 + 6  # header, main conditions, ablation conditions
 
 
 def test_same_seed_gives_the_same_bytes_whatever_the_workers(quick_runs):

@@ -44,7 +44,7 @@ def test_streams_are_keyed_by_scenario_and_experiment_only():
 
 def test_plan_covers_main_and_ablation_conditions_once():
     pairs = plan_conditions(CONFIG)
-    assert len(pairs) == len(set(pairs)) == 3 * 2 + 5
+    assert len(pairs) == len(set(pairs)) == 3 * 2 + 6
     assert ("scenario_3", "without_filtering") in pairs
     assert len(plan_jobs(CONFIG)) == len(pairs) * CONFIG.experiments
     assert plan_conditions(dataclasses.replace(CONFIG, ablation=False)) == [

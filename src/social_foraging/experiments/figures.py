@@ -31,7 +31,7 @@ def _panels(count: int, width: float = 5.0, height: float = 3.8):
     return figure, list(axes[0])
 
 
-def _title(study: StudyResult, scenario: str, robots_entities: dict[str, tuple[int, int]]) -> str:
+def _title(scenario: str, robots_entities: dict[str, tuple[int, int]]) -> str:
     robots, entities = robots_entities[scenario]
     return f"{scenario}: {robots} robots, {entities} entities"
 
@@ -47,7 +47,7 @@ def completion_time_figure(study: StudyResult, scenarios: list[str], robots_enti
             half = result.curve_half_width["completion_time"]
             axis.plot(trials, mean, color=COLORS[condition], lw=0.8, label=LABELS[condition])
             axis.fill_between(trials, mean - half, mean + half, color=COLORS[condition], alpha=0.25, lw=0)
-        axis.set_title(_title(study, scenario, robots_entities), fontsize=10)
+        axis.set_title(_title(scenario, robots_entities), fontsize=10)
         axis.set_xlabel("trial")
         axis.set_ylabel("team completion time (s)")
         axis.legend(fontsize=8)
@@ -63,17 +63,22 @@ def min_value_figure(study: StudyResult, scenarios: list[str], robots_entities: 
     figure, axes = _panels(len(scenarios))
     trials = np.arange(config.trials)
     for axis, scenario in zip(axes, scenarios):
-        for condition in (SOCIAL, NON_SOCIAL):
+        points = []
+        for offset, condition in zip((8, -16), (SOCIAL, NON_SOCIAL)):
             mean = study.conditions[(scenario, condition)].curve_mean["min_value"]
             smoothed = trailing_moving_average(mean, config.moving_average)
             axis.plot(trials, smoothed, color=COLORS[condition], lw=0.9, label=LABELS[condition])
             point = convergence_trial(mean, config.convergence_fraction, config.moving_average,
                                       config.effective_final_window)
             if np.isfinite(point):
+                points.append(point)
                 axis.plot([point], [smoothed[int(point)]], marker="D", color="red", ms=7, ls="none")
-                axis.annotate(f"{int(point)}", (point, smoothed[int(point)]), textcoords="offset points",
-                              xytext=(6, -12), fontsize=8, color=COLORS[condition])
-        axis.set_title(_title(study, scenario, robots_entities), fontsize=10)
+                axis.annotate(f"trial {int(point)}", (point, smoothed[int(point)]), textcoords="offset points",
+                              xytext=(8, offset), fontsize=8, color=COLORS[condition])
+        # The approach to the plateau happens early: show it, not thousands of flat trials.
+        if points:
+            axis.set_xlim(0, min(config.trials - 1, max(50.0, 5.0 * max(points))))
+        axis.set_title(_title(scenario, robots_entities), fontsize=10)
         axis.set_xlabel("trial")
         axis.set_ylabel(f"min_V ({config.moving_average}-trial moving average)")
         axis.legend(fontsize=8)
@@ -94,7 +99,7 @@ def distinct_states_figure(study: StudyResult, scenarios: list[str], robots_enti
             half = result.curve_half_width["distinct_states"]
             axis.plot(trials, mean, color=COLORS[condition], lw=0.9, label=LABELS[condition])
             axis.fill_between(trials, mean - half, mean + half, color=COLORS[condition], alpha=0.25, lw=0)
-        axis.set_title(_title(study, scenario, robots_entities), fontsize=10)
+        axis.set_title(_title(scenario, robots_entities), fontsize=10)
         axis.set_xlabel("trial")
         axis.set_ylabel("distinct states visited")
         axis.legend(fontsize=8)
@@ -117,7 +122,7 @@ def ablation_figure(study: StudyResult, scenario: str, conditions: list[str], pa
         errors = np.nan_to_num(np.array([ci.half_width for ci in intervals]))
         colors = [COLORS.get(c, "tab:gray") for c in conditions]
         axis.bar(positions, np.nan_to_num(means), yerr=errors, color=colors, capsize=3)
-        axis.set_xticks(positions, [c.replace("without_", "no ") .replace("_", " ") for c in conditions],
+        axis.set_xticks(positions, [c.replace("without_", "no ").replace("_", " ") for c in conditions],
                         rotation=35, ha="right", fontsize=8)
         axis.set_ylabel(label)
     figure.suptitle(f"Ablation on {scenario}: each social component switched off in turn "

@@ -56,7 +56,7 @@ class ScenarioBounds:
 
 
 def _fmt(value: float, digits: int = 4) -> str:
-    return "nan" if not math.isfinite(value) else f"{value:.{digits}g}"
+    return f"{value:.{digits}g}"
 
 
 def _interval(samples: np.ndarray, confidence: float) -> tuple[float, str]:

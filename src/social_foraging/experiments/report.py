@@ -61,6 +61,17 @@ def curve_convergence_trial(study: StudyResult, result: ConditionResult) -> floa
                              config.effective_final_window)
 
 
+def initial_completion_time(study: StudyResult, result: ConditionResult) -> float:
+    """Mean completion time over the first final-window trials: the start of learning, to compare with the end."""
+    return float(result.curve_mean["completion_time"][:study.config.effective_final_window].mean())
+
+
+def role_shares(result: ConditionResult) -> tuple[float, float]:
+    """(picker, sweeper) share of all role choices in the final window, averaged over experiments."""
+    picker, sweeper = result.role_share.mean(axis=0)
+    return float(picker), float(sweeper)
+
+
 SUMMARY_METRICS = (
     ("final_completion_time", "final_completion_time_s"),
     ("convergence_trial", "convergence_trial"),
@@ -76,7 +87,8 @@ def summary_rows(study: StudyResult, robots_entities: dict) -> tuple[list[str], 
     header = ["scenario", "condition", "robots", "entities", "experiments", "trials", "final_window"]
     for _, name in SUMMARY_METRICS:
         header += [f"{name}_mean", f"{name}_ci_low", f"{name}_ci_high"]
-    header += ["convergence_trial_of_mean_curve", "flat_min_v_experiments", "final_min_v_mean", "role_shares"]
+    header += ["initial_completion_time_s", "convergence_trial_of_mean_curve", "flat_min_v_experiments",
+               "final_min_v_mean", "picker_share", "sweeper_share"]
     rows = []
     window = study.config.effective_final_window
     for (scenario, condition), result in study.conditions.items():
@@ -85,9 +97,10 @@ def summary_rows(study: StudyResult, robots_entities: dict) -> tuple[list[str], 
         for attribute, _ in SUMMARY_METRICS:
             ci = mean_ci(getattr(result, attribute), study.config.confidence)
             row += [ci.mean, ci.low, ci.high]
-        shares = result.role_share.mean(axis=0) if result.role_share.size else np.zeros(0)
-        row += [curve_convergence_trial(study, result), int(np.sum(~np.isfinite(result.convergence_trial))),
-                float(result.curve_mean["min_value"][-window:].mean()), ";".join(_num(s) for s in shares)]
+        picker, sweeper = role_shares(result)
+        row += [initial_completion_time(study, result), curve_convergence_trial(study, result),
+                int(np.sum(~np.isfinite(result.convergence_trial))),
+                float(result.curve_mean["min_value"][-window:].mean()), picker, sweeper]
         rows.append(row)
     return header, rows
 
@@ -225,6 +238,16 @@ def report_markdown(study: StudyResult, bounds: dict[str, ScenarioBounds], claim
                          "distinct state-action pairs", "conflicts avoided / trial", "aborted actions / trial"],
                         result_rows),
         "",
+        "## Why a claim holds or not: learning and interaction data",
+        "",
+        f"Completion time at the start (first {config.effective_final_window} trials) and end of learning "
+        "(mean curve), conflicts avoided by filtering (eq. 9) and actions aborted because the target was "
+        "taken, per trial in the final window; the role mix; experiments whose min_V curve never moved.",
+        "",
+        _markdown_table(["scenario", "condition", "completion time start -> end (s)", "learning gain",
+                         "conflicts avoided / trial", "aborted actions / trial", "picker / sweeper share",
+                         "flat min_V"], diagnostic_rows(study, scenarios)),
+        "",
         "## Complexity: the paper's numbers, computed",
         "",
         _markdown_table(["scenario", "m", "n", "n! (eq. 1-2)", "abstract-state bound", "eq. 11 upper",
@@ -251,6 +274,22 @@ def report_markdown(study: StudyResult, bounds: dict[str, ScenarioBounds], claim
     parts += ["", "Tables: `summary.csv`, `curves_<scenario>.csv`, `complexity.csv`"
               + (", `ablation.csv`" if config.ablation else "") + "; claims: `claims.json`.", ""]
     return "\n".join(parts)
+
+
+def diagnostic_rows(study: StudyResult, scenarios: list[str]) -> list[list[str]]:
+    """Rows of report.md's diagnostics table (main study conditions of each scenario)."""
+    rows = []
+    window = study.config.effective_final_window
+    for scenario in scenarios:
+        for condition in (SOCIAL, NON_SOCIAL):
+            result = study.conditions[(scenario, condition)]
+            start = initial_completion_time(study, result)
+            end = float(result.curve_mean["completion_time"][-window:].mean())
+            picker, sweeper = role_shares(result)
+            rows.append([scenario, condition, f"{start:.4g} -> {end:.4g}", f"{(start - end) / start:.1%}",
+                         f"{result.conflicts_avoided.mean():.3g}", f"{result.aborted_actions.mean():.3g}",
+                         f"{picker:.2f} / {sweeper:.2f}", str(int(np.sum(~np.isfinite(result.convergence_trial))))])
+    return rows
 
 
 def _git_commit() -> str:

@@ -13,8 +13,10 @@ from social_foraging.errors import InputError
 REPO_ROOT = Path(__file__).resolve().parents[3]
 DEFAULT_SCENARIO_DIR = REPO_ROOT / "config" / "scenarios"
 PAPER_SCENARIOS = ("scenario_1", "scenario_2", "scenario_3")
-# The components a social condition can switch off one at a time (Sec. III.C, Table I).
-ABLATION_COMPONENTS = ("role_preference", "filtering", "leader_reward", "optimistic_update", "temporal_tiebreak")
+# The components a social condition can switch off one at a time (Sec. III.C, Table I), and mu, the
+# eq. 6 state bit that says a higher-ranked robot is active (it doubles the states a team can visit).
+ABLATION_COMPONENTS = ("role_preference", "filtering", "leader_reward", "optimistic_update", "temporal_tiebreak",
+                       "mu_in_state")
 
 
 @dataclass(frozen=True)
