@@ -198,8 +198,8 @@ class Recorder(Node):
         """Finish the bag (metadata record and summary) and report the per-topic counts."""
         self._writer.close()
         counts = ", ".join(f"{t.name}: {t.message_count}" for t in self._writer.topics.values())
-        # The ROS context may already be shut down here: log without /rosout.
-        rclpy.logging.get_logger("recorder").info(f"closed {self._writer.path} ({counts})")
+        # The ROS context may already be shut down here, so no node logger (it publishes /rosout).
+        print(f"recorder: closed {self._writer.path} ({counts})", file=sys.stderr, flush=True)
 
 
 def _import_message_type(type_name: str):

@@ -1,0 +1,155 @@
+"""The recorder node over real DDS: no loss, readable by foreign readers, clean and crash stops.
+
+The peer process ``team_traffic.py`` publishes the team's topics with the team's QoS
+(social_foraging.nodes.qos) and writes how many messages it published on each topic.
+"""
+
+from __future__ import annotations
+
+import json
+import signal
+import subprocess
+import sys
+import time
+
+import pytest
+import yaml
+from mcap.reader import make_reader
+from mcap_ros2.decoder import DecoderFactory
+from ros_processes import REPO, ros_env, start, start_recorder, stop, wait_for
+from rosbags.highlevel import AnyReader
+from team_traffic import completion_time, topic_types
+
+from social_foraging.bag.definitions import type_description_hash
+from social_foraging.bag.reader import read_bag
+from social_foraging.bag.rosbag2_yaml import parse_qos_profiles_yaml
+from social_foraging.errors import InputError
+from test_analysis import complete_chunks
+
+pytestmark = pytest.mark.ros
+TRAFFIC = str(REPO / "test" / "bag" / "team_traffic.py")
+
+
+def _record(tmp_path, domain_id, *, trials, robots, steps, rate, stop_signal=signal.SIGINT):
+    bag = tmp_path / "run.mcap"
+    counts_file = tmp_path / "counts.json"
+    recorder = start_recorder(bag, domain_id, tmp_path / "recorder.log")
+    try:
+        traffic = subprocess.run(
+            [sys.executable, TRAFFIC, str(counts_file), "--trials", str(trials), "--robots",
+             str(robots), "--steps", str(steps), "--rate", str(rate)],
+            env=ros_env(domain_id), capture_output=True, text=True,
+            timeout=120)
+        assert traffic.returncode == 0, traffic.stderr
+    finally:
+        code = stop(recorder, stop_signal)
+    assert code == 0, (tmp_path / "recorder.log").read_text()
+    return bag, json.loads(counts_file.read_text())
+
+
+def _bag_counts(bag):
+    contents = read_bag(bag)
+    counts: dict[str, int] = {}
+    for message in contents.messages:
+        counts[message.topic] = counts.get(message.topic, 0) + 1
+    return contents, counts
+
+
+@pytest.mark.parametrize("rate, domain_id", [(4000, 41)])
+def test_no_message_lost_and_foreign_readers_decode_everything(tmp_path, rate, domain_id):
+    # 4000 msg/s sustained is about 4x what the lockstepped 5-robot team produces on this
+    # machine (~1000 msg/s, measured on a run_team.py bag of scenario 2).
+    trials, robots, steps = 3, 5, 200
+    bag, published = _record(tmp_path, domain_id, trials=trials, robots=robots, steps=steps,
+                             rate=rate)
+    contents, recorded = _bag_counts(bag)
+    assert contents.complete
+    for topic, count in published["counts"].items():
+        assert recorded.get(topic, 0) == count, topic
+
+    # Sequence numbers of the publisher: no gaps on any topic.
+    for topic in published["counts"]:
+        sequences = [m.sequence for m in contents.messages_on(topic)]
+        assert sorted(sequences) == list(range(1, len(sequences) + 1)), topic
+
+    team_topics = set(topic_types(robots))
+    with AnyReader([bag]) as reader:
+        decoded = [(c.topic, reader.deserialize(raw, c.msgtype))
+                   for c, _, raw in reader.messages() if c.topic in team_topics]
+    assert len(decoded) == sum(published["counts"].values())
+    events = [m for topic, m in decoded if topic == "/world/trial"]
+    assert [(e.trial_index, e.event) for e in events] == [(k, ev) for k in range(trials) for ev in (0, 1)]
+    entities = next(m for topic, m in decoded if topic == "/world/entities")
+    assert len(entities.entities) == 20 and entities.header.frame_id == "map"
+
+    with open(bag, "rb") as handle:
+        reader = make_reader(handle, decoder_factories=[DecoderFactory()])
+        summary = reader.get_summary()
+        assert sum(1 for _ in reader.iter_decoded_messages(topics=sorted(team_topics))) == len(decoded)
+        metadata = {m.name: m.metadata for m in reader.iter_metadata()}
+    channels = {c.topic: c for c in summary.channels.values()}
+    trial_qos = parse_qos_profiles_yaml(channels["/world/trial"].metadata["offered_qos_profiles"])
+    assert [(q.reliability, q.durability) for q in trial_qos] == [("reliable", "transient_local")]
+    pose_qos = parse_qos_profiles_yaml(channels["/robot_1/pose"].metadata["offered_qos_profiles"])
+    assert pose_qos[0].durability == "volatile"
+    assert channels["/world/trial"].metadata["topic_type_hash"] == type_description_hash(
+        "social_foraging_interfaces/msg/TrialEvent")
+    bag_metadata = yaml.safe_load(metadata["rosbag2"]["serialized_metadata"])
+    assert bag_metadata["message_count"] == summary.statistics.message_count
+
+    trials_read = contents.trial_records()
+    assert [t.trial_index for t in trials_read] == list(range(trials))
+    assert [t.completion_time for t in trials_read] == pytest.approx(
+        [completion_time(k, steps) for k in range(trials)])
+
+    # Log time is sim time (the /clock the traffic published); publish time is the wall clock.
+    last_sim_ns = int(trials * (steps * 0.1 + 1.0) * 1e9)
+    poses = contents.messages_on("/robot_1/pose")
+    assert all(0 <= m.log_time_ns <= last_sim_ns for m in poses)
+    assert poses[-1].log_time_ns > 0
+    now_ns = time.time_ns()
+    assert all(now_ns - 300e9 < m.publish_time_ns <= now_ns for m in poses)
+
+
+def test_sigterm_closes_the_bag_cleanly(tmp_path):
+    bag, published = _record(tmp_path, 43, trials=1, robots=2, steps=50, rate=0,
+                             stop_signal=signal.SIGTERM)
+    contents, recorded = _bag_counts(bag)
+    assert contents.complete
+    assert recorded["/clock"] == published["counts"]["/clock"]
+    with open(bag, "rb") as handle:
+        assert make_reader(handle).get_summary().statistics.message_count == len(contents.messages)
+
+
+def test_sigkill_mid_run_leaves_every_complete_chunk_readable(tmp_path):
+    bag = tmp_path / "killed.mcap"
+    recorder = start_recorder(bag, 44, tmp_path / "recorder.log", "max_chunk_age_s:=0.2")
+    traffic = start([TRAFFIC, str(tmp_path / "counts.json"), "--trials", "6", "--robots", "2",
+                     "--steps", "150", "--rate", "700"], 44, tmp_path / "traffic.log")
+    try:
+        # Kill once two trials are on record (their metadata records follow their messages).
+        wait_for(lambda: bag.exists() and len(_trials_on_disk(bag)) >= 2, 60, "two recorded trials")
+        recorder.send_signal(signal.SIGKILL)
+        recorder.wait(timeout=10)
+    finally:
+        stop(recorder)
+        stop(traffic)
+    contents = read_bag(bag)
+    assert not contents.complete
+    assert contents.chunks_read == complete_chunks(bag) >= 5
+    run = subprocess.run([sys.executable, str(REPO / "scripts" / "analyze_bag.py"), str(bag),
+                          "--out", str(tmp_path / "report")], capture_output=True, text=True,
+                         timeout=120)
+    assert run.returncode == 0, run.stderr
+    assert "cut short" in run.stdout
+    report = json.loads((tmp_path / "report" / "analysis.json").read_text())
+    assert len(report["trials"]) >= 2
+    for trial in report["trials"]:
+        assert trial["completion_time"] == pytest.approx(completion_time(trial["trial_index"], 150))
+
+
+def _trials_on_disk(bag):
+    try:
+        return read_bag(bag).trial_records()
+    except InputError:  # the file may not even have its header yet
+        return []
