@@ -9,14 +9,61 @@ calling plain Python. Both twins run the same source and draw from the same
 
 from __future__ import annotations
 
+import hashlib
+import os
 import types
 from typing import Callable
 
 from numba import njit
+from numba.core import caching
+
+_KERNEL_FILES: set[str] = set()
+
+
+def kernel_source_stamp() -> bytes:
+    """Hash of every kernel source file: a compiled kernel inlines kernels from other files."""
+    digest = hashlib.sha256()
+    for path in sorted(_KERNEL_FILES):
+        with open(path, "rb") as handle:
+            digest.update(path.encode() + b"\0" + handle.read())
+    return digest.digest()
+
+
+class _KernelStampMixin:
+    """Cache stamp over all kernel files, so a change in any of them invalidates every cached kernel.
+
+    numba's own stamp covers only the file defining the function.
+    """
+
+    def get_source_stamp(self):
+        return kernel_source_stamp()
+
+    @classmethod
+    def from_function(cls, py_func, py_file):
+        if os.path.abspath(py_file) not in _KERNEL_FILES:
+            return None
+        return super().from_function(py_func, py_file)
+
+
+class _UserDirKernelLocator(_KernelStampMixin, caching.UserProvidedCacheLocator):
+    """NUMBA_CACHE_DIR set: numba's location, the all-kernels stamp."""
+
+
+class _InTreeKernelLocator(_KernelStampMixin, caching.InTreeCacheLocator):
+    """Default: ``__pycache__`` next to the source, the all-kernels stamp."""
+
+
+def _install_locators() -> None:
+    locators = caching.CacheImpl._locator_classes
+    for ours in (_InTreeKernelLocator, _UserDirKernelLocator):
+        if ours not in locators:
+            locators.insert(0, ours)
 
 
 def compile_kernels(functions: dict[str, Callable]) -> dict[str, Callable]:
     """Return {name: compiled dispatcher} for the plain ``functions`` (a closed set of kernels)."""
+    _KERNEL_FILES.update(os.path.abspath(f.__code__.co_filename) for f in functions.values())
+    _install_locators()
     plain_by_id = {id(f): name for name, f in functions.items()}
     copies: dict[str, types.FunctionType] = {}
     global_dicts: dict[int, dict] = {}
