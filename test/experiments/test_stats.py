@@ -4,7 +4,8 @@ import numpy as np
 import pytest
 
 from social_foraging.experiments.stats import (
-    convergence_trial, mean_ci, student_t_cdf, student_t_quantile, trailing_moving_average, welch_less,
+    convergence_trial, mean_ci, paired_less, student_t_cdf, student_t_quantile, trailing_moving_average,
+    welch_less,
 )
 
 
@@ -47,3 +48,15 @@ def test_convergence_trial_finds_the_ninety_percent_point_and_nan_when_flat():
     trial = convergence_trial(curve, 0.9, 1, 50)
     assert trial == pytest.approx(-20.0 * math.log(0.1), abs=1.5)
     assert math.isnan(convergence_trial(np.zeros(100), 0.9, 5, 10))
+
+
+def test_paired_test_uses_the_pairing_and_drops_incomplete_pairs():
+    rng = np.random.default_rng(4)
+    unit_effect = rng.normal(0.0, 50.0, 30)  # large spread between units, small consistent shift
+    a, b = unit_effect - 2.0 + rng.normal(0, 1, 30), unit_effect + rng.normal(0, 1, 30)
+    assert paired_less(a, b).p_one_sided < 1e-6
+    assert welch_less(a, b).p_one_sided > 0.3  # the unpaired test cannot see it
+    a[0] = np.nan
+    result = paired_less(a, b)
+    assert result.pairs == 29 and result.difference == pytest.approx(np.mean(a[1:] - b[1:]))
+    assert paired_less(b, a).p_one_sided > 0.999

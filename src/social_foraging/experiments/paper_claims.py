@@ -10,8 +10,9 @@ Claims (Sec. III-IV of the paper):
   and the states actually visited stay within it;
 - the code computes the paper's printed numbers (3e64, 50490, 5000, 50, 2500).
 
-A comparison holds only when the direction is the paper's *and* a one-sided Welch t-test over the
-Monte Carlo experiments is significant; nothing here is tuned to make a claim hold.
+A comparison holds only when the direction is the paper's *and* a one-sided paired t-test over the
+Monte Carlo experiments (both conditions run on the same placements) is significant; nothing here is
+tuned to make a claim hold.
 """
 
 from __future__ import annotations
@@ -21,7 +22,7 @@ from dataclasses import asdict, dataclass, field
 
 import numpy as np
 
-from social_foraging.experiments.stats import mean_ci, welch_less
+from social_foraging.experiments.stats import mean_ci, paired_less, welch_less
 
 
 @dataclass(frozen=True)
@@ -66,25 +67,34 @@ def _interval(samples: np.ndarray, confidence: float) -> tuple[float, str]:
 
 def claim_lower(key: str, statement: str, scenario: str, social: np.ndarray, non_social: np.ndarray, *,
                 significance: float, confidence: float, unit: str = "") -> Claim:
-    """Claim that the social samples have the lower mean: holds iff lower and Welch p < significance."""
+    """Claim that the social samples have the lower mean.
+
+    ``social[e]`` and ``non_social[e]`` come from the same experiment e (same placement, same learning
+    stream), so the decision is a one-sided paired t-test on the per-experiment differences: the claim
+    holds iff the mean difference is negative and p < significance. Welch's unpaired test is reported
+    alongside (it ignores the pairing, so it needs more experiments to see the same effect).
+    """
     social = np.asarray(social, dtype=np.float64)
     non_social = np.asarray(non_social, dtype=np.float64)
-    test = welch_less(social, non_social)
+    paired = paired_less(social, non_social, confidence)
+    welch = welch_less(social, non_social)
     social_mean, social_text = _interval(social, confidence)
     non_social_mean, non_social_text = _interval(non_social, confidence)
     flat = int(np.sum(~np.isfinite(social))), int(np.sum(~np.isfinite(non_social)))
-    holds = bool(test.difference < 0 and test.p_one_sided < significance)
+    holds = bool(paired.difference < 0 and paired.p_one_sided < significance)
     suffix = f" {unit}" if unit else ""
     evidence = (f"social {social_text}{suffix} vs non-social {non_social_text}{suffix} "
-                f"(mean, {confidence:.0%} CI; n={np.isfinite(social).sum()}/{np.isfinite(non_social).sum()}); "
-                f"difference {_fmt(test.difference)}{suffix}, Welch t={_fmt(test.t_statistic, 3)}, "
-                f"df={_fmt(test.degrees_of_freedom, 3)}, one-sided p={_fmt(test.p_one_sided, 3)}")
+                f"(mean, {confidence:.0%} CI); paired difference {_fmt(paired.difference)} "
+                f"± {_fmt(paired.half_width, 2)}{suffix} over {paired.pairs} experiments, paired t="
+                f"{_fmt(paired.t_statistic, 3)}, one-sided p={_fmt(paired.p_one_sided, 3)}; unpaired Welch "
+                f"p={_fmt(welch.p_one_sided, 3)}")
     if flat != (0, 0):
         evidence += f"; experiments without a value (flat curve): social {flat[0]}, non-social {flat[1]}"
     return Claim(key, scenario, statement, holds, evidence, {
-        "social_mean": social_mean, "non_social_mean": non_social_mean, "difference": test.difference,
-        "t_statistic": test.t_statistic, "degrees_of_freedom": test.degrees_of_freedom,
-        "p_one_sided": test.p_one_sided,
+        "social_mean": social_mean, "non_social_mean": non_social_mean, "difference": paired.difference,
+        "difference_half_width": paired.half_width, "pairs": float(paired.pairs),
+        "t_statistic": paired.t_statistic, "p_one_sided": paired.p_one_sided,
+        "welch_p_one_sided": welch.p_one_sided,
     })
 
 

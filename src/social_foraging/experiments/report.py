@@ -206,8 +206,10 @@ def report_markdown(study: StudyResult, bounds: dict[str, ScenarioBounds], claim
         "",
         f"Scenarios {', '.join(scenarios)}; {config.experiments} experiments x {config.trials} trials per "
         f"condition; seed {config.seed}. Final performance = mean over the last {config.effective_final_window} "
-        f"trials of an experiment; intervals are {confidence:.0%} t intervals over experiments; a comparison "
-        f"holds when the direction is the paper's and a one-sided Welch t-test gives p < {config.significance}. "
+        f"trials of an experiment; intervals are {confidence:.0%} t intervals over experiments. Both conditions "
+        "run on the same placements and learning streams, so a comparison holds when the direction is the "
+        f"paper's and a one-sided paired t-test over experiments gives p < {config.significance} (the "
+        "unpaired Welch p is shown too). "
         f"Convergence trial = first trial at which the {config.moving_average}-trial moving average of min_V "
         f"has covered {config.convergence_fraction:.0%} of its change from the first trial to its final level. "
         "Run facts (versions, workers, wall time) are in `run.json`.",

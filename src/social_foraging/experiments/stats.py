@@ -176,3 +176,34 @@ def convergence_trial(curve: np.ndarray, fraction: float, window: int, final_win
         return math.nan
     progress = (smoothed - start) / change
     return float(np.argmax(progress >= fraction))
+
+
+@dataclass(frozen=True)
+class PairedResult:
+    """Paired t-test of H1: mean(a - b) < 0, over pairs where both values are finite."""
+
+    difference: float  # mean of a - b
+    half_width: float  # two-sided CI half-width of that mean
+    t_statistic: float
+    pairs: int
+    p_one_sided: float
+
+
+def paired_less(a: np.ndarray, b: np.ndarray, confidence: float = 0.95) -> PairedResult:
+    """One-sided paired t-test that ``a`` is lower than ``b`` (a[i] and b[i] measured on the same unit)."""
+    x = np.asarray(a, dtype=np.float64)
+    y = np.asarray(b, dtype=np.float64)
+    if x.shape != y.shape:
+        raise ValueError(f"paired samples need equal shapes, got {x.shape} and {y.shape}")
+    both = np.isfinite(x) & np.isfinite(y)
+    differences = x[both] - y[both]
+    ci = mean_ci(differences, confidence)
+    if differences.size < 2:
+        return PairedResult(ci.mean, ci.half_width, math.nan, int(differences.size), math.nan)
+    sem = float(differences.std(ddof=1)) / math.sqrt(differences.size)
+    if sem == 0.0:
+        p = 0.0 if ci.mean < 0 else (1.0 if ci.mean > 0 else 0.5)
+        return PairedResult(ci.mean, 0.0, math.copysign(math.inf, ci.mean) if ci.mean else 0.0,
+                            int(differences.size), p)
+    t = ci.mean / sem
+    return PairedResult(ci.mean, ci.half_width, t, int(differences.size), student_t_cdf(t, differences.size - 1))
