@@ -1,0 +1,128 @@
+"""replay_bag.py over real DDS: recorded content, in order, at the requested rate."""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+import threading
+import time
+
+import pytest
+import rclpy
+from rclpy.executors import SingleThreadedExecutor
+from rclpy.node import Node
+from rclpy.qos import QoSProfile, ReliabilityPolicy
+from ros_processes import REPO, ros_env
+from team_traffic import topic_types
+
+from conftest import write_team_bag
+from social_foraging.bag.reader import read_bag
+from social_foraging.bag.replay import message_class
+
+pytestmark = pytest.mark.ros
+REPLAY = str(REPO / "scripts" / "replay_bag.py")
+
+
+class Listener:
+    """Raw subscriptions on the given topics in their own context; keeps bytes and arrival times."""
+
+    def __init__(self, domain_id: int, topics: dict[str, str]) -> None:
+        self.context = rclpy.Context()
+        rclpy.init(context=self.context, domain_id=domain_id)
+        self.node = Node("replay_listener", context=self.context)
+        self.received: list[tuple[str, bytes, float]] = []
+        self._lock = threading.Lock()
+        qos = QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE)
+        for name, type_name in topics.items():
+            self.node.create_subscription(message_class(type_name), name,
+                                          self._callback(name), qos, raw=True)
+        self.executor = SingleThreadedExecutor(context=self.context)
+        self.executor.add_node(self.node)
+        self._thread = threading.Thread(target=self.executor.spin, daemon=True)
+        self._thread.start()
+
+    def _callback(self, topic: str):
+        def on_message(data: bytes) -> None:
+            with self._lock:
+                self.received.append((topic, data, time.monotonic()))
+        return on_message
+
+    def close(self) -> None:
+        self.executor.shutdown(timeout_sec=2.0)
+        self.node.destroy_node()
+        rclpy.shutdown(context=self.context)
+        self._thread.join(timeout=5)
+
+
+def same_payload(received: bytes, recorded: bytes) -> bool:
+    """Equal CDR payloads: DDS may pad a sample's serialized payload to a multiple of 4 bytes."""
+    return received[: len(recorded)] == recorded and len(received) - len(recorded) in range(4)
+
+
+def same_sequence(received: list[bytes], recorded: list[bytes]) -> bool:
+    """The same payloads, in the same order, none missing."""
+    return len(received) == len(recorded) and all(map(same_payload, received, recorded))
+
+
+def _replay(bag, domain_id, *args) -> subprocess.CompletedProcess:
+    return subprocess.run([sys.executable, REPLAY, str(bag), *args], env=ros_env(domain_id),
+                          capture_output=True, text=True, timeout=120)
+
+
+def test_replay_delivers_recorded_content_in_order_at_rate(tmp_path):
+    bag = tmp_path / "team.mcap"
+    write_team_bag(bag, trials=1, robots=2, steps=60)  # 6 s of sim time
+    recorded = read_bag(bag)
+    topics = topic_types(2)
+    listener = Listener(45, topics)
+    try:
+        run = _replay(bag, 45, "--rate", "4", "--delay", "1.5")
+        time.sleep(0.5)
+    finally:
+        listener.close()
+    assert run.returncode == 0, run.stderr
+    for topic in topics:
+        expected = [m.data for m in recorded.messages_on(topic)]
+        got = [data for name, data, _ in listener.received if name == topic]
+        assert same_sequence(got, expected), topic
+    arrivals = [t for _, _, t in listener.received]
+    span = (recorded.messages[-1].log_time_ns - recorded.messages[0].log_time_ns) * 1e-9
+    assert arrivals[-1] - arrivals[0] == pytest.approx(span / 4, abs=0.25)
+    # Spacing follows the recording: the midpoint of the recording arrives mid-replay.
+    clock = [t for name, _, t in listener.received if name == "/clock"]
+    assert clock[len(clock) // 2] - clock[0] == pytest.approx((clock[-1] - clock[0]) / 2, abs=0.15)
+
+
+def test_replay_from_a_trial_with_topic_selection(tmp_path):
+    bag = tmp_path / "team.mcap"
+    write_team_bag(bag, trials=2, robots=2, steps=30)
+    recorded = read_bag(bag)
+    listener = Listener(46, {"/world/trial": topic_types(2)["/world/trial"],
+                             "/clock": "rosgraph_msgs/msg/Clock",
+                             "/robot_1/pose": "geometry_msgs/msg/PoseStamped"})
+    try:
+        run = _replay(bag, 46, "--topics", "/world/trial", "--start-trial", "1", "--rate", "10",
+                      "--delay", "1.5")
+        time.sleep(0.5)
+    finally:
+        listener.close()
+    assert run.returncode == 0, run.stderr
+    events = [data for name, data, _ in listener.received if name == "/world/trial"]
+    # trial 1's START and END only
+    assert same_sequence(events, [m.data for m in recorded.messages_on("/world/trial")][2:])
+    start_ns = recorded.messages_on("/world/trial")[2].log_time_ns
+    clocks = [data for name, data, _ in listener.received if name == "/clock"]
+    assert same_sequence(
+        clocks, [m.data for m in recorded.messages_on("/clock") if m.log_time_ns >= start_ns])
+    assert not [1 for name, _, _ in listener.received if name == "/robot_1/pose"]  # not selected
+
+
+@pytest.mark.parametrize("args, field", [(["--start-trial", "9"], "--start-trial"),
+                                         (["--topics", "/nope"], "--topics"),
+                                         (["--rate", "0"], "--rate")])
+def test_replay_bad_input_is_one_line_exit_2(tmp_path, args, field):
+    bag = tmp_path / "team.mcap"
+    write_team_bag(bag, trials=1, robots=1, steps=10)
+    run = _replay(bag, 47, *args)
+    assert run.returncode == 2
+    assert run.stderr.count("\n") == 1 and field in run.stderr and "Traceback" not in run.stderr
