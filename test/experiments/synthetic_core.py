@@ -8,6 +8,7 @@ from types import SimpleNamespace
 
 import numpy as np
 
+from social_foraging.errors import InputError
 from social_foraging.experiments.study import SOCIAL, Job, JobOutcome, experiment_streams, summarize_experiment
 
 
@@ -31,3 +32,10 @@ def synthetic_result(job: Job) -> SimpleNamespace:
 
 def run_synthetic_job(job: Job) -> JobOutcome:
     return summarize_experiment(job, synthetic_result(job))
+
+
+def run_rejecting_job(job: Job) -> JobOutcome:
+    """A core that rejects the scenario of experiment 1 (as place_entities does for an overfull field)."""
+    if job.experiment == 1:
+        raise InputError(job.scenario_path, "entities.count", "could not place 3 entities")
+    return run_synthetic_job(job)

@@ -83,3 +83,14 @@ def test_curves_are_means_over_experiments():
     np.testing.assert_allclose(result.curve_half_width["completion_time"], expected_half, rtol=1e-6)
     np.testing.assert_allclose(result.final_completion_time, stacked[:, -6:].mean(axis=1), rtol=1e-12)
     assert result.final_completion_time.shape == (5,)
+
+
+@pytest.mark.parametrize("workers", [1, 2])
+def test_a_job_the_core_rejects_surfaces_as_input_error(workers):
+    from synthetic_core import run_rejecting_job
+
+    from social_foraging.errors import InputError
+
+    config = dataclasses.replace(CONFIG, scenarios=("scenario_2",), ablation=False, workers=workers)
+    with pytest.raises(InputError, match="entities.count: could not place"):
+        run_study(config, progress=False, job_runner=run_rejecting_job)

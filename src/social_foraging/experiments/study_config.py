@@ -90,28 +90,28 @@ def validate(config: StudyConfig) -> StudyConfig:
     for name in ("experiments", "trials", "workers", "final_window", "moving_average"):
         value = getattr(config, name)
         if isinstance(value, bool) or not isinstance(value, int) or value < 1:
-            raise InputError(f"--{name.replace('_', '-')}", name, f"must be a positive integer, got {value!r}")
+            raise InputError(f"--{name.replace('_', '-')}", "", f"must be a positive integer, got {value!r}")
     if isinstance(config.seed, bool) or not isinstance(config.seed, int) or config.seed < 0:
-        raise InputError("--seed", "seed", f"must be a non-negative integer, got {config.seed!r}")
+        raise InputError("--seed", "", f"must be a non-negative integer, got {config.seed!r}")
     for name in ("convergence_fraction", "confidence", "significance"):
         value = getattr(config, name)
         if not 0.0 < value < 1.0:
-            raise InputError(f"--{name.replace('_', '-')}", name, f"must be in (0, 1), got {value!r}")
+            raise InputError(name, "", f"must be in (0, 1), got {value!r}")
     if not config.scenarios:
-        raise InputError("--scenario", "scenario", "no scenario given")
+        raise InputError("--scenario", "", "no scenario given")
     labels = [scenario_label(s) for s in config.scenarios]
     if len(set(labels)) != len(labels):
-        raise InputError("--scenario", "scenario", f"given twice: {sorted(labels)}")
+        raise InputError("--scenario", "", f"given twice: {sorted(labels)}")
     needed = list(config.scenarios) + ([config.ablation_scenario] if config.ablation else [])
     for scenario in needed:
         path = config.scenario_path(scenario)
         if not path.is_file():
             known = sorted(p.stem for p in Path(config.scenario_dir).glob("*.yaml"))
-            raise InputError("--scenario", "scenario",
+            raise InputError("--scenario", "",
                              f"unknown scenario {scenario!r} (no file {path}; known: {', '.join(known) or 'none'})")
     unknown = [c for c in config.ablation_components if c not in ABLATION_COMPONENTS]
     if unknown:
-        raise InputError("ablation_components", "component", f"unknown {unknown}; known {list(ABLATION_COMPONENTS)}")
+        raise InputError("ablation_components", "", f"unknown {unknown}; known {list(ABLATION_COMPONENTS)}")
     return config
 
 
@@ -119,12 +119,12 @@ def check_output_dir(out: Path) -> Path:
     """Create ``out`` if needed and prove it writable (a probe file), or raise InputError."""
     out = Path(out)
     if out.exists() and not out.is_dir():
-        raise InputError("--out", "out", f"{out} exists and is not a directory")
+        raise InputError("--out", "", f"{out} exists and is not a directory")
     try:
         out.mkdir(parents=True, exist_ok=True)
         probe = out / f".write_probe_{os.getpid()}"
         probe.write_bytes(b"")
         probe.unlink()
     except OSError as exc:
-        raise InputError("--out", "out", f"cannot write to {out}: {exc.strerror or exc}") from None
+        raise InputError("--out", "", f"cannot write to {out}: {exc.strerror or exc}") from None
     return out
