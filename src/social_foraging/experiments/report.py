@@ -264,15 +264,22 @@ def report_markdown(study: StudyResult, bounds: dict[str, ScenarioBounds], claim
         f"- Fig. 8 analogue, distinct states: `{FIGURE_FILES['distinct_states']}`",
     ]
     if config.ablation:
-        header, rows = ablation_rows(study)
+        ablation_scenario = scenario_label(config.ablation_scenario)
+        reference = study.conditions[(ablation_scenario, SOCIAL)]
+        ablation_table = []
+        for condition in ablation_conditions(study):
+            result = study.conditions[(ablation_scenario, condition)]
+            row = [condition]
+            for metric in ("final_completion_time", "convergence_trial", "final_distinct_states"):
+                change = mean_ci(getattr(result, metric)).mean - mean_ci(getattr(reference, metric)).mean
+                row += [_ci_text(getattr(result, metric), confidence), f"{change:+.4g}"]
+            ablation_table.append(row)
         parts += [f"- Ablation: `{FIGURE_FILES['ablation']}`", "",
-                  f"## Ablation on {scenario_label(config.ablation_scenario)}", "",
-                  "Each social component switched off in turn; change = mean minus the full social mean.", "",
+                  f"## Ablation on {ablation_scenario}", "",
+                  "Each social component switched off in turn (mu_in_state: the eq. 6 bit mu fixed at 0); "
+                  "change = mean minus the full social mean.", "",
                   _markdown_table(["condition", "final completion time (s)", "change", "convergence trial",
-                                   "change", "distinct states", "change"],
-                                  [[row[1], _num(round(row[3], 6)), _num(round(row[6], 6)),
-                                    _num(round(row[7], 6)), _num(round(row[10], 6)), _num(round(row[11], 6)),
-                                    _num(round(row[14], 6))] for row in rows])]
+                                   "change", "distinct states", "change"], ablation_table)]
     parts += ["", "Tables: `summary.csv`, `curves_<scenario>.csv`, `complexity.csv`"
               + (", `ablation.csv`" if config.ablation else "") + "; claims: `claims.json`.", ""]
     return "\n".join(parts)
