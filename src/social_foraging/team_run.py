@@ -11,6 +11,7 @@ abstract simulator's prediction for the same placement and policy beside the phy
 
 from __future__ import annotations
 
+import ctypes
 import fcntl
 import importlib.util
 import json
@@ -47,6 +48,7 @@ DOMAIN_RANGE = range(40, 100)          # ids run_team may claim (tests use 10-39
 LOCK_DIR = Path(tempfile.gettempdir())
 SHUTDOWN_GRACE = 4.0                  # s after SIGINT before SIGTERM (every child ends within 5 s)
 CONDITIONS = {"social": Condition.social_default, "non_social": Condition.non_social}
+PR_SET_PDEATHSIG = 1                  # linux/prctl.h
 
 
 @dataclass
@@ -252,7 +254,7 @@ class ProcessGroup:
         log = open(self.log_dir / f"{name}.log", "w", encoding="utf-8")
         self.logs.append(log)
         child = subprocess.Popen(argv, env=self.env, stdout=log, stderr=subprocess.STDOUT, stdin=subprocess.DEVNULL,
-                                 process_group=0 if self.pgid is None else self.pgid)
+                                 process_group=0 if self.pgid is None else self.pgid, preexec_fn=_end_with_parent)
         if self.pgid is None:
             self.pgid = child.pid
         self.children[name] = child
@@ -293,6 +295,15 @@ class ProcessGroup:
     def codes(self) -> dict[str, int | None]:
         """Exit code of every child (None while running)."""
         return {name: child.poll() for name, child in self.children.items()}
+
+
+def _end_with_parent() -> None:
+    """In the child before exec: get SIGTERM when run_team dies, even by SIGKILL (Linux prctl)."""
+    try:
+        libc = ctypes.CDLL(None, use_errno=True)
+        libc.prctl(PR_SET_PDEATHSIG, signal.SIGTERM)
+    except (OSError, AttributeError):
+        pass                      # not Linux: run_team's own shutdown still stops the children
 
 
 def _read_json(path: Path) -> dict | None:

@@ -41,9 +41,21 @@ def ros_env(domain_id: int) -> dict:
 
 
 def run_team_cli(args: list[str], domain_id: int, timeout: float = 120.0) -> subprocess.CompletedProcess:
-    """Run scripts/run_team.py to the end and return its output."""
-    return subprocess.run([sys.executable, str(RUN_TEAM), "--no-progress", "--domain-id", str(domain_id), *args],
-                          env=ros_env(domain_id), capture_output=True, text=True, timeout=timeout, cwd=REPO)
+    """Run scripts/run_team.py to the end and return its output (on a timeout, its whole session is killed)."""
+    argv = [sys.executable, str(RUN_TEAM), "--no-progress", "--domain-id", str(domain_id), *args]
+    child = subprocess.Popen(argv, env=ros_env(domain_id), stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                             cwd=REPO, start_new_session=True)
+    try:
+        stdout, stderr = child.communicate(timeout=timeout)
+    except subprocess.TimeoutExpired:
+        os.killpg(child.pid, signal.SIGINT)
+        try:
+            stdout, stderr = child.communicate(timeout=10)
+        except subprocess.TimeoutExpired:
+            os.killpg(child.pid, signal.SIGKILL)
+            stdout, stderr = child.communicate()
+        raise AssertionError(f"run_team timed out after {timeout} s:\n{stdout}\n{stderr}") from None
+    return subprocess.CompletedProcess(argv, child.returncode, stdout, stderr)
 
 
 def table_rows(stdout: str) -> list[list[str]]:
