@@ -28,12 +28,14 @@ def parse_config(argv: list[str]) -> StudyConfig:
     parser = _Parser(description=__doc__.splitlines()[0])
     parser.add_argument("--scenario", action="append", metavar="NAME|PATH|all",
                         help="scenario to run (repeatable); 'all' (default) runs " + ", ".join(PAPER_SCENARIOS))
-    parser.add_argument("--experiments", type=int, help=f"Monte Carlo experiments per scenario ({defaults.experiments})")
+    parser.add_argument("--experiments", type=int,
+                        help=f"Monte Carlo experiments per scenario ({defaults.experiments})")
     parser.add_argument("--trials", type=int, help=f"learning trials per experiment ({defaults.trials})")
     parser.add_argument("--workers", type=int, help=f"worker processes (os.cpu_count() = {defaults.workers})")
     parser.add_argument("--seed", type=int, help=f"root seed ({defaults.seed})")
     parser.add_argument("--out", help=f"output directory ({defaults.out})")
-    parser.add_argument("--final-window", type=int, help=f"trials averaged for final performance ({defaults.final_window})")
+    parser.add_argument("--final-window", type=int,
+                        help=f"trials averaged for final performance ({defaults.final_window})")
     parser.add_argument("--no-ablation", action="store_true", help="skip the ablation on scenario 3")
     parser.add_argument("--plain", action="store_true", help="use the plain-Python core (slow reference)")
     parser.add_argument("--quick", action="store_true",

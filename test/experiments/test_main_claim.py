@@ -3,6 +3,8 @@ entities) socially augmented learning ends with a lower team completion time tha
 (Fig. 6). Both conditions run on the same placements, so the test is a paired t-test over Monte
 Carlo experiments on the mean of the final trials (Welch's unpaired p is shown on failure)."""
 
+import pytest
+
 from social_foraging.experiments.stats import mean_ci, paired_less, welch_less
 from social_foraging.experiments.study import NON_SOCIAL, SOCIAL, run_study
 from social_foraging.experiments.study_config import StudyConfig
@@ -10,6 +12,7 @@ from social_foraging.experiments.study_config import StudyConfig
 MEDIUM = StudyConfig(scenarios=("scenario_2",), experiments=40, trials=2000, ablation=False, workers=2)
 
 
+@pytest.mark.slow
 def test_social_completion_time_is_below_non_social_on_scenario_2():
     study = run_study(MEDIUM, progress=False)
     social = study.conditions[("scenario_2", SOCIAL)].final_completion_time

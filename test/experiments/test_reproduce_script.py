@@ -42,6 +42,7 @@ def quick_runs(tmp_path_factory):
     return runs
 
 
+@pytest.mark.slow
 def test_quick_study_writes_every_file_and_valid_images(quick_runs):
     out, completed = quick_runs["w2"]
     assert EXPECTED_FILES <= {p.name for p in out.iterdir()}
@@ -60,6 +61,7 @@ def test_quick_study_writes_every_file_and_valid_images(quick_runs):
     assert len(summary) == 1 + 3 * 2 + 6  # header, main conditions, ablation conditions
 
 
+@pytest.mark.slow
 def test_same_seed_gives_the_same_bytes_whatever_the_workers(quick_runs):
     one, two, other = (result_data(quick_runs[name][0]) for name in ("w1", "w2", "seed"))
     assert set(one) == set(two) and len(one) >= 8

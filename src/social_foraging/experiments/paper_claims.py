@@ -123,7 +123,8 @@ def claim_reduction_within_bounds(scenario: str, social_state_actions: np.ndarra
 
 def claim_state_abstraction(scenario: str, bounds: ScenarioBounds, max_distinct_states: float) -> Claim:
     """Sec. III.B: the abstract-state bound is far below n!, and no run visits more states than the bound."""
-    holds = bool(bounds.abstract_state_bound < bounds.n_factorial and max_distinct_states <= bounds.abstract_state_bound)
+    within = max_distinct_states <= bounds.abstract_state_bound
+    holds = bool(bounds.abstract_state_bound < bounds.n_factorial and within)
     evidence = (f"n! = {bounds.n_factorial:.3g} (n={bounds.entities}) vs abstract-state bound "
                 f"{_fmt(bounds.abstract_state_bound, 6)} (m={bounds.robots}); most distinct states visited in any "
                 f"experiment {_fmt(max_distinct_states)}")
