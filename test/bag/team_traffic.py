@@ -175,7 +175,8 @@ def _publish(args: argparse.Namespace) -> None:
         cls = type(next(m.message for m in messages if m.topic == topic))
         publishers[topic] = node.create_publisher(cls, topic, profile)
     deadline = time.monotonic() + args.wait
-    while any(p.get_subscription_count() == 0 for p in publishers.values()):
+    awaited = [publishers[t] for t in args.wait_for] if args.wait_for else list(publishers.values())
+    while any(p.get_subscription_count() == 0 for p in awaited):
         if time.monotonic() > deadline:
             raise SystemExit("team_traffic: no recorder subscribed in time")
         time.sleep(0.05)
@@ -206,6 +207,7 @@ def main() -> None:
     parser.add_argument("--rate", type=float, default=0.0, help="messages per second, 0 = max")
     parser.add_argument("--wait", type=float, default=20.0)
     parser.add_argument("--settle", type=float, default=1.0)
+    parser.add_argument("--wait-for", nargs="+", help="topics whose subscriber to wait for (all)")
     _publish(parser.parse_args())
 
 

@@ -153,3 +153,34 @@ def _trials_on_disk(bag):
         return read_bag(bag).trial_records()
     except InputError:  # the file may not even have its header yet
         return []
+
+
+def test_recorder_records_only_the_listed_topics(tmp_path):
+    bag = tmp_path / "listed.mcap"
+    recorder = start_recorder(bag, 48, tmp_path / "recorder.log", "topics:=[/clock,/world/trial]")
+    try:
+        traffic = subprocess.run(
+            [sys.executable, TRAFFIC, str(tmp_path / "counts.json"), "--trials", "1", "--robots", "2",
+             "--steps", "40", "--wait-for", "/clock", "/world/trial"],
+            env=ros_env(48), capture_output=True, text=True, timeout=60)
+        assert traffic.returncode == 0, traffic.stderr
+    finally:
+        assert stop(recorder) == 0
+    published = json.loads((tmp_path / "counts.json").read_text())["counts"]
+    contents, recorded = _bag_counts(bag)
+    assert recorded == {"/clock": published["/clock"], "/world/trial": published["/world/trial"]}
+
+
+@pytest.mark.parametrize("params, field", [((), "bag_path"),
+                                           (("scenario_path:=/no/such/scenario.yaml",), "scenario_path")])
+def test_recorder_bad_input_is_one_line_exit_2(tmp_path, params, field):
+    bag = tmp_path / "exists.mcap"
+    if not params:
+        bag.write_bytes(b"precious")
+    recorder = start_recorder(bag, 49, tmp_path / "recorder.log", *params)
+    code = recorder.wait(timeout=30)
+    stop(recorder)
+    log = (tmp_path / "recorder.log").read_text()
+    assert code == 2, log
+    assert field in log and "Traceback" not in log
+    assert (bag.read_bytes() == b"precious") if not params else not bag.exists()

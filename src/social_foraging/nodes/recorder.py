@@ -104,15 +104,18 @@ class Recorder(Node):
         bag_path = self.get_parameter("bag_path").value or str(default_bag_path())
         self._requested = [name for name in self.get_parameter("topics").value if name]
         self._depth = int(self.get_parameter("qos_depth").value)
+        scenario_path = self.get_parameter("scenario_path").value
+        scenario_text = _read_scenario(Path(scenario_path)) if scenario_path else None
         self._writer = BagWriter.create(
             bag_path,
             chunk_size=int(self.get_parameter("chunk_size").value),
             max_chunk_age_s=float(self.get_parameter("max_chunk_age_s").value),
             compression=str(self.get_parameter("compression").value),
         )
-        scenario_path = self.get_parameter("scenario_path").value
-        if scenario_path:
-            self._record_scenario(Path(scenario_path))
+        if scenario_text is not None:
+            # Stored verbatim so the analysis can draw the field without the original file.
+            self._writer.write_metadata(SCENARIO_METADATA_NAME,
+                                        {"path": scenario_path, "yaml": scenario_text})
         self._subscriptions_by_topic = {}
         self._unrecordable: set[str] = set()
         self._trials: TrialTracker | None = None
@@ -129,13 +132,6 @@ class Recorder(Node):
     def bag_path(self) -> Path:
         """The file being written."""
         return self._writer.path
-
-    def _record_scenario(self, path: Path) -> None:
-        try:
-            text = path.read_text(encoding="utf-8")
-        except OSError as exc:
-            raise InputError(str(path), "scenario_path", exc.strerror or str(exc)) from None
-        self._writer.write_metadata(SCENARIO_METADATA_NAME, {"path": str(path), "yaml": text})
 
     def _discover(self) -> None:
         available = self.get_topic_names_and_types()
@@ -200,6 +196,13 @@ class Recorder(Node):
         counts = ", ".join(f"{t.name}: {t.message_count}" for t in self._writer.topics.values())
         # The ROS context may already be shut down here, so no node logger (it publishes /rosout).
         print(f"recorder: closed {self._writer.path} ({counts})", file=sys.stderr, flush=True)
+
+
+def _read_scenario(path: Path) -> str:
+    try:
+        return path.read_text(encoding="utf-8")
+    except OSError as exc:
+        raise InputError(str(path), "scenario_path", exc.strerror or str(exc)) from None
 
 
 def _import_message_type(type_name: str):
