@@ -138,3 +138,15 @@ def test_existing_bag_is_not_overwritten(tmp_path: pathlib.Path):
     with pytest.raises(InputError, match="already exists"):
         BagWriter.create(path)
     assert path.read_bytes() == b"precious"
+
+
+def test_definitions_are_found_under_ament_prefix_path(tmp_path, monkeypatch):
+    share = tmp_path / "share" / "probe_msgs" / "msg"
+    share.mkdir(parents=True)
+    (share / "Probe.msg").write_text("Part[] parts\nstd_msgs/Header header\n")
+    (share / "Part.msg").write_text("float64 weight\n")
+    monkeypatch.setenv("AMENT_PREFIX_PATH", str(tmp_path))
+    text = message_definition("probe_msgs/msg/Probe").text
+    assert text.startswith("Part[] parts\nstd_msgs/Header header\n")
+    assert f"\n{DEFINITION_SEPARATOR}\nMSG: probe_msgs/Part\nfloat64 weight\n" in text
+    assert "\nMSG: std_msgs/Header\n" in text and "\nMSG: builtin_interfaces/Time\n" in text
