@@ -280,10 +280,12 @@ def _plot_completion_times(analysis: BagAnalysis, target: Path) -> Path:
     ys = [t["completion_time"] for t in analysis.trials]
     done = [t["completed"] for t in analysis.trials]
     ax.plot(xs, ys, "-", color="0.6", zorder=1)
-    ax.scatter([x for x, d in zip(xs, done) if d], [y for y, d in zip(ys, done) if d],
-               color="tab:green", label="completed", zorder=2)
-    ax.scatter([x for x, d in zip(xs, done) if not d], [y for y, d in zip(ys, done) if not d],
-               color="tab:red", marker="x", label="not completed", zorder=2)
+    for finished, style in ((True, {"color": "tab:green", "label": "completed"}),
+                            (False, {"color": "tab:red", "marker": "x", "label": "not completed"})):
+        points = [(x, y) for x, y, d in zip(xs, ys, done) if d == finished]
+        if points:
+            ax.scatter(*zip(*points), zorder=2, **style)
+    ax.xaxis.set_major_locator(plt.MaxNLocator(integer=True))
     ax.set_xlabel("trial")
     ax.set_ylabel("team completion time (s)")
     ax.set_title("Completion time per trial")
