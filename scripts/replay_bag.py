@@ -80,7 +80,10 @@ def main() -> int:
     from rclpy.node import Node
     from tqdm import tqdm
 
-    rclpy.init()
+    from rclpy.signals import SignalHandlerOptions
+
+    # Ctrl-C stays a KeyboardInterrupt: the context must outlive the publish in progress.
+    rclpy.init(signal_handler_options=SignalHandlerOptions.NO)
     node = Node("bag_replay")
     try:
         publishers = _publishers(node, plan, args.bag)

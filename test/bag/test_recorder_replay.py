@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import os
+import signal
 import subprocess
 import sys
 import threading
@@ -126,3 +128,28 @@ def test_replay_bad_input_is_one_line_exit_2(tmp_path, args, field):
     run = _replay(bag, 47, *args)
     assert run.returncode == 2
     assert run.stderr.count("\n") == 1 and field in run.stderr and "Traceback" not in run.stderr
+
+
+def test_loop_repeats_until_interrupted(tmp_path):
+    bag = tmp_path / "team.mcap"
+    write_team_bag(bag, trials=1, robots=1, steps=20)  # 2 s of sim time
+    recorded = read_bag(bag).messages_on("/world/trial")
+    listener = Listener(50, {"/world/trial": topic_types(1)["/world/trial"]})
+    replay = subprocess.Popen([sys.executable, REPLAY, str(bag), "--loop", "--rate", "10",
+                               "--delay", "1.5"], env=ros_env(50), stdout=subprocess.PIPE,
+                              stderr=subprocess.PIPE, text=True, start_new_session=True)
+    try:
+        deadline = time.monotonic() + 30
+        while len(listener.received) < 3 * len(recorded) and time.monotonic() < deadline:
+            time.sleep(0.05)
+        replay.send_signal(signal.SIGINT)
+        _, stderr = replay.communicate(timeout=20)
+    finally:
+        if replay.poll() is None:
+            os.killpg(replay.pid, signal.SIGKILL)
+            replay.wait(timeout=10)
+        listener.close()
+    assert replay.returncode == 0, stderr
+    events = [data for _, data, _ in listener.received]
+    assert len(events) >= 3 * len(recorded)
+    assert all(same_payload(got, recorded[k % len(recorded)].data) for k, got in enumerate(events))
