@@ -96,3 +96,47 @@ def test_robot_node_with_a_wrong_parameter_exits_2(tmp_path):
                           timeout=60, cwd=REPO)
     assert done.returncode == 2
     assert "type" in done.stderr and "robot 1 is a P2" in done.stderr and "Traceback" not in done.stderr
+
+
+def test_a_killed_robot_is_stopped_and_the_rest_of_the_team_finishes(policy, tmp_path):
+    """SIGKILL one robot mid-trial: the world stops it after the lockstep timeout and drops its load;
+    the others see one robot fewer, finish this trial and the next; run_team reports the loss."""
+    import os
+    import signal
+    import threading
+
+    import rclpy
+    from social_foraging_interfaces.msg import WorldTick
+    run_dir = tmp_path / "run"
+    killed = {}
+    os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
+    context = rclpy.Context()
+    rclpy.init(context=context, domain_id=19)
+    node = rclpy.create_node("team_fault_probe", context=context)
+
+    def on_tick(tick):
+        # 10 s of sim time into trial 0: robot 3 is busy with an action.
+        if not killed and tick.trial_index == 0 and tick.header.stamp.sec >= 10:
+            pid = json.loads((run_dir / "processes.json").read_text())["pids"]["robot_3"]
+            os.kill(pid, signal.SIGKILL)
+            killed["at"] = tick.header.stamp.sec
+
+    node.create_subscription(WorldTick, "/world/tick", on_tick, 50)
+    executor = rclpy.executors.SingleThreadedExecutor(context=context)
+    executor.add_node(node)
+    spinner = threading.Thread(target=executor.spin, daemon=True)
+    spinner.start()
+    try:
+        done = run_team_cli(["--scenario", str(SMALL_SCENARIO), "--trials", "2", "--policy", str(policy),
+                             "--no-record", "--step-timeout", "1.0", "--run-dir", str(run_dir)], 19)
+    finally:
+        executor.shutdown()
+        node.destroy_node()
+        rclpy.try_shutdown(context=context)
+    assert killed, "robot 3 was not killed during trial 0"
+    assert done.returncode == 0, done.stdout + done.stderr
+    assert "robot 3 lost at t=" in done.stdout and "no answer to tick" in done.stdout
+    summary = json.loads((run_dir / "world.json").read_text())
+    assert [t["completed"] for t in summary["trials"]] == [True, True]
+    assert all(t["active_robot_ids"] == [1, 2] for t in summary["trials"])
+    assert summary["faults"][0]["robot_id"] == 3 and summary["faults"][0]["trial_index"] == 0
