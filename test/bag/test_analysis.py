@@ -12,26 +12,13 @@ import sys
 import pytest
 from team_traffic import ACTION_PERIOD, EXPERIMENT, ROLE_PERIOD, completion_time, robot_position
 
-from conftest import REPO, write_team_bag
+from bag_samples import REPO, complete_chunks, write_team_bag
 from social_foraging.bag.analysis import analyze_bag
 from social_foraging.bag.reader import MCAP_MAGIC, read_bag
 from social_foraging.errors import InputError
 
 SCRIPT = REPO / "scripts" / "analyze_bag.py"
 STEPS = 60
-
-
-def complete_chunks(path: pathlib.Path) -> int:
-    """Chunk records wholly inside the file, counted by walking the record headers."""
-    data = path.read_bytes()
-    offset, count = len(MCAP_MAGIC), 0
-    while offset + 9 <= len(data):
-        opcode, length = struct.unpack_from("<BQ", data, offset)
-        if offset + 9 + length > len(data):
-            break
-        count += opcode == 0x06
-        offset += 9 + length
-    return count
 
 
 def test_trials_completion_times_and_counts(team_bag):

@@ -17,7 +17,7 @@ from rclpy.qos import QoSProfile, ReliabilityPolicy
 from ros_processes import REPO, ros_env
 from team_traffic import topic_types
 
-from conftest import write_team_bag
+from bag_samples import write_team_bag
 from social_foraging.bag.reader import read_bag
 from social_foraging.bag.replay import message_class
 

@@ -14,6 +14,7 @@ import time
 
 import pytest
 import yaml
+from bag_samples import complete_chunks
 from mcap.reader import make_reader
 from mcap_ros2.decoder import DecoderFactory
 from ros_processes import REPO, ros_env, start, start_recorder, stop, wait_for
@@ -24,7 +25,6 @@ from social_foraging.bag.definitions import type_description_hash
 from social_foraging.bag.reader import read_bag
 from social_foraging.bag.rosbag2_yaml import parse_qos_profiles_yaml
 from social_foraging.errors import InputError
-from test_analysis import complete_chunks
 
 pytestmark = pytest.mark.ros
 TRAFFIC = str(REPO / "test" / "bag" / "team_traffic.py")
