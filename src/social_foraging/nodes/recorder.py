@@ -8,6 +8,11 @@ Run::
 Like ``ros2 bag record -a`` it discovers topics while it runs (hidden topics excluded), and
 subscribes to each with serialized (raw) callbacks and the QoS that matches all its publishers.
 
+Parameters: ``bag_path`` (default ``bags/recording_<UTC time>.mcap``; an existing file is never
+overwritten), ``topics`` (default: all), ``scenario_path`` (stored in the bag for the analysis's
+field map), ``discovery_period_s`` (0.2), ``chunk_size`` (bytes, 768 KiB), ``max_chunk_age_s``
+(1.0), ``qos_depth`` (subscription queue per topic, 1000), ``compression`` (none | zstd | lz4).
+
 Times written per message (nanoseconds):
 - log time = receive time on this node's clock: sim time (the last /clock) with
   ``use_sim_time:=true``, system time otherwise. This is the time ``ros2 bag play`` replays by.
@@ -127,11 +132,6 @@ class Recorder(Node):
         self.create_timer(0.25, self._writer.flush_if_stale, clock=steady)
         self.get_logger().info(f"recording to {self._writer.path}")
         self._discover()
-
-    @property
-    def bag_path(self) -> Path:
-        """The file being written."""
-        return self._writer.path
 
     def _discover(self) -> None:
         available = self.get_topic_names_and_types()
