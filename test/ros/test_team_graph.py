@@ -21,9 +21,8 @@ from geometry_msgs.msg import PoseStamped, Twist  # noqa: E402
 from rclpy.node import Node  # noqa: E402
 from social_foraging_interfaces.msg import Entity, EntityArray, RoleState, WorldTick  # noqa: E402
 
-from team_support import SMALL_SCENARIO, TeamProcesses, train_small_policy  # noqa: E402
+from team_support import SMALL_SCENARIO, DomainClaim, TeamProcesses, train_small_policy  # noqa: E402
 
-DOMAIN = 14
 ROBOTS = [1, 2, 3]
 
 
@@ -48,11 +47,12 @@ def team(tmp_path_factory):
     for rid in ROBOTS:
         write_parameter_file(run_dir / f"robot_{rid}.yaml",
                              robot_parameters(scenario, SMALL_SCENARIO, rid, options, policy, run_dir))
-    processes = TeamProcesses(run_dir, DOMAIN, ROBOTS)
+    claim = DomainClaim()
+    processes = TeamProcesses(run_dir, claim.domain, ROBOTS)
     processes.start()
     os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
     context = rclpy.Context()
-    rclpy.init(context=context, domain_id=DOMAIN)
+    rclpy.init(context=context, domain_id=claim.domain)
     node = rclpy.create_node("team_graph_probe", context=context)
     executor = rclpy.executors.SingleThreadedExecutor(context=context)
     executor.add_node(node)
@@ -66,6 +66,7 @@ def team(tmp_path_factory):
         node.destroy_node()
         rclpy.try_shutdown(context=context)
         processes.stop()
+        claim.release()
 
 
 def test_topics_and_types(team):

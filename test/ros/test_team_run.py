@@ -13,7 +13,15 @@ import pytest
 pytest.importorskip("rclpy")
 pytest.importorskip("social_foraging_interfaces.msg")
 
-from team_support import REPO, SMALL_SCENARIO, ros_env, run_team_cli, table_rows, train_small_policy  # noqa: E402
+from team_support import (REPO, SMALL_SCENARIO, DomainClaim, ros_env, run_team_cli, table_rows,  # noqa: E402
+                          train_small_policy)
+
+
+@pytest.fixture()
+def domain():
+    claim = DomainClaim()
+    yield claim.domain
+    claim.release()
 
 
 @pytest.fixture(scope="module")
@@ -40,9 +48,9 @@ def _local_completion_times(policy_path: Path, trials: int, seed: int = 0) -> li
     return [record.completion_time for record in run.records]
 
 
-def test_two_lockstep_runs_with_the_same_seed_give_the_same_trials(policy, tmp_path):
+def test_two_lockstep_runs_with_the_same_seed_give_the_same_trials(policy, tmp_path, domain):
     outputs = []
-    for k, domain in enumerate((15, 16)):
+    for k in range(2):
         done = run_team_cli(["--scenario", str(SMALL_SCENARIO), "--trials", "2", "--policy", str(policy),
                              "--no-record", "--run-dir", str(tmp_path / f"run{k}")], domain)
         assert done.returncode == 0, done.stdout + done.stderr
@@ -63,42 +71,42 @@ def test_two_lockstep_runs_with_the_same_seed_give_the_same_trials(policy, tmp_p
     (lambda text: text.replace("name: team_test_small", "name: [unclosed"), "bad YAML"),
     (lambda text: text.replace("count: 6", "count: -3"), "entities.count"),
 ])
-def test_bad_scenario_fails_before_any_node_starts(edit, message, tmp_path):
+def test_bad_scenario_fails_before_any_node_starts(edit, message, tmp_path, domain):
     bad = tmp_path / "bad.yaml"
     bad.write_text(edit(SMALL_SCENARIO.read_text()))
     done = run_team_cli(["--scenario", str(bad), "--trials", "1", "--no-record", "--run-dir", str(tmp_path / "run")],
-                        17, timeout=60)
+                        domain, timeout=60)
     assert done.returncode == 2
     lines = done.stderr.strip().splitlines()
     assert len(lines) == 1 and str(bad) in lines[0] and message in lines[0], done.stderr
     assert not (tmp_path / "run").exists()
 
 
-def test_missing_scenario_and_wrong_policy_fail_with_one_line(policy, tmp_path):
-    missing = run_team_cli(["--scenario", str(tmp_path / "nope.yaml"), "--no-record"], 17, timeout=60)
+def test_missing_scenario_and_wrong_policy_fail_with_one_line(policy, tmp_path, domain):
+    missing = run_team_cli(["--scenario", str(tmp_path / "nope.yaml"), "--no-record"], domain, timeout=60)
     assert missing.returncode == 2 and "file not found" in missing.stderr
     assert len(missing.stderr.strip().splitlines()) == 1
     # A policy learned on the small scenario does not fit scenario 2.
-    wrong = run_team_cli(["--policy", str(policy), "--no-record"], 17, timeout=60)
+    wrong = run_team_cli(["--policy", str(policy), "--no-record"], domain, timeout=60)
     assert wrong.returncode == 2 and "scenario_name" in wrong.stderr and str(policy) in wrong.stderr
     truncated = tmp_path / "truncated.npz"
     truncated.write_bytes(policy.read_bytes()[:200])
-    cut = run_team_cli(["--scenario", str(SMALL_SCENARIO), "--policy", str(truncated), "--no-record"], 17,
+    cut = run_team_cli(["--scenario", str(SMALL_SCENARIO), "--policy", str(truncated), "--no-record"], domain,
                        timeout=60)
     assert cut.returncode == 2 and "truncated or corrupt" in cut.stderr
 
 
-def test_robot_node_with_a_wrong_parameter_exits_2(tmp_path):
+def test_robot_node_with_a_wrong_parameter_exits_2(tmp_path, domain):
     params = tmp_path / "robot.yaml"
     params.write_text((REPO / "config" / "robot_params.yaml").read_text().replace("type: P2", "type: S_P1"))
     done = subprocess.run([sys.executable, "-m", "social_foraging.nodes.robot", "--ros-args", "-r", "__ns:=/robot_1",
-                           "--params-file", str(params)], env=ros_env(18), capture_output=True, text=True,
+                           "--params-file", str(params)], env=ros_env(domain), capture_output=True, text=True,
                           timeout=60, cwd=REPO)
     assert done.returncode == 2
     assert "type" in done.stderr and "robot 1 is a P2" in done.stderr and "Traceback" not in done.stderr
 
 
-def test_a_killed_robot_is_stopped_and_the_rest_of_the_team_finishes(policy, tmp_path):
+def test_a_killed_robot_is_stopped_and_the_rest_of_the_team_finishes(policy, tmp_path, domain):
     """SIGKILL one robot mid-trial: the world stops it after the lockstep timeout and drops its load;
     the others see one robot fewer, finish this trial and the next; run_team reports the loss."""
     import os
@@ -111,7 +119,7 @@ def test_a_killed_robot_is_stopped_and_the_rest_of_the_team_finishes(policy, tmp
     killed = {}
     os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
     context = rclpy.Context()
-    rclpy.init(context=context, domain_id=19)
+    rclpy.init(context=context, domain_id=domain)
     node = rclpy.create_node("team_fault_probe", context=context)
 
     def on_tick(tick):
@@ -128,7 +136,7 @@ def test_a_killed_robot_is_stopped_and_the_rest_of_the_team_finishes(policy, tmp
     spinner.start()
     try:
         done = run_team_cli(["--scenario", str(SMALL_SCENARIO), "--trials", "2", "--policy", str(policy),
-                             "--no-record", "--step-timeout", "1.0", "--run-dir", str(run_dir)], 19)
+                             "--no-record", "--step-timeout", "1.0", "--run-dir", str(run_dir)], domain)
     finally:
         executor.shutdown()
         node.destroy_node()
