@@ -1,0 +1,20 @@
+"""Fixtures of the fault tests; the helper module beside them is importable by name."""
+
+from __future__ import annotations
+
+import pathlib
+import sys
+
+import pytest
+
+sys.path.insert(0, str(pathlib.Path(__file__).resolve().parent))
+
+from fault_support import train_policy, write_scenario  # noqa: E402
+
+
+@pytest.fixture(scope="session")
+def fault_team(tmp_path_factory) -> tuple[pathlib.Path, pathlib.Path]:
+    """(scenario file, trained policy) of the three-robot, four-entity fault scenario."""
+    directory = tmp_path_factory.mktemp("fault_team")
+    scenario = write_scenario(directory / "fault_small.yaml", entities=4)
+    return scenario, train_policy(scenario, directory / "policy.npz")
