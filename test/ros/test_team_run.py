@@ -148,3 +148,39 @@ def test_a_killed_robot_is_stopped_and_the_rest_of_the_team_finishes(policy, tmp
     assert [t["completed"] for t in summary["trials"]] == [True, True]
     assert all(t["active_robot_ids"] == [1, 2] for t in summary["trials"])
     assert summary["faults"][0]["robot_id"] == 3 and summary["faults"][0]["trial_index"] == 0
+
+
+@pytest.mark.parametrize("sig", ["SIGINT", "SIGTERM"])
+def test_interrupting_run_team_ends_every_child(policy, tmp_path, domain, sig):
+    import os
+    import signal
+    import time
+    run_dir = tmp_path / "run"
+    argv = [sys.executable, str(REPO / "scripts" / "run_team.py"), "--no-progress", "--domain-id", str(domain),
+            "--scenario", str(SMALL_SCENARIO), "--trials", "50", "--policy", str(policy), "--no-record",
+            "--run-dir", str(run_dir)]
+    child = subprocess.Popen(argv, env=ros_env(domain), stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                             cwd=REPO, start_new_session=True)
+    try:
+        deadline = time.monotonic() + 60
+        while time.monotonic() < deadline and not (run_dir / "world.json").exists():
+            time.sleep(0.1)                   # the first trial is done: everything runs
+        assert (run_dir / "world.json").exists()
+        pids = json.loads((run_dir / "processes.json").read_text())["pids"]
+        start = time.monotonic()
+        child.send_signal(getattr(signal, sig))
+        stdout, _ = child.communicate(timeout=15)
+        assert time.monotonic() - start < 8.0
+    finally:
+        if child.poll() is None:
+            os.killpg(child.pid, signal.SIGKILL)
+            child.wait()
+    assert child.returncode == 1
+    assert "problem: interrupted by signal" in stdout and stdout.strip().splitlines()[-1].startswith("real-time")
+    for name, pid in pids.items():
+        try:
+            os.kill(pid, 0)
+            alive = not open(f"/proc/{pid}/stat").read().split()[2] == "Z"
+        except (ProcessLookupError, FileNotFoundError):
+            alive = False
+        assert not alive, f"{name} (pid {pid}) still running"
