@@ -127,6 +127,14 @@ def test_damaged_chunk_is_skipped_not_fatal(tmp_path):
     assert contents.chunks_read == complete_chunks(damaged) - 1
 
 
+def test_bag_cut_inside_its_header_is_bad_input(team_bag, tmp_path):
+    path, _ = team_bag
+    cut = tmp_path / "header_only.mcap"
+    cut.write_bytes(path.read_bytes()[:20])
+    with pytest.raises(InputError, match="before its MCAP header"):
+        read_bag(cut)
+
+
 def test_read_bag_rejects_non_ros2_profile(tmp_path):
     from mcap.writer import Writer
 

@@ -175,6 +175,8 @@ def read_bag(path: str | os.PathLike[str], topics: Iterable[str] | None = None) 
         except (McapError, struct.error, EOFError):
             # Only reachable when the footer is missing: the prefix ends on a record boundary.
             pass
+    if not contents.library and not contents.profile:
+        raise InputError(str(bag_path), "", "cut short before its MCAP header: nothing recorded")
     if contents.profile != "ros2":
         raise InputError(str(bag_path), "profile",
                          f"not a ROS 2 bag (MCAP profile {contents.profile!r})")
