@@ -224,7 +224,12 @@ def analyze(contents: BagContents) -> BagAnalysis:
 
 def analyze_bag(path: str | os.PathLike[str]) -> BagAnalysis:
     """Read a bag (complete or cut short) and analyse it; InputError for a missing/bad file."""
-    return analyze(read_bag(path))
+    return analyze(read_bag(path, is_analysed_topic))
+
+
+def is_analysed_topic(topic: str) -> bool:
+    """Topics the analysis decodes (the others are not kept in memory)."""
+    return topic in (TRIAL_TOPIC, ENTITIES_TOPIC) or _ROBOT_TOPIC.match(topic) is not None
 
 
 def _atomic_write_bytes(target: Path, data: bytes) -> None:

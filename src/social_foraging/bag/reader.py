@@ -148,14 +148,19 @@ def _complete_prefix(handle, size: int) -> tuple[int, bool]:
     return offset, False
 
 
-def read_bag(path: str | os.PathLike[str], topics: Iterable[str] | None = None) -> BagContents:
+def read_bag(path: str | os.PathLike[str],
+             topics: Iterable[str] | Callable[[str], bool] | None = None) -> BagContents:
     """Read every complete chunk and metadata record of a bag.
 
-    ``topics`` limits which messages are kept (all by default). Raises InputError for a missing
-    file, a file that is not MCAP, or one that is not a ROS 2 bag (profile other than ``ros2``).
+    ``topics`` (names, or a predicate on the name) limits which messages are kept (all by
+    default); schemas and channels are always kept. Raises InputError for a missing file, a file
+    that is not MCAP, or one that is not a ROS 2 bag (profile other than ``ros2``).
     """
     bag_path = Path(path)
-    wanted = set(topics) if topics is not None else None
+    if topics is None or callable(topics):
+        wanted = topics
+    else:
+        wanted = set(topics).__contains__
     if not bag_path.is_file():
         raise InputError(str(bag_path), "", "no such bag file")
     size = bag_path.stat().st_size
@@ -184,7 +189,7 @@ def read_bag(path: str | os.PathLike[str], topics: Iterable[str] | None = None) 
     return contents
 
 
-def _take(contents: BagContents, record, wanted: set[str] | None) -> None:
+def _take(contents: BagContents, record, wanted: Callable[[str], bool] | None) -> None:
     if isinstance(record, Header):
         contents.profile, contents.library = record.profile, record.library
     elif isinstance(record, Chunk):
@@ -204,7 +209,7 @@ def _take(contents: BagContents, record, wanted: set[str] | None) -> None:
         contents.metadata.append((record.name, dict(record.metadata)))
     elif isinstance(record, Message):
         channel = contents.channels.get(record.channel_id)
-        if channel is None or (wanted is not None and channel.topic not in wanted):
+        if channel is None or (wanted is not None and not wanted(channel.topic)):
             return
         schema = contents.schemas.get(channel.schema_id)
         contents.messages.append(BagMessage(
