@@ -91,6 +91,7 @@ class TeamResult:
     policy_path: Path = Path()
     trained: bool = False
     problems: list[str] = field(default_factory=list)
+    notes: list[str] = field(default_factory=list)
 
     @property
     def real_time_factor(self) -> float:
@@ -120,6 +121,9 @@ def validate(options: TeamOptions) -> Scenario:
     for name, ok, problem in checks:
         if not ok:
             raise InputError("command line", name, problem)
+    if options.record and options.bag is not None and Path(options.bag).exists():
+        # The recorder would refuse it only after the team started; say so before anything runs.
+        raise InputError("command line", "--bag", f"{options.bag} already exists (a bag is never overwritten)")
     if options.policy is not None:
         load_policy(options.policy, scenario_name=scenario.name, encoding=state_encoding(scenario))
     return scenario
@@ -350,10 +354,10 @@ def run_team(options: TeamOptions, say=print) -> TeamResult:
 
     previous = {s: signal.signal(s, on_signal) for s in (signal.SIGINT, signal.SIGTERM)}
     robot_names = [f"robot_{r.id}" for r in scenario.robots]
+    record = options.record and importlib.util.find_spec("social_foraging.nodes.recorder") is not None
+    bag = Path(options.bag) if options.bag else REPO / "bags" / f"{scenario.name}_seed{options.seed}_{stamp}.mcap"
     try:
-        record = options.record and importlib.util.find_spec("social_foraging.nodes.recorder") is not None
         if record:
-            bag = Path(options.bag) if options.bag else REPO / "bags" / f"{scenario.name}_seed{options.seed}_{stamp}.mcap"
             bag.parent.mkdir(parents=True, exist_ok=True)
             group.start("recorder", [python, "-m", "social_foraging.nodes.recorder", "--ros-args", "-p",
                                      "use_sim_time:=true", "-p", f"bag_path:={bag}", "-p",
@@ -374,7 +378,8 @@ def run_team(options: TeamOptions, say=print) -> TeamResult:
         if interrupted["signal"] is not None:
             result.problems.append(f"interrupted by signal {interrupted['signal']}")
         elif world.returncode not in (0, 1):
-            result.problems.append(f"world_sim exited with code {world.returncode} (see {run_dir / 'world_sim.log'})")
+            result.problems.append(f"world_sim exited with {_exit_description(world.returncode)} "
+                                   f"(see {run_dir / 'world_sim.log'})")
     finally:
         group.stop([n for n in group.children if n != "recorder"])
         if "recorder" in group.children:
@@ -384,6 +389,8 @@ def run_team(options: TeamOptions, say=print) -> TeamResult:
             signal.signal(s, handler)
         result.exit_codes = group.codes()
         domain_lock.close()
+    if record and result.exit_codes.get("recorder") not in (0, None):
+        result.notes.append(recording_stopped(bag, result.exit_codes["recorder"]))
     _collect(result, scenario, options, placement, policy, run_dir, robot_names)
     return result
 
@@ -406,7 +413,33 @@ def _wait_for_world(world, group: ProcessGroup, robot_names, run_dir: Path, opti
             if code is not None and name not in reported:
                 reported.add(name)
                 say(f"{name} exited with code {code}; the world stops it after its lockstep timeout")
+        recorder = group.children.get("recorder")
+        if recorder is not None and recorder.poll() is not None and "recorder" not in reported:
+            reported.add("recorder")
+            say(f"recorder exited with {_exit_description(recorder.returncode)}; the team goes on unrecorded")
     bar.close()
+
+
+def _exit_description(code: int) -> str:
+    """``code 3``, or ``code -9 (SIGKILL)`` for a child ended by a signal."""
+    if code < 0:
+        try:
+            return f"code {code} ({signal.Signals(-code).name})"
+        except ValueError:
+            pass
+    return f"code {code}"
+
+
+def recording_stopped(bag: Path, code: int) -> str:
+    """The line saying where a recording ended early: the sim time of the last message the bag holds."""
+    from social_foraging.bag.reader import read_bag
+    try:
+        contents = read_bag(bag)
+    except InputError as exc:
+        return f"recording stopped: recorder exited with {_exit_description(code)}; the bag is unreadable: {exc}"
+    last = max((m.log_time_ns for m in contents.messages), default=0) / 1e9
+    return (f"recording stopped at t={last:.1f} s (sim time of the last complete chunk of {bag}): "
+            f"recorder exited with {_exit_description(code)}")
 
 
 def _collect(result: TeamResult, scenario: Scenario, options: TeamOptions, placement, policy: PolicyTables,
@@ -473,6 +506,7 @@ def format_report(result: TeamResult, scenario: Scenario) -> str:
     for fault in result.faults:
         lines.append(f"robot {fault['robot_id']} lost at t={fault['sim_time']:.1f} s in trial {fault['trial_index']}: "
                      f"{fault['reason']} (dropped {fault['dropped']})")
+    lines.extend(result.notes)
     for problem in result.problems:
         lines.append(f"problem: {problem}")
     lines.append(f"real-time factor: {result.real_time_factor:.1f}")

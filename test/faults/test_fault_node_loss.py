@@ -1,0 +1,85 @@
+"""World loss and recorder loss: a SIGKILL to world_sim or to the recorder mid-run (issue 6).
+
+- world_sim killed: the clock stops, so the robots stop (they act only on the world's ticks);
+  run_team ends every process, exits non-zero and one ``problem:`` line says what failed; the
+  recorder is stopped cleanly, so the bag is finalized and valid.
+- recorder killed: the team finishes every trial (exit 0); run_team reports that recording stopped
+  at sim time T; the bag is readable up to its last complete chunk and analyze_bag.py reads it.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import signal
+import subprocess
+import sys
+
+import pytest
+
+pytest.importorskip("rclpy")
+pytest.importorskip("social_foraging_interfaces.msg")
+
+from fault_support import REPO, TeamRun, finalized_bag_messages, free_domain, process_group_members  # noqa: E402
+
+pytestmark = [pytest.mark.ros, pytest.mark.slow]
+
+
+def _kill_when(team: TeamRun, name: str, trials_done: int) -> None:
+    """SIGKILL child ``name`` of run_team once world_sim has finished ``trials_done`` trials."""
+    team.wait_until(lambda: (team.world_summary() or {"trials": []})["trials"].__len__() >= trials_done
+                    and team.processes() is not None, 90, f"{trials_done} trials")
+    os.kill(team.processes()["pids"][name], signal.SIGKILL)
+
+
+def test_world_killed_ends_the_run_with_one_problem_line_and_a_valid_bag(fault_team, tmp_path):
+    scenario, policy = fault_team
+    run_dir, bag = tmp_path / "run", tmp_path / "team.mcap"
+    team = TeamRun(["--scenario", str(scenario), "--policy", str(policy), "--trials", "50", "--bag", str(bag)],
+                   run_dir, free_domain())
+    try:
+        _kill_when(team, "world_sim", 1)
+        code = team.wait(timeout=30)
+        group = team.processes()["process_group"]
+    finally:
+        team.close()
+    out = team.stdout
+    assert code == 1, out + team.stderr
+    problems = [line for line in out.splitlines() if line.startswith("problem:")]
+    assert len(problems) == 1 and "world_sim" in problems[0] and "SIGKILL" in problems[0], out
+    assert "Traceback" not in team.stderr
+    assert process_group_members(group) == [], "children of run_team are left"
+    topics = finalized_bag_messages(bag)
+    # Robots answer ticks only: one command per tick computed, none after the world's last tick.
+    ticks = {m.tick for m in topics["/world/tick"]}
+    for rid in (1, 2, 3):
+        assert 0 < len(topics[f"/robot_{rid}/cmd_vel"]) <= len(ticks), rid
+
+
+def test_recorder_killed_the_team_finishes_and_the_bag_reads_to_its_last_chunk(fault_team, tmp_path):
+    from social_foraging.bag.reader import read_bag
+    scenario, policy = fault_team
+    run_dir, bag = tmp_path / "run", tmp_path / "team.mcap"
+    team = TeamRun(["--scenario", str(scenario), "--policy", str(policy), "--trials", "4", "--bag", str(bag)],
+                   run_dir, free_domain())
+    try:
+        _kill_when(team, "recorder", 1)
+        code = team.wait(timeout=90)
+    finally:
+        team.close()
+    out = team.stdout
+    assert code == 0, out + team.stderr
+    assert [t["completed"] for t in json.loads((run_dir / "world.json").read_text())["trials"]] == [True] * 4
+    stopped = [line for line in out.splitlines() if line.startswith("recording stopped at t=")]
+    assert len(stopped) == 1 and "recorder exited with code -9 (SIGKILL)" in stopped[0], out
+    contents = read_bag(bag)
+    assert not contents.complete and contents.chunks_read >= 1 and contents.chunks_damaged == 0
+    last = max(m.log_time_ns for m in contents.messages) / 1e9
+    assert stopped[0].startswith(f"recording stopped at t={last:.1f} s"), (stopped[0], last)
+    trials = {m.trial_index for _, m in contents.decoded("/world/trial")}
+    assert 0 in trials
+    analysis = subprocess.run([sys.executable, str(REPO / "scripts" / "analyze_bag.py"), str(bag), "--out",
+                               str(tmp_path / "report")], capture_output=True, text=True, timeout=120)
+    assert analysis.returncode == 0, analysis.stderr
+    report = json.loads((tmp_path / "report" / "analysis.json").read_text())
+    assert report["trials"] and report["trials"][0]["trial_index"] == 0 and report["trials"][0]["completed"]
