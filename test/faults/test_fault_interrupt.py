@@ -1,0 +1,67 @@
+"""Ctrl-C or SIGTERM to run_team.py mid-run (issue 6).
+
+Ctrl-C in a terminal sends SIGINT to the foreground process group: run_team's own group here
+(its nodes run in a group of their own, so they hear it only from run_team). Every child must end
+within 5 s, the bag must be finalized (summary and index written), the learned tables saved
+atomically and loadable, and no process of either group may remain.
+"""
+
+from __future__ import annotations
+
+import os
+import signal
+import time
+
+import numpy as np
+import pytest
+
+pytest.importorskip("rclpy")
+pytest.importorskip("social_foraging_interfaces.msg")
+
+from fault_support import TeamRun, finalized_bag_messages, free_domain, process_group_members  # noqa: E402
+
+pytestmark = [pytest.mark.ros, pytest.mark.slow]
+CHILD_EXIT_LIMIT = 5.0      # s, every child gone after the signal
+
+
+@pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGTERM], ids=["ctrl-c", "sigterm"])
+def test_signal_ends_every_child_within_5_s_and_saves_bag_and_tables(fault_team, tmp_path, sig):
+    from social_foraging.core.abstract_state import state_encoding
+    from social_foraging.core.policy_table import load_policy
+    from social_foraging.scenario_file import load_scenario
+    scenario_path, policy_path = fault_team
+    run_dir, bag = tmp_path / "run", tmp_path / "team.mcap"
+    team = TeamRun(["--scenario", str(scenario_path), "--policy", str(policy_path), "--trials", "100", "--learn",
+                    "--bag", str(bag)], run_dir, free_domain())
+    try:
+        team.wait_until(lambda: len((team.world_summary() or {"trials": []})["trials"]) >= 2, 90, "two trials")
+        info = team.processes()
+        children, group = list(info["pids"].values()), info["process_group"]
+        assert all(process_group_members(group).count(pid) == 1 for pid in children)
+        sent = time.monotonic()
+        os.killpg(team.child.pid, sig)
+        while any(pid in process_group_members(group) for pid in children):
+            assert time.monotonic() - sent < CHILD_EXIT_LIMIT + 5.0, "children still alive long after the signal"
+            time.sleep(0.02)
+        children_gone = time.monotonic() - sent
+        code = team.wait(timeout=60)
+    finally:
+        team.close()
+    assert children_gone <= CHILD_EXIT_LIMIT, f"children took {children_gone:.1f} s to end"
+    assert code != 0 and f"problem: interrupted by signal {int(sig)}" in team.stdout, team.stdout + team.stderr
+    assert process_group_members(group) == [] and process_group_members(team.child.pid) == []
+    assert "Traceback" not in team.stderr
+
+    topics = finalized_bag_messages(bag)
+    assert {m.trial_index for m in topics["/world/trial"]} >= {0, 1}
+
+    scenario = load_scenario(scenario_path)
+    start = load_policy(policy_path)
+    learned = load_policy(run_dir / "policy_learned.npz", scenario_name=scenario.name,
+                          encoding=state_encoding(scenario))
+    assert learned.robot_ids.tolist() == [1, 2, 3]
+    assert not (np.array_equal(learned.q_role, start.q_role) and np.array_equal(learned.q_path, start.q_path)), \
+        "the saved tables are not the ones learned online"
+    for rid in (1, 2, 3):
+        load_policy(run_dir / f"policy_robot_{rid}.npz", scenario_name=scenario.name)
+    assert not [p.name for p in run_dir.iterdir() if p.name.endswith(".tmp")], "a temporary file was left"
