@@ -21,6 +21,10 @@ class InputError(Exception):
         self.problem = problem
         super().__init__(f"{self.source}: {field}: {problem}" if field else f"{self.source}: {problem}")
 
+    def __reduce__(self):
+        # Survives pickling, so an error raised in a worker process reaches the parent intact.
+        return (InputError, (self.source, self.field, self.problem))
+
 
 def fail(message: str) -> NoReturn:
     """Print one line to stderr and exit with the bad-input code."""

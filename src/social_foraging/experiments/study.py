@@ -241,37 +241,14 @@ class StudyResult:
     jobs: int
 
 
-@dataclass(frozen=True)
-class _RejectedJob:
-    """A job whose input the core rejected (InputError does not survive pickling, so it travels as this)."""
-
-    source: str
-    field: str
-    problem: str
-
-
-def _run_guarded(job_runner: Callable[[Job], JobOutcome], job: Job) -> JobOutcome | _RejectedJob:
-    try:
-        return job_runner(job)
-    except InputError as exc:
-        return _RejectedJob(exc.source, exc.field, exc.problem)
-
-
 def _outcomes(jobs: list[Job], job_runner: Callable[[Job], JobOutcome], workers: int) -> Iterator[JobOutcome]:
-    guarded = functools.partial(_run_guarded, job_runner)
     if workers <= 1:
-        results = map(guarded, jobs)
-        yield from (_raise_rejected(result) for result in results)
+        yield from map(job_runner, jobs)
         return
     # spawn: workers start clean (no inherited threads or locks); imap keeps plan order.
+    # An InputError raised in a worker is re-raised here, intact (it pickles).
     with multiprocessing.get_context("spawn").Pool(workers) as pool:
-        yield from (_raise_rejected(result) for result in pool.imap(guarded, jobs, chunksize=1))
-
-
-def _raise_rejected(result: JobOutcome | _RejectedJob) -> JobOutcome:
-    if isinstance(result, _RejectedJob):
-        raise InputError(result.source, result.field, result.problem)
-    return result
+        yield from pool.imap(job_runner, jobs, chunksize=1)
 
 
 def reduce_outcomes(config: StudyConfig, outcomes: Iterable[JobOutcome]) -> dict[tuple[str, str], ConditionResult]:
