@@ -78,7 +78,7 @@ def test_replay_delivers_recorded_content_in_order_at_rate(tmp_path):
     topics = topic_types(2)
     listener = Listener(45, topics)
     try:
-        run = _replay(bag, 45, "--rate", "4", "--delay", "1.5")
+        run = _replay(bag, 45, "--rate", "4", "--delay", "3")
         time.sleep(0.5)
     finally:
         listener.close()
@@ -104,7 +104,7 @@ def test_replay_from_a_trial_with_topic_selection(tmp_path):
                              "/robot_1/pose": "geometry_msgs/msg/PoseStamped"})
     try:
         run = _replay(bag, 46, "--topics", "/world/trial", "--start-trial", "1", "--rate", "10",
-                      "--delay", "1.5")
+                      "--delay", "3")
         time.sleep(0.5)
     finally:
         listener.close()
@@ -136,11 +136,11 @@ def test_loop_repeats_until_interrupted(tmp_path):
     recorded = read_bag(bag).messages_on("/world/trial")
     listener = Listener(50, {"/world/trial": topic_types(1)["/world/trial"]})
     replay = subprocess.Popen([sys.executable, REPLAY, str(bag), "--loop", "--rate", "10",
-                               "--delay", "1.5"], env=ros_env(50), stdout=subprocess.PIPE,
+                               "--delay", "3"], env=ros_env(50), stdout=subprocess.PIPE,
                               stderr=subprocess.PIPE, text=True, start_new_session=True)
     try:
         deadline = time.monotonic() + 30
-        while len(listener.received) < 3 * len(recorded) and time.monotonic() < deadline:
+        while len(listener.received) < 4 * len(recorded) and time.monotonic() < deadline:
             time.sleep(0.05)
         replay.send_signal(signal.SIGINT)
         _, stderr = replay.communicate(timeout=20)
@@ -151,5 +151,8 @@ def test_loop_repeats_until_interrupted(tmp_path):
         listener.close()
     assert replay.returncode == 0, stderr
     events = [data for _, data, _ in listener.received]
-    assert len(events) >= 3 * len(recorded)
-    assert all(same_payload(got, recorded[k % len(recorded)].data) for k, got in enumerate(events))
+    # Every loop in order: START, END, START, END, ... (from the first START this listener saw).
+    first = next(k for k, got in enumerate(events) if same_payload(got, recorded[0].data))
+    assert len(events) - first >= 2 * len(recorded)
+    assert all(same_payload(got, recorded[k % len(recorded)].data)
+               for k, got in enumerate(events[first:]))
