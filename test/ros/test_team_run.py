@@ -122,12 +122,15 @@ def test_a_killed_robot_is_stopped_and_the_rest_of_the_team_finishes(policy, tmp
     rclpy.init(context=context, domain_id=domain)
     node = rclpy.create_node("team_fault_probe", context=context)
 
+    seen = {}
+
     def on_tick(tick):
-        # 10 s of sim time into trial 0: robot 3 is busy with an action.
-        if not killed and tick.trial_index == 0 and tick.header.stamp.sec >= 10:
+        # 40 ticks (10 s of sim time) into a trial the probe saw from its start: robot 3 is busy.
+        seen.setdefault(tick.trial_index, set()).add(tick.tick)
+        if not killed and tick.trial_index <= 1 and tick.trial_running and len(seen[tick.trial_index]) >= 40:
             pid = json.loads((run_dir / "processes.json").read_text())["pids"]["robot_3"]
             os.kill(pid, signal.SIGKILL)
-            killed["at"] = tick.header.stamp.sec
+            killed["trial"] = int(tick.trial_index)
 
     node.create_subscription(WorldTick, "/world/tick", on_tick, 50)
     executor = rclpy.executors.SingleThreadedExecutor(context=context)
@@ -135,19 +138,19 @@ def test_a_killed_robot_is_stopped_and_the_rest_of_the_team_finishes(policy, tmp
     spinner = threading.Thread(target=executor.spin, daemon=True)
     spinner.start()
     try:
-        done = run_team_cli(["--scenario", str(SMALL_SCENARIO), "--trials", "2", "--policy", str(policy),
+        done = run_team_cli(["--scenario", str(SMALL_SCENARIO), "--trials", "3", "--policy", str(policy),
                              "--no-record", "--step-timeout", "1.0", "--run-dir", str(run_dir)], domain)
     finally:
         executor.shutdown()
         node.destroy_node()
         rclpy.try_shutdown(context=context)
-    assert killed, "robot 3 was not killed during trial 0"
+    assert killed, "robot 3 was not killed during a trial"
     assert done.returncode == 0, done.stdout + done.stderr
     assert "robot 3 lost at t=" in done.stdout and "no answer to tick" in done.stdout
     summary = json.loads((run_dir / "world.json").read_text())
-    assert [t["completed"] for t in summary["trials"]] == [True, True]
-    assert all(t["active_robot_ids"] == [1, 2] for t in summary["trials"])
-    assert summary["faults"][0]["robot_id"] == 3 and summary["faults"][0]["trial_index"] == 0
+    assert [t["completed"] for t in summary["trials"]] == [True, True, True]
+    assert all(t["active_robot_ids"] == [1, 2] for t in summary["trials"][killed["trial"]:])
+    assert summary["faults"][0]["robot_id"] == 3 and summary["faults"][0]["trial_index"] == killed["trial"]
 
 
 @pytest.mark.parametrize("sig", ["SIGINT", "SIGTERM"])
