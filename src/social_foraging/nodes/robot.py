@@ -131,6 +131,8 @@ class RobotNode(Node):
         self.poses: dict[int, tuple[int, tuple[float, float, float]]] = {}
         self.entities: tuple = ()
         self.entities_stamp = -1
+        # The world always lists every entity of the trial (delivered ones included), ids 1..n.
+        self.entity_ids = list(range(1, scenario.entities.count + 1))
         self.pending_tick: WorldTick | None = None
         self.done_tick = -1
         self.cmd_count = 0
@@ -162,6 +164,10 @@ class RobotNode(Node):
         if views is None:
             self.get_logger().warning("/world/entities: list with a non-finite position, unknown state or repeated "
                                       "id ignored", throttle_duration_sec=WARN_PERIOD)
+            return
+        if sorted(view.entity_id for view in views) != self.entity_ids:
+            self.get_logger().warning("/world/entities: list with unknown or missing entity ids ignored",
+                                      throttle_duration_sec=WARN_PERIOD)
             return
         if stamp < self.entities_stamp:
             self.get_logger().warning("/world/entities: list older than the last one ignored",

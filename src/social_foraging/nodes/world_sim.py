@@ -156,6 +156,11 @@ class WorldSim(Node):
             self.get_logger().warning(f"/robot_{link.robot_id}/gripper: request with robot_id {msg.robot_id} "
                                       f"command {msg.command} ignored", throttle_duration_sec=WARN_PERIOD)
             return
+        unknown = [int(e) for e in msg.entity_ids if int(e) not in self.world.entities]
+        if unknown:
+            self.get_logger().warning(f"/robot_{link.robot_id}/gripper: request naming unknown entities {unknown} "
+                                      "ignored", throttle_duration_sec=WARN_PERIOD)
+            return
         link.grip_queue.append((int(msg.command), tuple(int(e) for e in msg.entity_ids)))
 
     def _on_ack(self, link: _RobotLink, msg: StepAck) -> None:

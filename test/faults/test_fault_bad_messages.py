@@ -1,0 +1,125 @@
+"""Bad messages injected by a test publisher on the team's topics during a lockstep run (issue 6).
+
+NaN and infinite poses and commands, gripper requests naming unknown entities or another robot, an
+entity list with unknown ids, the world's first entity list replayed later (back in time), a pose
+and an ack from a robot that does not exist. No node
+crashes; each input is ignored with a throttled warning; every trial completes.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import re
+import time
+
+import pytest
+
+pytest.importorskip("rclpy")
+pytest.importorskip("social_foraging_interfaces.msg")
+
+from fault_support import Probe, TeamRun, free_domain  # noqa: E402
+
+pytestmark = [pytest.mark.ros, pytest.mark.slow]
+INJECT_PERIOD = 0.05        # s between bursts: each kind ~20 times a second
+WARN_PERIOD = 2.0           # the nodes' throttle period
+
+
+def _injector(probe: Probe):
+    """Publishers of every bad message kind, and a function publishing one burst of them."""
+    from geometry_msgs.msg import PoseStamped, Twist
+    from social_foraging_interfaces.msg import Entity, EntityArray, GripperCommand, StepAck
+    from social_foraging.nodes import qos
+    node = probe.node
+    pubs = {
+        "pose": node.create_publisher(PoseStamped, "/robot_2/pose", qos.POSE_STREAM),
+        "ghost_pose": node.create_publisher(PoseStamped, "/robot_9/pose", qos.POSE_STREAM),
+        "cmd": node.create_publisher(Twist, "/robot_1/cmd_vel", qos.COMMAND),
+        "gripper": node.create_publisher(GripperCommand, "/robot_1/gripper", qos.COMMAND),
+        "entities": node.create_publisher(EntityArray, "/world/entities", qos.LATEST_STATE),
+        "ack": node.create_publisher(StepAck, "/robot_1/step_ack", qos.LOCKSTEP),
+        "ghost_ack": node.create_publisher(StepAck, "/robot_9/step_ack", qos.LOCKSTEP),
+    }
+    count = {"bursts": 0}
+    seen = {"first": None, "latest_ns": 0}
+
+    def on_entities(msg):
+        # The world's own lists: every entity id (the injected lists with unknown ids are not).
+        if sorted(e.id for e in msg.entities) == [1, 2, 3, 4]:
+            seen["first"] = seen["first"] or msg
+            seen["latest_ns"] = max(seen["latest_ns"], msg.header.stamp.sec * 10 ** 9 + msg.header.stamp.nanosec)
+
+    node.create_subscription(EntityArray, "/world/entities", on_entities, qos.LATEST_STATE)
+
+    def burst():
+        k = count["bursts"]
+        count["bursts"] += 1
+        pose = PoseStamped()
+        pose.header.stamp.sec = 10 ** 6                     # far in the future: must not matter either
+        pose.pose.position.x = math.nan if k % 2 else math.inf
+        pose.pose.orientation.w = 1.0
+        pubs["pose"].publish(pose)
+        ghost = PoseStamped()
+        ghost.pose.position.x, ghost.pose.orientation.w = 1.0, 1.0
+        pubs["ghost_pose"].publish(ghost)
+        cmd = Twist()
+        cmd.linear.x = math.inf if k % 2 else math.nan
+        cmd.angular.z = 0.1
+        pubs["cmd"].publish(cmd)
+        grip = GripperCommand(robot_id=1, command=GripperCommand.GRIP, entity_ids=[999])
+        pubs["gripper"].publish(grip)
+        pubs["gripper"].publish(GripperCommand(robot_id=7, command=GripperCommand.RELEASE))
+        unknown = EntityArray()
+        unknown.entities = [Entity(id=1, state=Entity.STATE_SINGLE), Entity(id=555, state=Entity.STATE_SINGLE)]
+        pubs["entities"].publish(unknown)
+        if seen["first"] is not None and seen["latest_ns"] > 0:
+            pubs["entities"].publish(seen["first"])      # the world's first snapshot again: back in time
+        pubs["ack"].publish(StepAck(robot_id=9, tick=k))
+        pubs["ghost_ack"].publish(StepAck(robot_id=9, tick=k))
+
+    return burst, count
+
+
+def _warnings(log: str, text: str) -> int:
+    return len(re.findall(re.escape(text), log))
+
+
+def test_injected_bad_messages_are_ignored_with_throttled_warnings_and_the_trials_complete(fault_team, tmp_path):
+    scenario, policy = fault_team
+    domain = free_domain()
+    run_dir = tmp_path / "run"
+    probe = Probe(domain)
+    burst, count = _injector(probe)
+    probe.node.create_timer(INJECT_PERIOD, burst)
+    time.sleep(0.5)
+    team = TeamRun(["--scenario", str(scenario), "--policy", str(policy), "--trials", "3", "--no-record"], run_dir,
+                   domain)
+    started = time.monotonic()
+    try:
+        code = team.wait(timeout=120)
+    finally:
+        duration = time.monotonic() - started
+        probe.close()
+        team.close()
+    assert count["bursts"] > 20, "too little was injected"
+    assert code == 0, team.stdout + team.stderr
+    summary = json.loads((run_dir / "world.json").read_text())
+    assert [t["completed"] for t in summary["trials"]] == [True] * 3
+    assert summary["faults"] == [] and all(t["active_robot_ids"] == [1, 2, 3] for t in summary["trials"])
+    logs = {name: (run_dir / f"{name}.log").read_text() for name in ("world_sim", "robot_1", "robot_2", "robot_3")}
+    for name, log in logs.items():
+        assert "Traceback" not in log, name
+    # The nodes lived for at most ``duration`` s; a throttled warning repeats at most every 2 s.
+    most = math.ceil(duration / WARN_PERIOD) + 1
+    expected = [("robot_1", "/robot_2/pose: non-finite or invalid pose ignored"),
+                ("robot_3", "/robot_2/pose: non-finite or invalid pose ignored"),
+                ("robot_1", "/world/entities: list older than the last one ignored"),
+                ("robot_2", "/world/entities: list with unknown or missing entity ids ignored"),
+                ("world_sim", "/robot_1/cmd_vel: non-finite command ignored"),
+                ("world_sim", "/robot_1/gripper: request with robot_id 7"),
+                ("world_sim", "/robot_1/step_ack: ack of robot 9 ignored")]
+    for name, text in expected:
+        assert 1 <= _warnings(logs[name], text) <= most, (name, text, _warnings(logs[name], text), most)
+    # Requests naming entities the world does not have are warned about (a robot's own requests may
+    # be refused for a taken entity; an unknown id is a bad message).
+    assert 1 <= _warnings(logs["world_sim"], "request naming unknown entities [999] ignored") <= most
