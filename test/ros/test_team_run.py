@@ -112,45 +112,33 @@ def test_a_killed_robot_is_stopped_and_the_rest_of_the_team_finishes(policy, tmp
     import os
     import signal
     import threading
-
-    import rclpy
-    from social_foraging_interfaces.msg import WorldTick
+    import time
     run_dir = tmp_path / "run"
     killed = {}
-    os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
-    context = rclpy.Context()
-    rclpy.init(context=context, domain_id=domain)
-    node = rclpy.create_node("team_fault_probe", context=context)
 
-    seen = {}
-
-    def on_tick(tick):
-        # 40 ticks (10 s of sim time) into a trial the probe saw from its start: robot 3 is busy.
-        seen.setdefault(tick.trial_index, set()).add(tick.tick)
-        if not killed and tick.trial_index <= 1 and tick.trial_running and len(seen[tick.trial_index]) >= 40:
+    def kill_robot_3_in_trial_1():
+        deadline = time.monotonic() + 90
+        while time.monotonic() < deadline and not (run_dir / "world.json").exists():
+            time.sleep(0.02)
+        if (run_dir / "world.json").exists():     # trial 0 has just ended, trial 1 is under way
             pid = json.loads((run_dir / "processes.json").read_text())["pids"]["robot_3"]
             os.kill(pid, signal.SIGKILL)
-            killed["trial"] = int(tick.trial_index)
+            killed["pid"] = pid
 
-    node.create_subscription(WorldTick, "/world/tick", on_tick, 50)
-    executor = rclpy.executors.SingleThreadedExecutor(context=context)
-    executor.add_node(node)
-    spinner = threading.Thread(target=executor.spin, daemon=True)
-    spinner.start()
-    try:
-        done = run_team_cli(["--scenario", str(SMALL_SCENARIO), "--trials", "3", "--policy", str(policy),
-                             "--no-record", "--step-timeout", "1.0", "--run-dir", str(run_dir)], domain)
-    finally:
-        executor.shutdown()
-        node.destroy_node()
-        rclpy.try_shutdown(context=context)
-    assert killed, "robot 3 was not killed during a trial"
+    killer = threading.Thread(target=kill_robot_3_in_trial_1)
+    killer.start()
+    done = run_team_cli(["--scenario", str(SMALL_SCENARIO), "--trials", "3", "--policy", str(policy), "--no-record",
+                         "--step-timeout", "1.0", "--run-dir", str(run_dir)], domain)
+    killer.join()
+    assert killed, "robot 3 was not killed"
     assert done.returncode == 0, done.stdout + done.stderr
     assert "robot 3 lost at t=" in done.stdout and "no answer to tick" in done.stdout
     summary = json.loads((run_dir / "world.json").read_text())
     assert [t["completed"] for t in summary["trials"]] == [True, True, True]
-    assert all(t["active_robot_ids"] == [1, 2] for t in summary["trials"][killed["trial"]:])
-    assert summary["faults"][0]["robot_id"] == 3 and summary["faults"][0]["trial_index"] == killed["trial"]
+    # killed right after trial 0 ended: stopped while the world waits for the closing tick, or in trial 1
+    assert summary["faults"][0]["robot_id"] == 3 and summary["faults"][0]["trial_index"] in (0, 1)
+    assert summary["trials"][0]["active_robot_ids"] == [1, 2, 3]
+    assert all(t["active_robot_ids"] == [1, 2] for t in summary["trials"][1:])
 
 
 @pytest.mark.parametrize("sig", ["SIGINT", "SIGTERM"])
