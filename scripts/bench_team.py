@@ -26,12 +26,13 @@ def main() -> int:
     parser.add_argument("--trials", type=int, default=3)
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--record", action="store_true", help="also run the recorder (as run_team does by default)")
+    parser.add_argument("--control-period", type=float, default=0.25, help="sim s per control tick (default 0.25)")
     args = parser.parse_args()
     result = run_team(TeamOptions(scenario=args.scenario, trials=args.trials, seed=args.seed, record=args.record,
-                                  progress=False), say=lambda _line: None)
+                                  control_period=args.control_period, progress=False), say=lambda _line: None)
     completed = sum(1 for t in result.trials if t["completed"])
-    print(f"scenario: {args.scenario.name}, lockstep, {len(result.trials)} trials ({completed} completed), "
-          f"recorder {'on' if args.record else 'off'}")
+    print(f"scenario: {args.scenario.name}, lockstep, tick {args.control_period:g} s, {len(result.trials)} trials "
+          f"({completed} completed), recorder {'on' if args.record else 'off'}")
     print(f"sim seconds: {result.sim_seconds:.1f}")
     print(f"wall seconds: {result.wall_seconds:.1f}")
     print(f"real-time factor: {result.real_time_factor:.1f}")

@@ -38,6 +38,8 @@ def main() -> int:
     parser.add_argument("--condition", choices=("social", "non_social"), default="social",
                         help="learning condition of the robots (default social)")
     parser.add_argument("--train-trials", type=int, default=10000, help="trials of the fast trainer when training")
+    parser.add_argument("--control-period", type=float, default=0.25,
+                        help="sim s per control tick (default 0.25; longer = faster runs, coarser control)")
     parser.add_argument("--step-timeout", type=float, default=5.0,
                         help="wall s a robot may take to answer a lockstep tick before it is stopped")
     parser.add_argument("--domain-id", type=int, help="ROS_DOMAIN_ID to use (default: a free one in 40..99)")
@@ -47,7 +49,8 @@ def main() -> int:
     options = TeamOptions(scenario=args.scenario, trials=args.trials, seed=args.seed, policy=args.policy,
                           learn=args.learn, lockstep=args.rtf is None, rtf=args.rtf if args.rtf is not None else 20.0,
                           record=not args.no_record, bag=args.bag, condition=args.condition,
-                          train_trials=args.train_trials, step_timeout=args.step_timeout, domain_id=args.domain_id,
+                          train_trials=args.train_trials, control_period=args.control_period,
+                          step_timeout=args.step_timeout, domain_id=args.domain_id,
                           run_dir=args.run_dir, progress=not args.no_progress)
     result = run_team(options)
     print(format_report(result, load_scenario(options.scenario)))

@@ -75,7 +75,9 @@ def go_to_goal(x: float, y: float, yaw: float, radius: float, goal_x: float, goa
         if abs(turn) > abs(deflection):
             deflection = turn
     error = wrap_angle(goal_heading + deflection - yaw)
-    angular = max(-gains.max_angular, min(gains.max_angular, gains.heading_gain * error))
+    # Never turn more than the error within one control period (a longer period would overshoot).
+    gain = min(gains.heading_gain, 1.0 / gains.control_period)
+    angular = max(-gains.max_angular, min(gains.max_angular, gain * error))
     if wait or abs(error) >= math.pi / 2.0:
         return 0.0, angular
     linear = speed_limit * math.cos(error)
