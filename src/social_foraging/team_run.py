@@ -190,6 +190,15 @@ def _abstract_trial(scenario: Scenario, condition: Condition, placement: np.ndar
     return float(results[0, sim.R_COMPLETION])
 
 
+def recorded_topics(scenario: Scenario) -> list[str]:
+    """What the bag keeps: every topic of the team except the lockstep handshake (/world/tick and
+    /robot_N/step_ack say nothing about the trial and would be a third of the messages)."""
+    topics = ["/clock", "/world/entities", "/world/trial", "/world/markers"]
+    for robot in scenario.robots:
+        topics += [f"/robot_{robot.id}/{name}" for name in ("pose", "cmd_vel", "gripper", "role", "action")]
+    return topics
+
+
 # -- parameter files -------------------------------------------------------------------------
 def robot_parameters(scenario: Scenario, scenario_path: Path, robot_id: int, options: TeamOptions, policy: Path,
                      run_dir: Path) -> dict:
@@ -322,6 +331,9 @@ def _child_env(domain: int) -> dict:
     env["ROS_DOMAIN_ID"] = str(domain)
     env["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
     env.pop("ROS_LOCALHOST_ONLY", None)
+    # UDP only: Fast DDS's shared-memory transport leaves segments in /dev/shm when a node is
+    # SIGKILLed; over loopback UDP the team's small messages run as fast (README: faults table).
+    env.setdefault("FASTDDS_BUILTIN_TRANSPORTS", "UDPv4")
     src = str(REPO / "src")
     env["PYTHONPATH"] = src + (os.pathsep + env["PYTHONPATH"] if env.get("PYTHONPATH") else "")
     env["PYTHONUNBUFFERED"] = "1"
@@ -361,7 +373,8 @@ def run_team(options: TeamOptions, say=print) -> TeamResult:
             bag.parent.mkdir(parents=True, exist_ok=True)
             group.start("recorder", [python, "-m", "social_foraging.nodes.recorder", "--ros-args", "-p",
                                      "use_sim_time:=true", "-p", f"bag_path:={bag}", "-p",
-                                     f"scenario_path:={scenario_path.resolve()}"])
+                                     f"scenario_path:={scenario_path.resolve()}", "-p",
+                                     f"topics:=[{','.join(recorded_topics(scenario))}]"])
             say(f"recording to {bag}")
         for robot in scenario.robots:
             group.start(f"robot_{robot.id}", [python, "-m", "social_foraging.nodes.robot", "--ros-args", "-r",
