@@ -331,9 +331,6 @@ def _child_env(domain: int) -> dict:
     env["ROS_DOMAIN_ID"] = str(domain)
     env["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
     env.pop("ROS_LOCALHOST_ONLY", None)
-    # UDP only: Fast DDS's shared-memory transport leaves segments in /dev/shm when a node is
-    # SIGKILLed; over loopback UDP the team's small messages run as fast (README: faults table).
-    env.setdefault("FASTDDS_BUILTIN_TRANSPORTS", "UDPv4")
     src = str(REPO / "src")
     env["PYTHONPATH"] = src + (os.pathsep + env["PYTHONPATH"] if env.get("PYTHONPATH") else "")
     env["PYTHONUNBUFFERED"] = "1"
