@@ -49,6 +49,7 @@ LOCK_DIR = Path(tempfile.gettempdir())
 SHUTDOWN_GRACE = 4.0                  # s after SIGINT before SIGTERM (every child ends within 5 s)
 CONDITIONS = {"social": Condition.social_default, "non_social": Condition.non_social}
 PR_SET_PDEATHSIG = 1                  # linux/prctl.h
+SHM_DIR = Path("/dev/shm")            # where Fast DDS keeps its shared-memory segments
 
 
 @dataclass
@@ -326,6 +327,30 @@ def _read_json(path: Path) -> dict | None:
         return None
 
 
+def remove_stale_shm_segments(directory: Path = SHM_DIR, min_age: float = 60.0) -> int:
+    """Delete Fast DDS shared-memory segments left by dead processes; return how many.
+
+    A live participant holds an exclusive flock on each segment's ``<segment>_el`` file, so a lock
+    that can be taken means every owner is gone (a SIGKILLed run leaves such pairs behind). Files
+    younger than ``min_age`` seconds are skipped: a segment being created may not be locked yet.
+    """
+    removed = 0
+    now = time.time()
+    for lock_path in directory.glob("fastrtps_*_el"):
+        segment = lock_path.with_name(lock_path.name[:-len("_el")])
+        try:
+            if now - lock_path.stat().st_mtime < min_age:
+                continue
+            with open(lock_path, "rb") as handle:
+                fcntl.flock(handle, fcntl.LOCK_EX | fcntl.LOCK_NB)
+                segment.unlink(missing_ok=True)
+                lock_path.unlink()
+            removed += 1
+        except OSError:
+            continue            # held by a live process, or removed by someone else meanwhile
+    return removed
+
+
 def _child_env(domain: int) -> dict:
     env = dict(os.environ)
     env["ROS_DOMAIN_ID"] = str(domain)
@@ -354,6 +379,9 @@ def run_team(options: TeamOptions, say=print) -> TeamResult:
     for robot in scenario.robots:
         write_parameter_file(run_dir / f"robot_{robot.id}.yaml",
                              robot_parameters(scenario, scenario_path, robot.id, options, policy_path, run_dir))
+    stale = remove_stale_shm_segments()
+    if stale:
+        say(f"removed {stale} shared-memory segments of dead DDS processes from {SHM_DIR}")
     group = ProcessGroup(_child_env(domain), run_dir)
     python = sys.executable
     interrupted = {"signal": None}

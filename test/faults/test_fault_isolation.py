@@ -1,0 +1,91 @@
+"""Isolation: two run_team.py runs at once on one machine do not see each other (issue 6).
+
+Each run claims a free ROS_DOMAIN_ID with an exclusive lock file (flock), so concurrent claims can
+not collide; discovery stays on this host. Both runs, started together with no --domain-id, must
+get different domains, see only their own nodes, and reproduce exactly the trials their team gives
+when stepped alone in-process.
+"""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+import time
+
+import numpy as np
+import pytest
+
+pytest.importorskip("rclpy")
+pytest.importorskip("social_foraging_interfaces.msg")
+
+from fault_support import REPO, Probe, TeamRun, ros_env  # noqa: E402
+
+pytestmark = [pytest.mark.ros, pytest.mark.slow]
+OWN_NODES = [("world_sim", "/"), ("robot", "/robot_1"), ("robot", "/robot_2"), ("robot", "/robot_3")]
+
+
+def _alone_completion_times(scenario_path, policy_path, trials: int, seed: int) -> list[float]:
+    """The experiment stepped in-process with no ROS: what a lockstep run must reproduce exactly."""
+    from social_foraging.core.policy_table import load_policy
+    from social_foraging.nodes.local_team import run_local_team
+    from social_foraging.nodes.robot_agent import RobotAgent
+    from social_foraging.nodes.team_setup import experiment_placement
+    from social_foraging.scenario_file import load_scenario
+    scenario = load_scenario(scenario_path)
+    tables = load_policy(policy_path)
+    offset = int(tables.eta.max()) + 1
+    agents = {}
+    for robot in scenario.robots:
+        role_q, path_q, eta = tables.robot(robot.id)
+        agents[robot.id] = RobotAgent(scenario, robot.id, np.random.default_rng([seed, robot.id]), learn=False,
+                                      trial_offset=offset, role_q=role_q, path_q=path_q, path_eta=eta)
+    return [r.completion_time for r in run_local_team(scenario, experiment_placement(scenario, seed), agents,
+                                                      trials).records]
+
+
+def test_concurrent_domain_claims_never_collide(tmp_path):
+    """Eight processes claim a domain at the same moment (and hold it): eight different ids."""
+    code = ("import sys, time; from social_foraging.team_run import claim_domain; "
+            "time.sleep(max(0.0, float(sys.argv[1]) - time.time())); "
+            "domain, lock = claim_domain(None); print(domain, flush=True); time.sleep(3)")
+    start_at = time.time() + 4.0
+    claimers = [subprocess.Popen([sys.executable, "-c", code, str(start_at)], env=ros_env(None), stdout=subprocess.PIPE,
+                                 text=True, cwd=REPO) for _ in range(8)]
+    domains = [int(c.communicate(timeout=60)[0]) for c in claimers]
+    assert all(c.returncode == 0 for c in claimers)
+    assert len(set(domains)) == 8 and all(40 <= d <= 99 for d in domains), domains
+
+
+def test_two_runs_at_once_do_not_see_each_other(fault_team, tmp_path):
+    scenario, policy = fault_team
+    trials = 8
+    runs = [TeamRun(["--scenario", str(scenario), "--policy", str(policy), "--trials", str(trials), "--seed",
+                     str(seed), "--no-record"], tmp_path / f"run_seed{seed}", None) for seed in (0, 1)]
+    seen = []
+    try:
+        for run in runs:
+            run.wait_until(lambda: run.processes() is not None, 60, "processes.json")
+        domains = [run.processes()["domain_id"] for run in runs]
+        assert domains[0] != domains[1]
+        for domain in domains:
+            probe = Probe(domain, name="isolation_probe")
+            try:
+                deadline = time.monotonic() + 15.0
+                while not set(OWN_NODES) <= set(probe.node.get_node_names_and_namespaces()):
+                    assert time.monotonic() < deadline, "the run's own nodes were not discovered"
+                    time.sleep(0.1)
+                time.sleep(1.0)       # time for any foreign node to show up as well
+                seen.append(probe.node.get_node_names_and_namespaces())
+            finally:
+                probe.close()
+        codes = [run.wait(timeout=120) for run in runs]
+    finally:
+        for run in runs:
+            run.close()
+    assert codes == [0, 0], [run.stdout + run.stderr for run in runs]
+    for nodes in seen:
+        assert sorted(n for n in nodes if n[0] != "isolation_probe") == sorted(OWN_NODES), nodes
+    for seed, run in zip((0, 1), runs):
+        got = [t["completion_time"] for t in json.loads((run.run_dir / "world.json").read_text())["trials"]]
+        assert got == _alone_completion_times(scenario, policy, trials, seed), seed
