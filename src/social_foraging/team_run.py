@@ -17,6 +17,7 @@ import importlib.util
 import json
 import math
 import os
+import re
 import signal
 import subprocess
 import sys
@@ -50,6 +51,7 @@ SHUTDOWN_GRACE = 4.0                  # s after SIGINT before SIGTERM (every chi
 CONDITIONS = {"social": Condition.social_default, "non_social": Condition.non_social}
 PR_SET_PDEATHSIG = 1                  # linux/prctl.h
 SHM_DIR = Path("/dev/shm")            # where Fast DDS keeps its shared-memory segments
+DATA_SEGMENT = re.compile(r"fastrtps_[0-9a-f]{16}")   # one writer's segment, locked by it while it lives
 
 
 @dataclass
@@ -328,16 +330,18 @@ def _read_json(path: Path) -> dict | None:
 
 
 def remove_stale_shm_segments(directory: Path = SHM_DIR, min_age: float = 60.0) -> int:
-    """Delete Fast DDS shared-memory segments left by dead processes; return how many.
+    """Delete Fast DDS data segments (``fastrtps_<16 hex>``) left by dead processes; return how many.
 
-    A live participant holds an exclusive flock on each segment's ``<segment>_el`` file, so a lock
-    that can be taken means every owner is gone (a SIGKILLed run leaves such pairs behind). Files
+    A live writer holds an exclusive flock on its segment's ``<segment>_el`` file, so a lock that
+    can be taken means the owner is gone (a SIGKILLed run leaves such pairs behind). Files
     younger than ``min_age`` seconds are skipped: a segment being created may not be locked yet.
     """
     removed = 0
     now = time.time()
     for lock_path in directory.glob("fastrtps_*_el"):
         segment = lock_path.with_name(lock_path.name[:-len("_el")])
+        if not DATA_SEGMENT.fullmatch(segment.name):
+            continue            # port segments (fastrtps_port<N>) are shared and reclaimed by Fast DDS itself
         try:
             if now - lock_path.stat().st_mtime < min_age:
                 continue
