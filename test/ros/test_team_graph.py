@@ -59,6 +59,9 @@ def team(tmp_path_factory):
     node.create_subscription(WorldTick, "/world/tick", lambda m: ticks.append(m.tick), 20)
     try:
         assert _spin_until(node, executor, lambda: len(ticks) > 20, 60.0), "the team did not start stepping"
+        expected_nodes = {("world_sim", "/")} | {("robot", f"/robot_{rid}") for rid in ROBOTS}
+        # Node names travel separately from the topics (ros_discovery_info): wait for all of them.
+        assert _spin_until(node, executor, lambda: expected_nodes <= set(node.get_node_names_and_namespaces()), 30.0)
         yield processes, node, executor, ticks
     finally:
         executor.shutdown()
@@ -105,12 +108,14 @@ def test_topics_and_types(team):
 
 def test_robots_communicate_only_through_observation(team):
     """No robot subscribes to another robot's role, action, command, gripper or ack (Sec. IV)."""
-    _, node, _, _ = team
+    _, node, executor, _ = team
     allowed = {"/clock", "/world/entities", "/world/tick"} | {f"/robot_{j}/pose" for j in ROBOTS}
     private = re.compile(r"^/robot_(\d+)/(role|action|cmd_vel|gripper|step_ack)$")
     for rid in ROBOTS:
-        subscribed = {name for name, _ in node.get_subscriber_names_and_types_by_node("robot", f"/robot_{rid}")}
-        assert subscribed, f"robot {rid} subscribes to nothing"
+        def subscriptions():
+            return {name for name, _ in node.get_subscriber_names_and_types_by_node("robot", f"/robot_{rid}")}
+        _spin_until(node, executor, lambda: allowed <= subscriptions(), 20.0)   # endpoints arrive one by one
+        subscribed = subscriptions()
         assert not [t for t in subscribed if private.match(t)], subscribed
         assert subscribed <= allowed, subscribed - allowed
         assert {f"/robot_{j}/pose" for j in ROBOTS} | {"/world/entities"} <= subscribed
