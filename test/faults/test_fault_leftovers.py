@@ -22,7 +22,7 @@ pytest.importorskip("rclpy")
 pytest.importorskip("social_foraging_interfaces.msg")
 
 from fault_support import TeamRun, free_domain, process_group_members  # noqa: E402
-from social_foraging.team_run import remove_stale_shm_segments  # noqa: E402
+from social_foraging.team_run import DATA_SEGMENT, remove_stale_shm_segments  # noqa: E402
 
 pytestmark = [pytest.mark.ros, pytest.mark.slow]
 SHM = "/dev/shm"
@@ -71,7 +71,7 @@ def test_run_after_a_sigkilled_run_is_like_a_run_on_a_clean_machine(fault_team, 
     removed = remove_stale_shm_segments(Path(SHM), min_age=1.0)
     assert removed >= 1, f"the killed run left no dead segment to remove: {left}"
     for name in set(os.listdir(SHM)) & set(left):
-        if name.startswith("fastrtps_") and name.endswith("_el"):
+        if DATA_SEGMENT.fullmatch(name[:-len("_el")]) and name.endswith("_el"):
             with open(Path(SHM) / name, "rb") as handle, pytest.raises(BlockingIOError):
                 fcntl.flock(handle, fcntl.LOCK_EX | fcntl.LOCK_NB)      # what is left has a live owner
 
