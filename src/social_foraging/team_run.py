@@ -222,14 +222,14 @@ def robot_parameters(scenario: Scenario, scenario_path: Path, robot_id: int, opt
     }
 
 
-def world_parameters(scenario_path: Path, options: TeamOptions, run_dir: Path) -> dict:
-    """world_sim's ros__parameters."""
+def world_parameters(scenario_path: Path, options: TeamOptions, run_dir: Path, recorder_topics=()) -> dict:
+    """world_sim's ros__parameters; ``recorder_topics``: what the world waits for the recorder to subscribe."""
     return {
         "use_sim_time": True, "scenario_file": str(scenario_path.resolve()), "seed": options.seed,
         "trials": options.trials, "lockstep": options.lockstep, "real_time_factor": options.rtf,
         "control_period": options.control_period, "physics_dt": options.physics_dt,
         "step_timeout": options.step_timeout, "trial_timeout": options.trial_timeout,
-        "summary_file": str(run_dir / "world.json"),
+        "summary_file": str(run_dir / "world.json"), "recorder_topics": ",".join(recorder_topics),
     }
 
 
@@ -379,7 +379,9 @@ def run_team(options: TeamOptions, say=print) -> TeamResult:
     domain, domain_lock = claim_domain(options.domain_id)
     result = TeamResult(domain_id=domain, run_dir=run_dir, policy_path=policy_path, trained=trained)
     scenario_path = Path(options.scenario)
-    write_parameter_file(run_dir / "world_sim.yaml", world_parameters(scenario_path, options, run_dir))
+    record = options.record and importlib.util.find_spec("social_foraging.nodes.recorder") is not None
+    write_parameter_file(run_dir / "world_sim.yaml", world_parameters(
+        scenario_path, options, run_dir, recorded_topics(scenario) if record else ()))
     for robot in scenario.robots:
         write_parameter_file(run_dir / f"robot_{robot.id}.yaml",
                              robot_parameters(scenario, scenario_path, robot.id, options, policy_path, run_dir))
@@ -395,7 +397,6 @@ def run_team(options: TeamOptions, say=print) -> TeamResult:
 
     previous = {s: signal.signal(s, on_signal) for s in (signal.SIGINT, signal.SIGTERM)}
     robot_names = [f"robot_{r.id}" for r in scenario.robots]
-    record = options.record and importlib.util.find_spec("social_foraging.nodes.recorder") is not None
     bag = Path(options.bag) if options.bag else REPO / "bags" / f"{scenario.name}_seed{options.seed}_{stamp}.mcap"
     try:
         if record:

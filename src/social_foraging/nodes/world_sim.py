@@ -87,6 +87,9 @@ class WorldSim(Node):
         self.markers_period = _param(self, "markers_period", 1.0, "sim s between marker updates")
         self.max_angular_speed = _param(self, "max_angular_speed", math.pi, "rad/s yaw-rate limit of every robot")
         self.summary_file = _param(self, "summary_file", "", "JSON written after every trial ('' = none)")
+        self.recorder_topics = [t for t in _param(
+            self, "recorder_topics", "", "comma-separated topics a node named 'recorder' must subscribe to "
+            "before tick 0 is left, so the bag misses nothing ('' = do not wait)").split(",") if t]
 
         self.scenario = load_team_scenario(self.scenario_file)
         self._check_numbers()
@@ -181,7 +184,15 @@ class WorldSim(Node):
                 and link.grip_received >= link.ack_grip_count)
 
     def _all_answered(self) -> bool:
-        return all(self._answered(self.links[rid]) for rid in self.frame.active_ids)
+        return (all(self._answered(self.links[rid]) for rid in self.frame.active_ids)
+                and (self.frame.tick > 0 or self._recorder_ready()))
+
+    def _recorder_ready(self) -> bool:
+        """Whether the recorder subscribes to every topic it was told to (checked until it does)."""
+        self.recorder_topics = [t for t in self.recorder_topics
+                                if not any(info.node_name == "recorder"
+                                           for info in self.get_subscriptions_info_by_topic(t))]
+        return not self.recorder_topics
 
     def _watchdog(self) -> None:
         """Lockstep: re-send an unanswered tick; stop robots that stay silent past their timeout."""
@@ -190,6 +201,16 @@ class WorldSim(Node):
         now = self.steady.now()
         waited = (now - self.tick_sent_at).nanoseconds / 1e9
         limit = self.startup_timeout if self.frame.tick == 0 else self.step_timeout
+        if self.frame.tick == 0 and self._all_answered():
+            self._advance()   # the robots had answered; the recorder has just caught up
+            return
+        if waited > limit and self.frame.tick == 0 and self.recorder_topics and all(
+                self._answered(self.links[rid]) for rid in self.frame.active_ids):
+            self.get_logger().error(f"the recorder did not subscribe to {', '.join(self.recorder_topics)} "
+                                    f"within {limit:g} s; the team starts without waiting for it")
+            self.recorder_topics = []
+            self._advance()
+            return
         if waited > limit:
             silent = [rid for rid in self.frame.active_ids if not self._answered(self.links[rid])]
             for rid in silent:
