@@ -10,8 +10,9 @@ from __future__ import annotations
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 
 # /clock: the usual ROS clock profile is best effort, depth 1; a reliable publisher serves it too
-# (and serves recorders that ask for reliable).
-CLOCK = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1, reliability=ReliabilityPolicy.RELIABLE,
+# (and serves recorders that ask for reliable). Depth 100, so a reliable reader that misses a sample
+# can still have it re-sent after the next ticks were published (a recording keeps every tick).
+CLOCK = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=100, reliability=ReliabilityPolicy.RELIABLE,
                    durability=DurabilityPolicy.VOLATILE)
 
 # /robot_N/pose: one message per tick per robot; robots in lockstep wait for every one of a tick.
