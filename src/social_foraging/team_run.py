@@ -29,14 +29,11 @@ from pathlib import Path
 import numpy as np
 import yaml
 
-from social_foraging.core import abstract_sim as sim
-from social_foraging.core import kernels
 from social_foraging.core.abstract_state import state_encoding
-from social_foraging.core.actions import N_ACTIONS
 from social_foraging.core.policy_table import PolicyTables, load_policy, save_policy, tables_from_result
 from social_foraging.core.scenario import Scenario
 from social_foraging.core.social_structure import build_social_structure
-from social_foraging.core.trainer import Condition, build_team_arrays, run_experiment, trial_schedules
+from social_foraging.core.trainer import Condition, run_experiment, simulate_trial
 from social_foraging.errors import InputError
 from social_foraging.nodes.team_setup import experiment_placement
 from social_foraging.scenario_file import load_scenario
@@ -165,32 +162,9 @@ def predict_completion(scenario: Scenario, condition: Condition, placement: np.n
     the trial, and no table change within the trial unless learning (alpha = 0). The mean over
     ``samples`` simulated trials (generators seeded (seed, k)), since role draws make single trials vary.
     """
-    return float(np.mean([_abstract_trial(scenario, condition, placement, tables, trial_index, learn,
-                                          np.random.default_rng([seed, k])) for k in range(samples)]))
-
-
-def _abstract_trial(scenario: Scenario, condition: Condition, placement: np.ndarray, tables: PolicyTables,
-                    trial_index: int, learn: bool, rng: np.random.Generator) -> float:
-    """One abstract-simulator trial on copies of the tables; its completion time."""
-    team = build_team_arrays(scenario, condition)
-    learn_array = team.learn.copy()
-    if not learn:
-        learn_array[sim.L_ALPHA] = 0.0
-    q_role, q_path, eta = tables.q_role.copy(), tables.q_path.copy(), tables.eta.copy()
-    taus, epsilons = trial_schedules(scenario, trial_index, 1)
-    if not learn:
-        epsilons[:] = 0.0
-    size = team.encoding.size
-    results = np.zeros((1, sim.N_RESULTS))
-    kernels.fast().run_trials(np.ascontiguousarray(placement, dtype=float), team.rp_f, team.rp_i,
-                              team.static_masks, team.role_pref, team.rank_order, team.home, team.entity_radius,
-                              team.cluster_gap, team.flags, learn_array, team.dims, team.sweeping_useful, q_role,
-                              q_path, eta, np.zeros(size, dtype=np.bool_), np.zeros((size, N_ACTIONS), dtype=np.bool_),
-                              np.zeros(2, dtype=np.int64), taus, epsilons, trial_index, rng,
-                              np.zeros((1, scenario.n_robots, 2), dtype=np.int64),
-                              np.zeros((1, scenario.n_robots, N_ACTIONS), dtype=np.int64), results,
-                              np.zeros((scenario.entities.count, 3)))
-    return float(results[0, sim.R_COMPLETION])
+    return float(np.mean([simulate_trial(scenario, condition, placement, tables.q_role, tables.q_path, tables.eta,
+                                         trial_index, np.random.default_rng([seed, k]), learn=learn)
+                          for k in range(samples)]))
 
 
 def recorded_topics(scenario: Scenario) -> list[str]:

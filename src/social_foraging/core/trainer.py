@@ -247,3 +247,31 @@ def run_experiment(scenario: Scenario, condition: Condition, placement: np.ndarr
         decisions=results[:, sim.R_DECISIONS].astype(np.int64),
         role_counts=role_counts, action_counts=action_counts, q_role=q_role, q_path=q_path, eta=eta,
         last_trial_deliveries=deliveries)
+
+
+def simulate_trial(scenario: Scenario, condition: Condition, placement: np.ndarray, q_role: np.ndarray,
+                   q_path: np.ndarray, eta: np.ndarray, trial_index: int, rng: np.random.Generator, *,
+                   learn: bool = False) -> float:
+    """One abstract-simulator trial with given tables (copied, never changed); its completion time (s).
+
+    Mirrors a team acting on learned tables: at ``trial_index``'s temperature, and, unless ``learn``,
+    with exploration off and no table change within the trial (alpha = 0).
+    """
+    placement = np.ascontiguousarray(placement, dtype=float)
+    team = build_team_arrays(scenario, condition)
+    learn_array = team.learn.copy()
+    taus, epsilons = trial_schedules(scenario, trial_index, 1)
+    if not learn:
+        learn_array[sim.L_ALPHA] = 0.0
+        epsilons[:] = 0.0
+    size = team.encoding.size
+    m = scenario.n_robots
+    results = np.zeros((1, sim.N_RESULTS))
+    kernels.fast().run_trials(placement, team.rp_f, team.rp_i, team.static_masks, team.role_pref, team.rank_order,
+                              team.home, team.entity_radius, team.cluster_gap, team.flags, learn_array, team.dims,
+                              team.sweeping_useful, q_role.copy(), q_path.copy(), eta.copy(),
+                              np.zeros(size, dtype=np.bool_), np.zeros((size, N_ACTIONS), dtype=np.bool_),
+                              np.zeros(2, dtype=np.int64), taus, epsilons, trial_index, rng,
+                              np.zeros((1, m, N_ROLES), dtype=np.int64), np.zeros((1, m, N_ACTIONS), dtype=np.int64),
+                              results, np.zeros((scenario.entities.count, 3)))
+    return float(results[0, sim.R_COMPLETION])
