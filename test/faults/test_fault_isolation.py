@@ -28,8 +28,8 @@ OWN_NODES = [("world_sim", "/"), ("robot", "/robot_1"), ("robot", "/robot_2"), (
 def _alone_completion_times(scenario_path, policy_path, trials: int, seed: int) -> list[float]:
     """The experiment stepped in-process with no ROS: what a lockstep run must reproduce exactly."""
     from social_foraging.core.policy_table import load_policy
-    from social_foraging.nodes.local_team import run_local_team
-    from social_foraging.nodes.robot_agent import RobotAgent
+    from social_foraging.robot.local_team import run_local_team
+    from social_foraging.robot.agent import RobotAgent
     from social_foraging.nodes.team_setup import experiment_placement
     from social_foraging.scenario_file import load_scenario
     scenario = load_scenario(scenario_path)

@@ -62,3 +62,13 @@ def test_core_source_names_only_stdlib_numpy_numba():
         foreign = _top_level_imports(path) - allowed
         assert not foreign, f"{path.name} imports {sorted(foreign)}"
     assert sysconfig.get_paths()  # stdlib list comes from this interpreter
+
+
+def test_robot_behaviour_loads_no_physics_engine():
+    # A robot only observes the world: its agent and controller must run without pymunk.
+    code = IMPORT_ALL_WITH_BLOCKER.split("import social_foraging.core")[0].replace(
+        repr(BLOCKED), repr(("pymunk", "rclpy"))) + (
+        "import social_foraging.robot.agent, social_foraging.robot.go_to_goal, social_foraging.world.entity_view\n"
+        "print('ok')\n")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=300)
+    assert out.returncode == 0 and out.stdout.strip().endswith("ok"), out.stderr

@@ -32,8 +32,8 @@ def policy(tmp_path_factory):
 def _local_completion_times(policy_path: Path, trials: int, seed: int = 0) -> list[float]:
     """The same experiment stepped in-process (no ROS): the lockstep run must match it exactly."""
     from social_foraging.core.policy_table import load_policy
-    from social_foraging.nodes.local_team import run_local_team
-    from social_foraging.nodes.robot_agent import RobotAgent
+    from social_foraging.robot.local_team import run_local_team
+    from social_foraging.robot.agent import RobotAgent
     from social_foraging.nodes.team_setup import experiment_placement
     from social_foraging.scenario_file import load_scenario
     scenario = load_scenario(SMALL_SCENARIO)

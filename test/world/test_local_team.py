@@ -10,8 +10,8 @@ import pytest
 
 from social_foraging.core.policy_table import tables_from_result
 from social_foraging.core.trainer import Condition, run_experiment
-from social_foraging.nodes.local_team import observation, run_local_team
-from social_foraging.nodes.robot_agent import RobotAgent
+from social_foraging.robot.local_team import observation, run_local_team
+from social_foraging.robot.agent import RobotAgent
 from social_foraging.nodes.team_setup import experiment_placement
 from social_foraging.scenario_file import load_scenario
 from social_foraging.team_run import predict_completion

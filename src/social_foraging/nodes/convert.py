@@ -12,8 +12,8 @@ from builtin_interfaces.msg import Time
 from geometry_msgs.msg import PoseStamped, Twist
 from social_foraging_interfaces.msg import Entity, EntityArray
 
-from social_foraging.nodes.pose_math import quaternion_yaw, yaw_quaternion
-from social_foraging.world.physics_world import EntityView
+from social_foraging.robot.pose_math import quaternion_yaw, yaw_quaternion
+from social_foraging.world.entity_view import EntityView
 
 NS_PER_S = 1_000_000_000
 

@@ -3,7 +3,7 @@
 Subscribes only to what a robot can observe: ``/clock`` (sim time), ``/world/entities``, every robot's
 ``/robot_<j>/pose`` and the lockstep ``/world/tick``. It never subscribes to another robot's role,
 action, command or gripper topic (indirect communication, Sec. IV). Each tick it builds an
-:class:`~social_foraging.nodes.robot_agent.Observation`, calls the agent (the core's learners and
+:class:`~social_foraging.robot.agent.Observation`, calls the agent (the core's learners and
 rules, the same code as the trainer) and publishes, relative to its namespace: ``cmd_vel``
 (geometry_msgs/Twist), ``gripper`` (GripperCommand), ``role`` (RoleState), ``action`` (ActionState)
 and, last, ``step_ack`` (StepAck) so the world knows the tick's commands are out.
@@ -38,8 +38,8 @@ from social_foraging.core.trainer import Condition
 from social_foraging.errors import EXIT_BAD_INPUT, InputError
 from social_foraging.nodes import qos
 from social_foraging.nodes.convert import entities_from_msg, pose_from_msg, stamp_ns, time_msg, twist_msg
-from social_foraging.nodes.go_to_goal import ControllerGains
-from social_foraging.nodes.robot_agent import Observation, RobotAgent, StepOutput
+from social_foraging.robot.go_to_goal import ControllerGains
+from social_foraging.robot.agent import Observation, RobotAgent, StepOutput
 from social_foraging.nodes.team_setup import load_team_scenario
 
 CONDITIONS = {"social": Condition.social_default, "non_social": Condition.non_social}

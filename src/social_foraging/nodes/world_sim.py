@@ -37,7 +37,7 @@ from social_foraging.errors import EXIT_BAD_INPUT, InputError
 from social_foraging.nodes import qos
 from social_foraging.nodes.convert import entity_array_msg, pose_msg, time_msg, twist_from_msg
 from social_foraging.nodes.team_setup import experiment_placement, load_team_scenario
-from social_foraging.world.physics_world import CARRIED, CLUSTERED, SINGLE
+from social_foraging.world.entity_view import CARRIED, CLUSTERED, SINGLE
 from social_foraging.world.sequencer import TickFrame, TrialEventFrame, WorldSequencer
 
 AFFILIATION_COLORS = {"blue": (0.2, 0.4, 1.0), "red": (1.0, 0.25, 0.2), "yellow": (1.0, 0.85, 0.1),

@@ -25,11 +25,8 @@ import pymunk
 
 from social_foraging.core.scenario import Scenario
 from social_foraging.core.trainer import start_positions
+from social_foraging.world.entity_view import CARRIED, CLUSTERED, DELIVERED, GRIP_MARGIN, SINGLE, EntityView
 
-SINGLE = 0
-CLUSTERED = 1
-CARRIED = 2
-DELIVERED = 3
 
 # Collision categories: robots collide with walls and each other; entity shapes are sensors that
 # only serve contact queries (robots drive up to an entity and grip it, they do not shove it).
@@ -40,8 +37,6 @@ _ROBOT_FILTER = pymunk.ShapeFilter(categories=_CAT_ROBOT, mask=_CAT_WALL | _CAT_
 _ENTITY_FILTER = pymunk.ShapeFilter(categories=_CAT_ENTITY, mask=_CAT_ENTITY)
 _ENTITY_QUERY = pymunk.ShapeFilter(mask=_CAT_ENTITY)
 
-# Extra distance (m) beyond touching at which a gripper still reaches an entity.
-GRIP_MARGIN = 0.15
 
 
 @dataclass(frozen=True)
@@ -82,18 +77,6 @@ class WorldEvent:
     robot_id: int
     entity_ids: tuple[int, ...] = ()
     detail: str = ""
-
-
-@dataclass(frozen=True)
-class EntityView:
-    """An entity as published on /world/entities."""
-
-    entity_id: int
-    x: float
-    y: float
-    state: int
-    cluster_id: int
-    carrier_id: int
 
 
 @dataclass

@@ -11,8 +11,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from social_foraging.core.scenario import Scenario
-from social_foraging.nodes.pose_math import as_received
-from social_foraging.nodes.robot_agent import Observation, RobotAgent
+from social_foraging.robot.pose_math import as_received
+from social_foraging.robot.agent import Observation, RobotAgent
 from social_foraging.world.sequencer import TickFrame, TrialRecord, WorldSequencer
 
 

@@ -28,8 +28,8 @@ from social_foraging.core.role_learner import RoleLearner
 from social_foraging.core.scenario import ROLE_NAMES, Scenario
 from social_foraging.core.social_structure import build_social_structure
 from social_foraging.core.trainer import Condition, q_floor
-from social_foraging.nodes.go_to_goal import ControllerGains, Neighbour, go_to_goal, turn_to, wrap_angle
-from social_foraging.world.physics_world import CLUSTERED, DELIVERED, GRIP_MARGIN, SINGLE, EntityView
+from social_foraging.robot.go_to_goal import ControllerGains, Neighbour, go_to_goal, turn_to, wrap_angle
+from social_foraging.world.entity_view import CLUSTERED, DELIVERED, GRIP_MARGIN, SINGLE, EntityView
 
 GRIP, RELEASE, PUSH_START, PUSH_END = 0, 1, 2, 3     # GripperCommand constants
 STRAIGHT_TOLERANCE = 0.3                              # rad between displacement and yaw for "driving straight"
