@@ -1,8 +1,9 @@
 """Bad messages injected by a test publisher on the team's topics during a lockstep run (issue 6).
 
 NaN and infinite poses and commands, gripper requests naming unknown entities or another robot, an
-entity list with unknown ids, the world's first entity list replayed later (back in time), a pose
-and an ack from a robot that does not exist. No node
+entity list with unknown ids, the world's first entity list replayed later (back in time) and
+stamped far ahead (forward in time), a finite pose stamped far ahead, a pose and an ack from a robot
+that does not exist. No node
 crashes; each input is ignored with a throttled warning; every trial completes.
 """
 
@@ -59,6 +60,14 @@ def _injector(probe: Probe):
         pose.pose.position.x = math.nan if k % 2 else math.inf
         pose.pose.orientation.w = 1.0
         pubs["pose"].publish(pose)
+        ahead = PoseStamped()                               # finite, but stamped far ahead of the clock
+        ahead.header.stamp.sec = 10 ** 6
+        ahead.pose.position.x, ahead.pose.orientation.w = 2.0, 1.0
+        pubs["pose"].publish(ahead)
+        if seen["first"] is not None:
+            future = EntityArray(entities=seen["first"].entities)   # the world's list, stamped far ahead
+            future.header.stamp.sec = 10 ** 6
+            pubs["entities"].publish(future)
         ghost = PoseStamped()
         ghost.pose.position.x, ghost.pose.orientation.w = 1.0, 1.0
         pubs["ghost_pose"].publish(ghost)
@@ -115,6 +124,8 @@ def test_injected_bad_messages_are_ignored_with_throttled_warnings_and_the_trial
                 ("robot_3", "/robot_2/pose: non-finite or invalid pose ignored"),
                 ("robot_1", "/world/entities: list older than the last one ignored"),
                 ("robot_2", "/world/entities: list with unknown or missing entity ids ignored"),
+                ("robot_1", "/robot_2/pose: stamp ahead of the sim clock ignored"),
+                ("robot_3", "/world/entities: list stamped ahead of the sim clock ignored"),
                 ("world_sim", "/robot_1/cmd_vel: non-finite command ignored"),
                 ("world_sim", "/robot_1/gripper: request with robot_id 7"),
                 ("world_sim", "/robot_1/step_ack: ack of robot 9 ignored")]

@@ -44,6 +44,9 @@ from social_foraging.nodes.team_setup import load_team_scenario
 
 CONDITIONS = {"social": Condition.social_default, "non_social": Condition.non_social}
 WARN_PERIOD = 2.0   # s between repeats of the same warning
+# A pose or entity list stamped further ahead of the latest sim time seen (clock or tick) is not
+# from this world: taken as the newest it would make every real message look old and stall the robot.
+AHEAD_LIMIT_NS = 1_000_000_000
 
 
 def _declare(node: Node, name: str, default, description: str):
@@ -135,6 +138,7 @@ class RobotNode(Node):
         self.entity_ids = list(range(1, scenario.entities.count + 1))
         self.pending_tick: WorldTick | None = None
         self.done_tick = -1
+        self.latest_tick_ns = 0
         self.cmd_count = 0
         self.gripper_count = 0
         self.trials_closed: set[int] = set()
@@ -150,6 +154,10 @@ class RobotNode(Node):
                                       throttle_duration_sec=WARN_PERIOD)
             return
         stamp = stamp_ns(msg.header.stamp)
+        if self._ahead_of_time(stamp):
+            self.get_logger().warning(f"/robot_{robot_id}/pose: stamp ahead of the sim clock ignored",
+                                      throttle_duration_sec=WARN_PERIOD)
+            return
         previous = self.poses.get(robot_id)
         if previous is not None and stamp < previous[0]:
             self.get_logger().warning(f"/robot_{robot_id}/pose: stamp older than the last one ignored",
@@ -169,6 +177,10 @@ class RobotNode(Node):
             self.get_logger().warning("/world/entities: list with unknown or missing entity ids ignored",
                                       throttle_duration_sec=WARN_PERIOD)
             return
+        if self._ahead_of_time(stamp):
+            self.get_logger().warning("/world/entities: list stamped ahead of the sim clock ignored",
+                                      throttle_duration_sec=WARN_PERIOD)
+            return
         if stamp < self.entities_stamp:
             self.get_logger().warning("/world/entities: list older than the last one ignored",
                                       throttle_duration_sec=WARN_PERIOD)
@@ -177,7 +189,12 @@ class RobotNode(Node):
         self.entities_stamp = stamp
         self._try_compute()
 
+    def _ahead_of_time(self, stamp: int) -> bool:
+        """A stamp more than AHEAD_LIMIT_NS past the latest sim time seen on /clock or /world/tick."""
+        return stamp > max(self.get_clock().now().nanoseconds, self.latest_tick_ns) + AHEAD_LIMIT_NS
+
     def _on_tick(self, msg: WorldTick) -> None:
+        self.latest_tick_ns = max(self.latest_tick_ns, stamp_ns(msg.header.stamp))
         if msg.tick < self.done_tick:
             return
         if msg.tick == self.done_tick:
