@@ -212,6 +212,21 @@ def write_parameter_file(path: Path, parameters: dict) -> None:
     path.write_text(yaml.safe_dump({"/**": {"ros__parameters": parameters}}, sort_keys=False), encoding="utf-8")
 
 
+def team_parameter_document(world: dict, robots: dict[int, dict]) -> dict:
+    """One parameter file for the whole team: what every robot shares under ``/**``, then each robot's
+    own values under ``/robot_<id>/robot`` and the world's under ``/world_sim`` (later entries win).
+
+    Nodes ignore ``/**`` values they do not declare, so the robots' shared values do not reach world_sim.
+    """
+    shared = {k: v for k, v in next(iter(robots.values())).items() if all(r.get(k) == v for r in robots.values())}
+    document = {"/**": {"ros__parameters": shared}}
+    for robot_id, parameters in robots.items():
+        document[f"/robot_{robot_id}/robot"] = {
+            "ros__parameters": {k: v for k, v in parameters.items() if k not in shared}}
+    document["/world_sim"] = {"ros__parameters": world}
+    return document
+
+
 # -- processes -------------------------------------------------------------------------------
 def claim_domain(requested: int | None):
     """A ROS_DOMAIN_ID no other run_team on this machine holds, and the lock that holds it."""
@@ -354,11 +369,11 @@ def run_team(options: TeamOptions, say=print) -> TeamResult:
     result = TeamResult(domain_id=domain, run_dir=run_dir, policy_path=policy_path, trained=trained)
     scenario_path = Path(options.scenario)
     record = options.record and importlib.util.find_spec("social_foraging.nodes.recorder") is not None
-    write_parameter_file(run_dir / "world_sim.yaml", world_parameters(
-        scenario_path, options, run_dir, recorded_topics(scenario) if record else ()))
-    for robot in scenario.robots:
-        write_parameter_file(run_dir / f"robot_{robot.id}.yaml",
-                             robot_parameters(scenario, scenario_path, robot.id, options, policy_path, run_dir))
+    team_params = run_dir / "team_params.yaml"
+    team_params.write_text(yaml.safe_dump(team_parameter_document(
+        world_parameters(scenario_path, options, run_dir, recorded_topics(scenario) if record else ()),
+        {r.id: robot_parameters(scenario, scenario_path, r.id, options, policy_path, run_dir)
+         for r in scenario.robots}), sort_keys=False), encoding="utf-8")
     stale = remove_stale_shm_segments()
     if stale:
         say(f"removed {stale} shared-memory segments of dead DDS processes from {SHM_DIR}")
@@ -382,10 +397,9 @@ def run_team(options: TeamOptions, say=print) -> TeamResult:
             say(f"recording to {bag}")
         for robot in scenario.robots:
             group.start(f"robot_{robot.id}", [python, "-m", "social_foraging.nodes.robot", "--ros-args", "-r",
-                                              f"__ns:=/robot_{robot.id}", "--params-file",
-                                              str(run_dir / f"robot_{robot.id}.yaml")])
+                                              f"__ns:=/robot_{robot.id}", "--params-file", str(team_params)])
         world = group.start("world_sim", [python, "-m", "social_foraging.nodes.world_sim", "--ros-args",
-                                          "--params-file", str(run_dir / "world_sim.yaml")])
+                                          "--params-file", str(team_params)])
         (run_dir / "processes.json").write_text(json.dumps(
             {"domain_id": domain, "process_group": group.pgid,
              "pids": {name: child.pid for name, child in group.children.items()}}, indent=1), encoding="utf-8")

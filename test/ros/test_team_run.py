@@ -96,9 +96,46 @@ def test_missing_scenario_and_wrong_policy_fail_with_one_line(policy, tmp_path, 
     assert cut.returncode == 2 and "truncated or corrupt" in cut.stderr
 
 
+def test_the_example_team_parameter_file_starts_a_robot_alone(domain):
+    """config/team_params.yaml (one file for the whole team) is valid: robot 2 starts from it and
+    declares the values of its own section over the shared ones."""
+    import os
+    import signal
+    import time
+
+    import rclpy
+    from rclpy.node import Node
+    from rcl_interfaces.srv import GetParameters
+    child = subprocess.Popen([sys.executable, "-m", "social_foraging.nodes.robot", "--ros-args", "-r",
+                              "__ns:=/robot_2", "--params-file", str(REPO / "config" / "team_params.yaml")],
+                             env=ros_env(domain), cwd=REPO, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE,
+                             text=True, start_new_session=True)
+    context = rclpy.Context()
+    rclpy.init(context=context, domain_id=domain)
+    try:
+        node = Node("param_probe", context=context)
+        client = node.create_client(GetParameters, "/robot_2/robot/get_parameters")
+        deadline = time.monotonic() + 40
+        while not client.wait_for_service(timeout_sec=0.5):
+            assert child.poll() is None, child.stderr.read()
+            assert time.monotonic() < deadline, "robot_2 never came up"
+        future = client.call_async(GetParameters.Request(names=["robot_id", "rank", "type", "alpha"]))
+        executor = rclpy.executors.SingleThreadedExecutor(context=context)
+        executor.add_node(node)
+        executor.spin_until_future_complete(future, timeout_sec=20)
+        values = future.result().values
+        assert [values[0].integer_value, values[1].integer_value, values[2].string_value, values[3].double_value] \
+            == [2, 3, "P2", 0.99]
+        node.destroy_node()
+    finally:
+        rclpy.try_shutdown(context=context)
+        os.killpg(child.pid, signal.SIGTERM)
+        child.wait(timeout=10)
+
+
 def test_robot_node_with_a_wrong_parameter_exits_2(tmp_path, domain):
     params = tmp_path / "robot.yaml"
-    params.write_text((REPO / "config" / "robot_params.yaml").read_text().replace("type: P2", "type: S_P1"))
+    params.write_text((REPO / "config" / "team_params.yaml").read_text().replace("type: P2", "type: S_P1"))
     done = subprocess.run([sys.executable, "-m", "social_foraging.nodes.robot", "--ros-args", "-r", "__ns:=/robot_1",
                            "--params-file", str(params)], env=ros_env(domain), capture_output=True, text=True,
                           timeout=60, cwd=REPO)

@@ -1,0 +1,75 @@
+# Parameters of the whole team of scenario 2 in one file, the shape run_team.py writes for every run
+# (results/team_runs/<run>/team_params.yaml, derived from the scenario file): what every robot shares
+# under /**, each robot's own values under /robot_<id>/robot, world_sim's under /world_sim.
+# Start one node alone with it, for example:
+#
+#   python -m social_foraging.nodes.robot --ros-args -r __ns:=/robot_1 --params-file config/team_params.yaml
+#   python -m social_foraging.nodes.world_sim --ros-args --params-file config/team_params.yaml
+#
+# type, rank and affiliation must agree with the scenario file (a node refuses to start otherwise);
+# relative paths are relative to the working directory. Parameter meanings: README, "The team on ROS 2".
+/**:
+  ros__parameters:
+    use_sim_time: true
+    scenario_file: config/scenarios/scenario_2.yaml
+    alpha: 0.99
+    gamma: 0.9
+    temperature_initial: 5.0
+    temperature_final: 0.05
+    temperature_decay_trials: 2000
+    policy_file: ''                  # Q tables from the trainer ('' = fresh tables)
+    learn: false
+    save_policy_file: ''
+    condition: social
+    seed: 0
+    lockstep: true
+    control_period: 0.25
+/robot_1/robot:
+  ros__parameters:
+    robot_id: 1
+    type: P2
+    rank: 1
+    affiliation: blue
+    summary_file: ''
+/robot_2/robot:
+  ros__parameters:
+    robot_id: 2
+    type: P2
+    rank: 3
+    affiliation: red
+    summary_file: ''
+/robot_3/robot:
+  ros__parameters:
+    robot_id: 3
+    type: P2
+    rank: 5
+    affiliation: blue
+    summary_file: ''
+/robot_4/robot:
+  ros__parameters:
+    robot_id: 4
+    type: S_P1
+    rank: 2
+    affiliation: blue
+    summary_file: ''
+/robot_5/robot:
+  ros__parameters:
+    robot_id: 5
+    type: S_P1
+    rank: 4
+    affiliation: red
+    summary_file: ''
+/world_sim:
+  ros__parameters:
+    use_sim_time: true
+    scenario_file: config/scenarios/scenario_2.yaml
+    seed: 0
+    trials: 3
+    lockstep: true
+    real_time_factor: 20.0
+    control_period: 0.25
+    physics_dt: 0.05
+    step_timeout: 5.0
+    trial_timeout: 3600.0
+    summary_file: ''
+    recorder_topics: ''
