@@ -65,3 +65,4 @@ def test_signal_ends_every_child_within_5_s_and_saves_bag_and_tables(fault_team,
     for rid in (1, 2, 3):
         load_policy(run_dir / f"policy_robot_{rid}.npz", scenario_name=scenario.name)
     assert not [p.name for p in run_dir.iterdir() if p.name.endswith(".tmp")], "a temporary file was left"
+    print(f"{signal.Signals(sig).name}: every child ended {children_gone:.2f} s after the signal")
