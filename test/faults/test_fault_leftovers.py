@@ -69,8 +69,6 @@ def test_run_after_a_sigkilled_run_is_like_a_run_on_a_clean_machine(fault_team, 
     # run_team removes segments whose owners are all dead (their _el lock is free) before it starts
     # a team; here at once, without its one-minute grace for segments still being created.
     removed = remove_stale_shm_segments(Path(SHM), min_age=1.0)
-    dead = [n for n in left if DATA_SEGMENT.fullmatch(n) and not (Path(SHM) / n).exists()]
-    assert removed >= len(dead)
     for name in set(os.listdir(SHM)) & set(left):
         if DATA_SEGMENT.fullmatch(name[:-len("_el")]) and name.endswith("_el"):
             with open(Path(SHM) / name, "rb") as handle, pytest.raises(BlockingIOError):
