@@ -33,7 +33,7 @@ from social_foraging.core.abstract_state import state_encoding
 from social_foraging.core.policy_table import PolicyTables, load_policy, save_policy, tables_from_result
 from social_foraging.core.scenario import Scenario
 from social_foraging.core.social_structure import build_social_structure
-from social_foraging.core.trainer import Condition, run_experiment, simulate_trial
+from social_foraging.core.trainer import Condition, completion_time_on_tables, run_experiment
 from social_foraging.errors import InputError
 from social_foraging.nodes.team_setup import experiment_placement
 from social_foraging.scenario_file import load_scenario
@@ -162,9 +162,10 @@ def predict_completion(scenario: Scenario, condition: Condition, placement: np.n
     the trial, and no table change within the trial unless learning (alpha = 0). The mean over
     ``samples`` simulated trials (generators seeded (seed, k)), since role draws make single trials vary.
     """
-    return float(np.mean([simulate_trial(scenario, condition, placement, tables.q_role, tables.q_path, tables.eta,
-                                         trial_index, np.random.default_rng([seed, k]), learn=learn)
-                          for k in range(samples)]))
+    return float(np.mean([
+        completion_time_on_tables(scenario, condition, placement, tables.q_role, tables.q_path, tables.eta,
+                                  trial_index, np.random.default_rng([seed, k]), learn=learn)
+        for k in range(samples)]))
 
 
 def recorded_topics(scenario: Scenario) -> list[str]:

@@ -109,17 +109,19 @@ def test_start_positions_on_home_rim(scenario2):
     np.testing.assert_allclose(np.hypot(*starts.T), scenario2.field.home_radius)
 
 
-def test_simulate_trial_acts_on_copies_of_learned_tables(scenario2, placement2):
-    from social_foraging.core.trainer import simulate_trial
+def test_completion_time_on_tables_acts_on_copies_of_learned_tables(scenario2, placement2):
+    from social_foraging.core.trainer import completion_time_on_tables
     condition = Condition.social_default()
     learned = run_experiment(scenario2, condition, placement2, 300, np.random.default_rng(4))
     tables = [learned.q_role.copy(), learned.q_path.copy(), learned.eta.copy()]
-    times = [simulate_trial(scenario2, condition, placement2, *tables, 300, np.random.default_rng([9, k]))
-             for k in range(4)]
+    def times_on(tables):
+        return [completion_time_on_tables(scenario2, condition, placement2, *tables, 300, np.random.default_rng([9, k]))
+                for k in range(4)]
+
+    times = times_on(tables)
     for before, after in zip((learned.q_role, learned.q_path, learned.eta), tables):
         assert np.array_equal(before, after), "the tables must not change"
-    assert times == [simulate_trial(scenario2, condition, placement2, *tables, 300, np.random.default_rng([9, k]))
-                     for k in range(4)]
+    assert times == times_on(tables)
     assert all(t > 0 for t in times)
     # Acting greedily on learned tables beats the mean first trial of learning from scratch.
     assert np.mean(times) <= learned.completion_time[:20].mean() * 1.05

@@ -15,7 +15,7 @@ import math
 
 import numpy as np
 
-from social_foraging.core.role_learner import masked_max, q_update_standard
+from social_foraging.core.role_learner import q_update_standard, td_error
 
 KERNELS = ("greedy_action", "path_choice", "q_update_optimistic", "path_update")
 
@@ -80,12 +80,7 @@ def path_choice(q_row, eta_row, mask, w, temporal, epsilon, rng):
 
 def q_update_optimistic(q, s, a, r, s_next, terminal, next_mask, alpha, gamma):
     """Distributed Q-learning, eq. 7: Q += alpha * Delta only when Delta >= 0; returns Delta."""
-    target = r
-    if not terminal:
-        best = masked_max(q[s_next], next_mask)
-        if best > -math.inf:
-            target = r + gamma * best
-    delta = target - q[s, a]
+    delta = td_error(q, s, a, r, s_next, terminal, next_mask, gamma)
     if delta >= 0.0:
         q[s, a] = q[s, a] + alpha * delta
     return delta

@@ -11,7 +11,7 @@ import math
 
 import numpy as np
 
-KERNELS = ("boltzmann_probabilities", "boltzmann_choice", "masked_max", "q_update_standard")
+KERNELS = ("boltzmann_probabilities", "boltzmann_choice", "masked_max", "td_error", "q_update_standard")
 
 
 def boltzmann_probabilities(q_row, preference, mask, tau, out):
@@ -69,18 +69,23 @@ def masked_max(q_row, mask):
     return best
 
 
-def q_update_standard(q, s, a, r, s_next, terminal, next_mask, alpha, gamma):
-    """Standard Q-learning (eq. 4 / Table I role update); returns the TD error.
-
-    Q(s,a) <- (1-alpha) Q(s,a) + alpha [r + gamma max_a' Q(s',a')], the max over the actions
-    available in s' (``next_mask``); no bootstrap when ``terminal`` (or nothing is available).
-    """
+def td_error(q, s, a, r, s_next, terminal, next_mask, gamma):
+    """Delta = r + gamma max_a' Q(s',a') - Q(s,a), the max over the actions available in s'
+    (``next_mask``); no bootstrap when ``terminal`` (or nothing is available in s')."""
     target = r
     if not terminal:
         best = masked_max(q[s_next], next_mask)
         if best > -math.inf:
             target = r + gamma * best
-    delta = target - q[s, a]
+    return target - q[s, a]
+
+
+def q_update_standard(q, s, a, r, s_next, terminal, next_mask, alpha, gamma):
+    """Standard Q-learning (eq. 4 / Table I role update); returns the TD error.
+
+    Q(s,a) <- (1-alpha) Q(s,a) + alpha [r + gamma max_a' Q(s',a')] = Q(s,a) + alpha Delta.
+    """
+    delta = td_error(q, s, a, r, s_next, terminal, next_mask, gamma)
     q[s, a] = q[s, a] + alpha * delta
     return delta
 

@@ -249,7 +249,7 @@ def run_experiment(scenario: Scenario, condition: Condition, placement: np.ndarr
         last_trial_deliveries=deliveries)
 
 
-def simulate_trial(scenario: Scenario, condition: Condition, placement: np.ndarray, q_role: np.ndarray,
+def completion_time_on_tables(scenario: Scenario, condition: Condition, placement: np.ndarray, q_role: np.ndarray,
                    q_path: np.ndarray, eta: np.ndarray, trial_index: int, rng: np.random.Generator, *,
                    learn: bool = False) -> float:
     """One abstract-simulator trial with given tables (copied, never changed); its completion time (s).
