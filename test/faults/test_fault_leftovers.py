@@ -28,6 +28,20 @@ pytestmark = [pytest.mark.ros, pytest.mark.slow]
 SHM = "/dev/shm"
 
 
+def _free_old_data_lock(lock_path: Path) -> bool:
+    """``lock_path`` is the lock of a data segment, older than 1 s, that nobody holds (a dead owner)."""
+    if not (lock_path.name.endswith("_el") and DATA_SEGMENT.fullmatch(lock_path.name[:-len("_el")])):
+        return False
+    try:
+        if time.time() - lock_path.stat().st_mtime < 1.0:
+            return False
+        with open(lock_path, "rb") as handle:
+            fcntl.flock(handle, fcntl.LOCK_EX | fcntl.LOCK_NB)
+            return True
+    except OSError:             # held by a live owner, or gone meanwhile
+        return False
+
+
 def _run(args, run_dir, domain) -> tuple[list, float]:
     started = time.monotonic()
     team = TeamRun(args, run_dir, domain)
@@ -69,10 +83,8 @@ def test_run_after_a_sigkilled_run_is_like_a_run_on_a_clean_machine(fault_team, 
     # run_team removes segments whose owners are all dead (their _el lock is free) before it starts
     # a team; here at once, without its one-minute grace for segments still being created.
     removed = remove_stale_shm_segments(Path(SHM), min_age=1.0)
-    for name in set(os.listdir(SHM)) & set(left):
-        if DATA_SEGMENT.fullmatch(name[:-len("_el")]) and name.endswith("_el"):
-            with open(Path(SHM) / name, "rb") as handle, pytest.raises(BlockingIOError):
-                fcntl.flock(handle, fcntl.LOCK_EX | fcntl.LOCK_NB)      # what is left has a live owner
+    unowned = [name for name in set(os.listdir(SHM)) & set(left) if _free_old_data_lock(Path(SHM) / name)]
+    assert not unowned, f"segments of dead processes were left: {unowned}"
 
     after, after_wall = _run(args("after"), tmp_path / "after", domain)
     assert after == clean, f"leftovers {left} changed the trials"
