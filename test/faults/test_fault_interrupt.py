@@ -36,18 +36,23 @@ def test_signal_ends_every_child_within_5_s_and_saves_bag_and_tables(fault_team,
     try:
         team.wait_until(lambda: len((team.world_summary() or {"trials": []})["trials"]) >= 2, 90, "two trials")
         info = team.processes()
-        children, group = list(info["pids"].values()), info["process_group"]
-        assert all(process_group_members(group).count(pid) == 1 for pid in children)
+        children, group = info["pids"], info["process_group"]
+        assert all(process_group_members(group).count(pid) == 1 for pid in children.values())
+        ended: dict[str, float] = {}
         sent = time.monotonic()
         os.killpg(team.child.pid, sig)
-        while any(pid in process_group_members(group) for pid in children):
-            assert time.monotonic() - sent < CHILD_EXIT_LIMIT + 5.0, "children still alive long after the signal"
+        while len(ended) < len(children):
+            members = process_group_members(group)
+            for name, pid in children.items():
+                if name not in ended and pid not in members:
+                    ended[name] = round(time.monotonic() - sent, 2)
+            assert time.monotonic() - sent < CHILD_EXIT_LIMIT + 5.0, f"children still alive: {ended}"
             time.sleep(0.02)
-        children_gone = time.monotonic() - sent
+        children_gone = max(ended.values())
         code = team.wait(timeout=60)
     finally:
         team.close()
-    assert children_gone <= CHILD_EXIT_LIMIT, f"children took {children_gone:.1f} s to end"
+    assert children_gone <= CHILD_EXIT_LIMIT, f"children took {children_gone:.1f} s to end: {ended}"
     assert code != 0 and f"problem: interrupted by signal {int(sig)}" in team.stdout, team.stdout + team.stderr
     assert process_group_members(group) == [] and process_group_members(team.child.pid) == []
     assert "Traceback" not in team.stderr
@@ -65,4 +70,4 @@ def test_signal_ends_every_child_within_5_s_and_saves_bag_and_tables(fault_team,
     for rid in (1, 2, 3):
         load_policy(run_dir / f"policy_robot_{rid}.npz", scenario_name=scenario.name)
     assert not [p.name for p in run_dir.iterdir() if p.name.endswith(".tmp")], "a temporary file was left"
-    print(f"{signal.Signals(sig).name}: every child ended {children_gone:.2f} s after the signal")
+    print(f"{signal.Signals(sig).name}: every child ended {children_gone:.2f} s after the signal ({ended})")
