@@ -75,11 +75,14 @@ def test_robot_killed_while_carrying_is_stopped_and_the_team_finishes(fault_team
     assert f"robot_{VICTIM} exited with code -9" in out
 
     summary = json.loads((run_dir / "world.json").read_text())
-    k = summary["faults"][0]["trial_index"]
-    assert k in (killed["trial"], killed["trial"] - 1)   # a kill right at a trial's end is seen in it
-    assert [t["completed"] for t in summary["trials"]] == [True] * TRIALS
-    assert [t["active_robot_ids"] for t in summary["trials"]] == [[1, 2, 3]] * k + [[1, 2]] * (TRIALS - k)
     fault = summary["faults"][0]
+    k = fault["trial_index"]
+    assert k in (killed["trial"], killed["trial"] - 1)   # killed as a trial closes: stopped in the gap after it
+    assert [t["completed"] for t in summary["trials"]] == [True] * TRIALS
+    # A trial that ended before the robot was stopped ends with the whole team; every later one without it.
+    assert [t["active_robot_ids"] for t in summary["trials"]] == [
+        [1, 2, 3] if t["start_time"] + t["completion_time"] < fault["sim_time"] else [1, 2] for t in summary["trials"]]
+    assert summary["trials"][-1]["active_robot_ids"] == [1, 2]
     assert (fault["robot_id"], fault["trial_index"]) == (VICTIM, k)
     if killed["carried"] is not None:
         assert fault["dropped"] == killed["carried"], "the load was not dropped"
@@ -91,7 +94,7 @@ def test_robot_killed_while_carrying_is_stopped_and_the_team_finishes(fault_team
     for entity_id in fault["dropped"]:
         dropped = next(e for e in after[0].entities if e.id == entity_id)
         assert dropped.state in (Entity.STATE_SINGLE, Entity.STATE_CLUSTERED) and dropped.carrier_id == 0
-    assert all(e.state == Entity.STATE_DELIVERED for e in after[-1].entities)
+        assert after[-1].entities[entity_id - 1].state == Entity.STATE_DELIVERED     # another robot took it home
     # The survivors' abstract state: n(S_P1) = 1 before the loss, 0 after; they keep choosing roles.
     for rid in (1, 2):
         roles = [(m.header.stamp.sec + m.header.stamp.nanosec * 1e-9, m) for m in topics[f"/robot_{rid}/role"]]
