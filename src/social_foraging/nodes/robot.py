@@ -318,6 +318,10 @@ def main(args: list[str] | None = None) -> None:
         code = EXIT_BAD_INPUT
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
+    except RuntimeError:
+        # A signal can shut the context down while the executor is taking a message (see world_sim).
+        if rclpy.ok():
+            raise
     finally:
         if node is not None:
             node.shutdown_outputs()

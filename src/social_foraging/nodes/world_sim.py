@@ -387,6 +387,12 @@ def main(args: list[str] | None = None) -> None:
         code = EXIT_BAD_INPUT
     except (KeyboardInterrupt, ExternalShutdownException):
         code = 130 if node is None or not node.finished else node.exit_code
+    except RuntimeError:
+        # A signal can shut the context down while the executor is taking a message; rclpy then
+        # raises from the take. That is a shutdown, not a fault.
+        if rclpy.ok():
+            raise
+        code = 130 if node is None or not node.finished else node.exit_code
     finally:
         if node is not None:
             node.destroy_node()
