@@ -485,7 +485,7 @@ def _collect(result: TeamResult, scenario: Scenario, options: TeamOptions, place
         data = _read_json(run_dir / f"{name}.json")
         if data is not None:
             result.robots[int(data["robot_id"])] = data
-    offset = int(policy.eta.max()) + 1 if policy.eta.size else 0
+    offset = policy.next_trial_index
     condition = CONDITIONS[options.condition]()
     result.predictions = [predict_completion(scenario, condition, placement, policy, offset + t["trial_index"],
                                              options.learn, options.seed) for t in result.trials]

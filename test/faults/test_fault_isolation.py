@@ -13,7 +13,6 @@ import subprocess
 import sys
 import time
 
-import numpy as np
 import pytest
 
 pytest.importorskip("rclpy")
@@ -28,18 +27,11 @@ OWN_NODES = [("world_sim", "/"), ("robot", "/robot_1"), ("robot", "/robot_2"), (
 def _alone_completion_times(scenario_path, policy_path, trials: int, seed: int) -> list[float]:
     """The experiment stepped in-process with no ROS: what a lockstep run must reproduce exactly."""
     from social_foraging.core.policy_table import load_policy
-    from social_foraging.robot.local_team import run_local_team
-    from social_foraging.robot.agent import RobotAgent
+    from social_foraging.robot.local_team import agents_acting_on, run_local_team
     from social_foraging.nodes.team_setup import experiment_placement
     from social_foraging.scenario_file import load_scenario
     scenario = load_scenario(scenario_path)
-    tables = load_policy(policy_path)
-    offset = int(tables.eta.max()) + 1
-    agents = {}
-    for robot in scenario.robots:
-        role_q, path_q, eta = tables.robot(robot.id)
-        agents[robot.id] = RobotAgent(scenario, robot.id, np.random.default_rng([seed, robot.id]), learn=False,
-                                      trial_offset=offset, role_q=role_q, path_q=path_q, path_eta=eta)
+    agents = agents_acting_on(scenario, load_policy(policy_path), seed)
     return [r.completion_time for r in run_local_team(scenario, experiment_placement(scenario, seed), agents,
                                                       trials).records]
 

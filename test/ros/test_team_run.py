@@ -7,7 +7,6 @@ import subprocess
 import sys
 from pathlib import Path
 
-import numpy as np
 import pytest
 
 pytest.importorskip("rclpy")
@@ -32,18 +31,11 @@ def policy(tmp_path_factory):
 def _local_completion_times(policy_path: Path, trials: int, seed: int = 0) -> list[float]:
     """The same experiment stepped in-process (no ROS): the lockstep run must match it exactly."""
     from social_foraging.core.policy_table import load_policy
-    from social_foraging.robot.local_team import run_local_team
-    from social_foraging.robot.agent import RobotAgent
+    from social_foraging.robot.local_team import agents_acting_on, run_local_team
     from social_foraging.nodes.team_setup import experiment_placement
     from social_foraging.scenario_file import load_scenario
     scenario = load_scenario(SMALL_SCENARIO)
-    tables = load_policy(policy_path)
-    offset = int(tables.eta.max()) + 1
-    agents = {}
-    for robot in scenario.robots:
-        role_q, path_q, eta = tables.robot(robot.id)
-        agents[robot.id] = RobotAgent(scenario, robot.id, np.random.default_rng([seed, robot.id]), learn=False,
-                                      trial_offset=offset, role_q=role_q, path_q=path_q, path_eta=eta)
+    agents = agents_acting_on(scenario, load_policy(policy_path), seed)
     run = run_local_team(scenario, experiment_placement(scenario, seed), agents, trials)
     return [record.completion_time for record in run.records]
 

@@ -44,6 +44,12 @@ class PolicyTables:
         i = int(matches[0])
         return self.q_role[i], self.q_path[i], self.eta[i]
 
+    @property
+    def next_trial_index(self) -> int:
+        """The trial index after the tables' last learning trial: eta (eq. 8) holds, per state and
+        action, the latest trial at which the action paid off, so its maximum dates the tables."""
+        return int(self.eta.max()) + 1 if self.eta.size else 0
+
 
 def save_policy(path: str | Path, tables: PolicyTables) -> None:
     """Write ``tables`` to ``path`` atomically (an existing file is only replaced by a complete one)."""

@@ -110,8 +110,7 @@ class RobotNode(Node):
                 tables = policy.robot(self.robot_id)
             except KeyError as exc:
                 raise InputError(self.policy_file, "robot_ids", str(exc)) from None
-            # eta holds the latest trial index at which each action paid off: the tables' age.
-            trial_offset = int(policy.eta.max()) + 1 if policy.eta.size else 0
+            trial_offset = policy.next_trial_index
         self.agent = RobotAgent(self.scenario, self.robot_id, np.random.default_rng([int(self.seed), self.robot_id]),
                                 self.condition, bool(self.learn), ControllerGains(control_period=control_period),
                                 trial_offset, *tables)

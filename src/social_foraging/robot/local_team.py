@@ -10,6 +10,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from social_foraging.core.policy_table import PolicyTables
 from social_foraging.core.scenario import Scenario
 from social_foraging.robot.pose_math import as_received
 from social_foraging.robot.agent import Observation, RobotAgent
@@ -29,6 +30,18 @@ def observation(frame: TickFrame) -> Observation:
     """What every robot observes of a frame (poses after the quaternion round trip, as over ROS)."""
     return Observation(frame.stamp_ns / 1e9, frame.trial_index, frame.trial_running, frame.active_ids,
                        {rid: as_received(*pose) for rid, pose in frame.poses.items()}, frame.entities)
+
+
+def agents_acting_on(scenario: Scenario, tables: PolicyTables, seed: int) -> dict[int, RobotAgent]:
+    """One non-learning agent per robot on its learned tables, seeded (seed, robot id) like the robot nodes,
+    continuing the trial count where training ended."""
+    agents = {}
+    for robot in scenario.robots:
+        role_q, path_q, eta = tables.robot(robot.id)
+        agents[robot.id] = RobotAgent(scenario, robot.id, np.random.default_rng([seed, robot.id]), learn=False,
+                                      trial_offset=tables.next_trial_index, role_q=role_q, path_q=path_q,
+                                      path_eta=eta)
+    return agents
 
 
 def run_local_team(scenario: Scenario, placement: np.ndarray, agents: dict[int, RobotAgent], trials: int,
