@@ -24,6 +24,7 @@ from fault_support import Probe, TeamRun, free_domain  # noqa: E402
 pytestmark = [pytest.mark.ros, pytest.mark.slow]
 INJECT_PERIOD = 0.05        # s between bursts: each kind ~20 times a second
 WARN_PERIOD = 2.0           # the nodes' throttle period
+TRIALS = 6
 
 
 def _injector(probe: Probe):
@@ -101,8 +102,10 @@ def test_injected_bad_messages_are_ignored_with_throttled_warnings_and_the_trial
     burst, count = _injector(probe)
     probe.node.create_timer(INJECT_PERIOD, burst)
     time.sleep(0.5)
-    team = TeamRun(["--scenario", str(scenario), "--policy", str(policy), "--trials", "3", "--no-record"], run_dir,
-                   domain)
+    # Six short trials: long enough for the injector's publishers to be matched by every node even when
+    # discovery is slow on a loaded machine.
+    team = TeamRun(["--scenario", str(scenario), "--policy", str(policy), "--trials", str(TRIALS), "--no-record"],
+                   run_dir, domain)
     started = time.monotonic()
     try:
         code = team.wait(timeout=120)
@@ -113,7 +116,7 @@ def test_injected_bad_messages_are_ignored_with_throttled_warnings_and_the_trial
     assert count["bursts"] > 20, "too little was injected"
     assert code == 0, team.stdout + team.stderr
     summary = json.loads((run_dir / "world.json").read_text())
-    assert [t["completed"] for t in summary["trials"]] == [True] * 3
+    assert [t["completed"] for t in summary["trials"]] == [True] * TRIALS
     assert summary["faults"] == [] and all(t["active_robot_ids"] == [1, 2, 3] for t in summary["trials"])
     logs = {name: (run_dir / f"{name}.log").read_text() for name in ("world_sim", "robot_1", "robot_2", "robot_3")}
     for name, log in logs.items():
