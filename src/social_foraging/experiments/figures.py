@@ -36,25 +36,32 @@ def _title(scenario: str, robots_entities: dict[str, tuple[int, int]]) -> str:
     return f"{scenario}: {robots} robots, {entities} entities"
 
 
-def completion_time_figure(study: StudyResult, scenarios: list[str], robots_entities: dict, path: Path) -> None:
-    """Fig. 6 analogue: mean team completion time against trial, both conditions, 95% band."""
+def _mean_curve_figure(study: StudyResult, scenarios: list[str], robots_entities: dict, path: Path, metric: str,
+                       ylabel: str, title: str, line_width: float) -> None:
+    """One panel per scenario: the mean of a per-trial metric for both conditions, with its band."""
     figure, axes = _panels(len(scenarios))
     trials = np.arange(study.config.trials)
     for axis, scenario in zip(axes, scenarios):
         for condition in (SOCIAL, NON_SOCIAL):
             result = study.conditions[(scenario, condition)]
-            mean = result.curve_mean["completion_time"]
-            half = result.curve_half_width["completion_time"]
-            axis.plot(trials, mean, color=COLORS[condition], lw=0.8, label=LABELS[condition])
+            mean = result.curve_mean[metric]
+            half = result.curve_half_width[metric]
+            axis.plot(trials, mean, color=COLORS[condition], lw=line_width, label=LABELS[condition])
             axis.fill_between(trials, mean - half, mean + half, color=COLORS[condition], alpha=0.25, lw=0)
         axis.set_title(_title(scenario, robots_entities), fontsize=10)
         axis.set_xlabel("trial")
-        axis.set_ylabel("team completion time (s)")
+        axis.set_ylabel(ylabel)
         axis.legend(fontsize=8)
-    figure.suptitle(f"Team completion time, mean of {study.config.experiments} experiments "
-                    f"({study.config.confidence:.0%} band)", fontsize=11)
+    figure.suptitle(title, fontsize=11)
     figure.tight_layout()
     _save(figure, path)
+
+
+def completion_time_figure(study: StudyResult, scenarios: list[str], robots_entities: dict, path: Path) -> None:
+    """Fig. 6 analogue: mean team completion time against trial, both conditions, 95% band."""
+    _mean_curve_figure(study, scenarios, robots_entities, path, "completion_time", "team completion time (s)",
+                       f"Team completion time, mean of {study.config.experiments} experiments "
+                       f"({study.config.confidence:.0%} band)", 0.8)
 
 
 def min_value_figure(study: StudyResult, scenarios: list[str], robots_entities: dict, path: Path) -> None:
@@ -90,22 +97,8 @@ def min_value_figure(study: StudyResult, scenarios: list[str], robots_entities: 
 
 def distinct_states_figure(study: StudyResult, scenarios: list[str], robots_entities: dict, path: Path) -> None:
     """Fig. 8 analogue: mean number of distinct (team) states visited against trial."""
-    figure, axes = _panels(len(scenarios))
-    trials = np.arange(study.config.trials)
-    for axis, scenario in zip(axes, scenarios):
-        for condition in (SOCIAL, NON_SOCIAL):
-            result = study.conditions[(scenario, condition)]
-            mean = result.curve_mean["distinct_states"]
-            half = result.curve_half_width["distinct_states"]
-            axis.plot(trials, mean, color=COLORS[condition], lw=0.9, label=LABELS[condition])
-            axis.fill_between(trials, mean - half, mean + half, color=COLORS[condition], alpha=0.25, lw=0)
-        axis.set_title(_title(scenario, robots_entities), fontsize=10)
-        axis.set_xlabel("trial")
-        axis.set_ylabel("distinct states visited")
-        axis.legend(fontsize=8)
-    figure.suptitle("Distinct abstract states visited (cumulative, team)", fontsize=11)
-    figure.tight_layout()
-    _save(figure, path)
+    _mean_curve_figure(study, scenarios, robots_entities, path, "distinct_states", "distinct states visited",
+                       "Distinct abstract states visited (cumulative, team)", 0.9)
 
 
 def ablation_figure(study: StudyResult, scenario: str, conditions: list[str], path: Path) -> None:
