@@ -134,8 +134,7 @@ def policy_cache_path(scenario: Scenario, options: TeamOptions) -> Path:
     return POLICY_CACHE / f"{scenario.name}_seed{options.seed}_{options.condition}_{options.train_trials}.npz"
 
 
-def ensure_policy(scenario: Scenario, options: TeamOptions, placement: np.ndarray,
-                  say=print) -> tuple[Path, bool]:
+def ensure_policy(scenario: Scenario, options: TeamOptions, say=print) -> tuple[Path, bool]:
     """The policy file to run: the given one, the cached one, or one trained now (and cached)."""
     if options.policy is not None:
         return Path(options.policy), False
@@ -148,10 +147,17 @@ def ensure_policy(scenario: Scenario, options: TeamOptions, placement: np.ndarra
             say(f"cached policy {path} is unreadable; training a new one")
     say(f"no policy given: training one with the fast trainer ({options.train_trials} trials on the "
         f"experiment's placement, seed {options.seed}); cached at {path}")
-    condition = CONDITIONS[options.condition]()
-    result = run_experiment(scenario, condition, placement, options.train_trials, np.random.default_rng(options.seed))
-    save_policy(path, tables_from_result(scenario, condition, result))
+    train_policy(scenario, CONDITIONS[options.condition](), options.seed, options.train_trials, path)
     return path, True
+
+
+def train_policy(scenario: Scenario, condition: Condition, seed: int, trials: int, path: Path) -> Path:
+    """Train the tables of experiment ``seed`` (its placement, its generator) with the fast trainer and
+    save them to ``path`` atomically."""
+    result = run_experiment(scenario, condition, experiment_placement(scenario, seed), trials,
+                            np.random.default_rng(seed))
+    save_policy(path, tables_from_result(scenario, condition, result))
+    return path
 
 
 def predict_completion(scenario: Scenario, condition: Condition, placement: np.ndarray, tables: PolicyTables,
@@ -361,7 +367,7 @@ def run_team(options: TeamOptions, say=print) -> TeamResult:
     """Validate, train if needed, run the team's processes, collect what they report."""
     scenario = validate(options)
     placement = experiment_placement(scenario, options.seed)
-    policy_path, trained = ensure_policy(scenario, options, placement, say)
+    policy_path, trained = ensure_policy(scenario, options, say)
     policy = load_policy(policy_path, scenario_name=scenario.name, encoding=state_encoding(scenario))
     stamp = time.strftime("%Y%m%d-%H%M%S")
     run_dir = Path(options.run_dir) if options.run_dir else RUNS_DIR / f"{scenario.name}_seed{options.seed}_{stamp}"

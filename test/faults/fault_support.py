@@ -17,7 +17,6 @@ import threading
 import time
 from pathlib import Path
 
-import numpy as np
 import yaml
 
 REPO = Path(__file__).resolve().parents[2]
@@ -43,16 +42,10 @@ def write_scenario(path: Path, entities: int = 4, edit=None) -> Path:
 
 def train_policy(scenario_path: Path, target: Path, seed: int = 0, trials: int = 800) -> Path:
     """Train a policy for ``scenario_path`` with the fast trainer (seconds) and save it."""
-    from social_foraging.core.policy_table import save_policy, tables_from_result
-    from social_foraging.core.trainer import Condition, run_experiment
-    from social_foraging.nodes.team_setup import experiment_placement
+    from social_foraging.core.trainer import Condition
     from social_foraging.scenario_file import load_scenario
-    scenario = load_scenario(scenario_path)
-    condition = Condition.social_default()
-    result = run_experiment(scenario, condition, experiment_placement(scenario, seed), trials,
-                            np.random.default_rng(seed))
-    save_policy(target, tables_from_result(scenario, condition, result))
-    return target
+    from social_foraging.team_run import train_policy as train
+    return train(load_scenario(scenario_path), Condition.social_default(), seed, trials, target)
 
 
 def free_domain(exclude: tuple[int, ...] = ()) -> int:

@@ -11,7 +11,6 @@ import sys
 import time
 from pathlib import Path
 
-import numpy as np
 
 REPO = Path(__file__).resolve().parents[2]
 SMALL_SCENARIO = Path(__file__).resolve().parent / "fixtures" / "team_small.yaml"
@@ -44,16 +43,10 @@ class DomainClaim:
 
 def train_small_policy(path: Path, seed: int = 0, trials: int = 1500) -> Path:
     """Train and save a policy for the small scenario with the fast trainer (seconds)."""
-    from social_foraging.core.policy_table import save_policy, tables_from_result
-    from social_foraging.core.trainer import Condition, run_experiment
-    from social_foraging.nodes.team_setup import experiment_placement
+    from social_foraging.core.trainer import Condition
     from social_foraging.scenario_file import load_scenario
-    scenario = load_scenario(SMALL_SCENARIO)
-    condition = Condition.social_default()
-    result = run_experiment(scenario, condition, experiment_placement(scenario, seed), trials,
-                            np.random.default_rng(seed))
-    save_policy(path, tables_from_result(scenario, condition, result))
-    return path
+    from social_foraging.team_run import train_policy
+    return train_policy(load_scenario(SMALL_SCENARIO), Condition.social_default(), seed, trials, path)
 
 
 def ros_env(domain_id: int) -> dict:
