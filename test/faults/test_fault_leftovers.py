@@ -81,7 +81,10 @@ def test_run_after_a_sigkilled_run_is_like_a_run_on_a_clean_machine(fault_team, 
         killed.close()
     left = sorted(set(os.listdir(SHM)) - before)
     # run_team removes segments whose owners are all dead (their _el lock is free) before it starts
-    # a team; here at once, without its one-minute grace for segments still being created.
+    # a team, sparing those younger than a minute (they may still be being created). Here the owners
+    # are known dead, so the grace is 1 s; wait it out so that a segment created just before the
+    # kill is not spared by the cleanup and then counted by the check below.
+    time.sleep(1.5)
     removed = remove_stale_shm_segments(Path(SHM), min_age=1.0)
     unowned = [name for name in set(os.listdir(SHM)) & set(left) if _free_old_data_lock(Path(SHM) / name)]
     assert not unowned, f"segments of dead processes were left: {unowned}"
