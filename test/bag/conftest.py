@@ -12,6 +12,18 @@ sys.path.insert(0, str(pathlib.Path(__file__).resolve().parent))
 from bag_samples import REPO, write_team_bag  # noqa: E402
 
 
+@pytest.fixture
+def domain_id():
+    """A ROS_DOMAIN_ID held for the test with run_team's own lock: no run_team on this machine (a
+    user's, or another test's) claims it meanwhile, and no other test that holds one gets it."""
+    from social_foraging.team_run import claim_domain
+    domain, lock = claim_domain(None)
+    try:
+        yield domain
+    finally:
+        lock.close()
+
+
 @pytest.fixture(scope="session")
 def team_bag(tmp_path_factory) -> tuple[pathlib.Path, list]:
     """A complete synthetic bag of 2 trials, 2 robots, with the scenario-1 field stored."""

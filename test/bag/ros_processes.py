@@ -13,10 +13,13 @@ HERE = pathlib.Path(__file__).resolve().parent
 REPO = HERE.parents[1]
 
 
-def ros_env(domain_id: int) -> dict[str, str]:
-    """The environment of a test's processes: its own domain, discovery on this host only."""
+def ros_env(domain_id: int | None) -> dict[str, str]:
+    """The environment of a test's processes: its own domain (None: the child claims one), discovery on
+    this host only."""
     env = dict(os.environ)
-    env["ROS_DOMAIN_ID"] = str(domain_id)
+    env.pop("ROS_DOMAIN_ID", None)
+    if domain_id is not None:
+        env["ROS_DOMAIN_ID"] = str(domain_id)
     env["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
     env["PYTHONPATH"] = os.pathsep.join(
         p for p in (str(REPO / "src"), str(HERE), env.get("PYTHONPATH", "")) if p)

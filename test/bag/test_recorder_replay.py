@@ -71,14 +71,14 @@ def _replay(bag, domain_id, *args) -> subprocess.CompletedProcess:
                           capture_output=True, text=True, timeout=120)
 
 
-def test_replay_delivers_recorded_content_in_order_at_rate(tmp_path):
+def test_replay_delivers_recorded_content_in_order_at_rate(tmp_path, domain_id):
     bag = tmp_path / "team.mcap"
     write_team_bag(bag, trials=1, robots=2, steps=60)  # 6 s of sim time
     recorded = read_bag(bag)
     topics = topic_types(2)
-    listener = Listener(45, topics)
+    listener = Listener(domain_id, topics)
     try:
-        run = _replay(bag, 45, "--rate", "4", "--delay", "3")
+        run = _replay(bag, domain_id, "--rate", "4", "--delay", "3")
         time.sleep(0.5)
     finally:
         listener.close()
@@ -95,15 +95,15 @@ def test_replay_delivers_recorded_content_in_order_at_rate(tmp_path):
     assert clock[len(clock) // 2] - clock[0] == pytest.approx((clock[-1] - clock[0]) / 2, abs=0.15)
 
 
-def test_replay_from_a_trial_with_topic_selection(tmp_path):
+def test_replay_from_a_trial_with_topic_selection(tmp_path, domain_id):
     bag = tmp_path / "team.mcap"
     write_team_bag(bag, trials=2, robots=2, steps=30)
     recorded = read_bag(bag)
-    listener = Listener(46, {"/world/trial": topic_types(2)["/world/trial"],
+    listener = Listener(domain_id, {"/world/trial": topic_types(2)["/world/trial"],
                              "/clock": "rosgraph_msgs/msg/Clock",
                              "/robot_1/pose": "geometry_msgs/msg/PoseStamped"})
     try:
-        run = _replay(bag, 46, "--topics", "/world/trial", "--start-trial", "1", "--rate", "10",
+        run = _replay(bag, domain_id, "--topics", "/world/trial", "--start-trial", "1", "--rate", "10",
                       "--delay", "3")
         time.sleep(0.5)
     finally:
@@ -122,21 +122,21 @@ def test_replay_from_a_trial_with_topic_selection(tmp_path):
 @pytest.mark.parametrize("args, field", [(["--start-trial", "9"], "--start-trial"),
                                          (["--topics", "/nope"], "--topics"),
                                          (["--rate", "0"], "--rate")])
-def test_replay_bad_input_is_one_line_exit_2(tmp_path, args, field):
+def test_replay_bad_input_is_one_line_exit_2(tmp_path, domain_id, args, field):
     bag = tmp_path / "team.mcap"
     write_team_bag(bag, trials=1, robots=1, steps=10)
-    run = _replay(bag, 47, *args)
+    run = _replay(bag, domain_id, *args)
     assert run.returncode == 2
     assert run.stderr.count("\n") == 1 and field in run.stderr and "Traceback" not in run.stderr
 
 
-def test_loop_repeats_until_interrupted(tmp_path):
+def test_loop_repeats_until_interrupted(tmp_path, domain_id):
     bag = tmp_path / "team.mcap"
     write_team_bag(bag, trials=1, robots=1, steps=20)  # 2 s of sim time
     recorded = read_bag(bag).messages_on("/world/trial")
-    listener = Listener(50, {"/world/trial": topic_types(1)["/world/trial"]})
+    listener = Listener(domain_id, {"/world/trial": topic_types(1)["/world/trial"]})
     replay = subprocess.Popen([sys.executable, REPLAY, str(bag), "--loop", "--rate", "10",
-                               "--delay", "3"], env=ros_env(50), stdout=subprocess.PIPE,
+                               "--delay", "3"], env=ros_env(domain_id), stdout=subprocess.PIPE,
                               stderr=subprocess.PIPE, text=True, start_new_session=True)
     try:
         deadline = time.monotonic() + 30

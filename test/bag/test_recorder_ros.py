@@ -55,8 +55,8 @@ def _bag_counts(bag):
     return contents, counts
 
 
-@pytest.mark.parametrize("rate, domain_id", [(2000, 41)])
-def test_no_message_lost_and_foreign_readers_decode_everything(tmp_path, rate, domain_id):
+def test_no_message_lost_and_foreign_readers_decode_everything(tmp_path, domain_id):
+    rate = 2000
     # 2000 msg/s sustained is twice what the lockstepped 5-robot team produces on this machine
     # (~1000 msg/s, measured on a run_team.py bag of scenario 2). With the team's QoS, /clock is
     # depth 1: on a machine loaded far beyond its 2 cores DDS may drop /clock samples at higher
@@ -113,8 +113,8 @@ def test_no_message_lost_and_foreign_readers_decode_everything(tmp_path, rate, d
     assert all(now_ns - 300e9 < m.publish_time_ns <= now_ns for m in poses)
 
 
-def test_sigterm_closes_the_bag_cleanly(tmp_path):
-    bag, published = _record(tmp_path, 43, trials=1, robots=2, steps=50, rate=0,
+def test_sigterm_closes_the_bag_cleanly(tmp_path, domain_id):
+    bag, published = _record(tmp_path, domain_id, trials=1, robots=2, steps=50, rate=0,
                              stop_signal=signal.SIGTERM)
     contents, recorded = _bag_counts(bag)
     assert contents.complete
@@ -123,11 +123,11 @@ def test_sigterm_closes_the_bag_cleanly(tmp_path):
         assert make_reader(handle).get_summary().statistics.message_count == len(contents.messages)
 
 
-def test_sigkill_mid_run_leaves_every_complete_chunk_readable(tmp_path):
+def test_sigkill_mid_run_leaves_every_complete_chunk_readable(tmp_path, domain_id):
     bag = tmp_path / "killed.mcap"
-    recorder = start_recorder(bag, 44, tmp_path / "recorder.log", "max_chunk_age_s:=0.2")
+    recorder = start_recorder(bag, domain_id, tmp_path / "recorder.log", "max_chunk_age_s:=0.2")
     traffic = start([TRAFFIC, str(tmp_path / "counts.json"), "--trials", "6", "--robots", "2",
-                     "--steps", "150", "--rate", "700"], 44, tmp_path / "traffic.log")
+                     "--steps", "150", "--rate", "700"], domain_id, tmp_path / "traffic.log")
     try:
         # Kill once two trials are on record (their metadata records follow their messages).
         wait_for(lambda: bag.exists() and len(_trials_on_disk(bag)) >= 2, 60, "two recorded trials")
@@ -157,14 +157,14 @@ def _trials_on_disk(bag):
         return []
 
 
-def test_recorder_records_only_the_listed_topics(tmp_path):
+def test_recorder_records_only_the_listed_topics(tmp_path, domain_id):
     bag = tmp_path / "listed.mcap"
-    recorder = start_recorder(bag, 48, tmp_path / "recorder.log", "topics:=[/clock,/world/trial]")
+    recorder = start_recorder(bag, domain_id, tmp_path / "recorder.log", "topics:=[/clock,/world/trial]")
     try:
         traffic = subprocess.run(
             [sys.executable, TRAFFIC, str(tmp_path / "counts.json"), "--trials", "1", "--robots", "2",
              "--steps", "40", "--wait-for", "/clock", "/world/trial"],
-            env=ros_env(48), capture_output=True, text=True, timeout=60)
+            env=ros_env(domain_id), capture_output=True, text=True, timeout=60)
         assert traffic.returncode == 0, traffic.stderr
     finally:
         assert stop(recorder) == 0
@@ -175,11 +175,11 @@ def test_recorder_records_only_the_listed_topics(tmp_path):
 
 @pytest.mark.parametrize("params, field", [((), "bag_path"),
                                            (("scenario_path:=/no/such/scenario.yaml",), "scenario_path")])
-def test_recorder_bad_input_is_one_line_exit_2(tmp_path, params, field):
+def test_recorder_bad_input_is_one_line_exit_2(tmp_path, domain_id, params, field):
     bag = tmp_path / "exists.mcap"
     if not params:
         bag.write_bytes(b"precious")
-    recorder = start_recorder(bag, 49, tmp_path / "recorder.log", *params)
+    recorder = start_recorder(bag, domain_id, tmp_path / "recorder.log", *params)
     code = recorder.wait(timeout=30)
     stop(recorder)
     log = (tmp_path / "recorder.log").read_text()

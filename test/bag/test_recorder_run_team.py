@@ -30,11 +30,12 @@ def _kill_leftovers(run_dir) -> None:
 def test_completion_times_match_what_run_team_printed(tmp_path):
     bag = tmp_path / "team.mcap"
     run_dir = tmp_path / "run"
+    # No --domain-id: run_team claims a free domain itself, as for a user.
     team = subprocess.Popen(
         [sys.executable, str(RUN_TEAM), "--scenario", str(REPO / "config/scenarios/scenario_1.yaml"),
-         "--trials", "2", "--train-trials", "300", "--bag", str(bag), "--domain-id", "58",
+         "--trials", "2", "--train-trials", "300", "--bag", str(bag),
          "--run-dir", str(run_dir), "--no-progress"],
-        env=ros_env(58), stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+        env=ros_env(None), stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     try:
         stdout, stderr = team.communicate(timeout=180)
     except subprocess.TimeoutExpired:

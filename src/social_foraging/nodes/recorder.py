@@ -35,7 +35,6 @@ from pathlib import Path
 import rclpy
 from rclpy.clock import Clock, ClockType
 from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
-from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from rclpy.signals import SignalHandlerOptions
 from rclpy.topic_endpoint_info import TopicEndpointInfo
@@ -67,6 +66,7 @@ from social_foraging.bag.writer import (
     TopicInfo,
 )
 from social_foraging.errors import InputError, run_cli
+from social_foraging.nodes.lean_node import LeanNode
 
 _SEQUENCE_MODULUS = 1 << 32
 
@@ -92,7 +92,7 @@ def default_bag_path() -> Path:
     return Path("bags") / time.strftime("recording_%Y_%m_%d-%H_%M_%S.mcap", time.gmtime())
 
 
-class Recorder(Node):
+class Recorder(LeanNode):
     """Subscribes raw to the selected topics and writes every message to a BagWriter."""
 
     def __init__(self) -> None:

@@ -27,7 +27,6 @@ import rclpy
 from geometry_msgs.msg import PoseStamped, Twist
 from rcl_interfaces.msg import ParameterDescriptor
 from rclpy.executors import ExternalShutdownException
-from rclpy.node import Node
 from social_foraging_interfaces.msg import (ActionState, EntityArray, GripperCommand, RoleState, StepAck,
                                             WorldTick)
 
@@ -38,6 +37,7 @@ from social_foraging.core.trainer import Condition
 from social_foraging.errors import EXIT_BAD_INPUT, InputError
 from social_foraging.nodes import qos
 from social_foraging.nodes.convert import entities_from_msg, pose_from_msg, stamp_ns, time_msg, twist_msg
+from social_foraging.nodes.lean_node import LeanNode
 from social_foraging.robot.go_to_goal import ControllerGains
 from social_foraging.robot.agent import Observation, RobotAgent, StepOutput
 from social_foraging.nodes.team_setup import load_team_scenario
@@ -49,11 +49,11 @@ WARN_PERIOD = 2.0   # s between repeats of the same warning
 AHEAD_LIMIT_NS = 1_000_000_000
 
 
-def _declare(node: Node, name: str, default, description: str):
+def _declare(node: LeanNode, name: str, default, description: str):
     return node.declare_parameter(name, default, ParameterDescriptor(description=description, read_only=True)).value
 
 
-class RobotNode(Node):
+class RobotNode(LeanNode):
     """A robot of the team: observations in, commands and decision records out."""
 
     def __init__(self) -> None:

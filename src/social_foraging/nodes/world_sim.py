@@ -26,7 +26,6 @@ from geometry_msgs.msg import Point, PoseStamped, Twist
 from rcl_interfaces.msg import ParameterDescriptor
 from rclpy.clock import Clock, ClockType
 from rclpy.executors import ExternalShutdownException
-from rclpy.node import Node
 from rclpy.task import Future
 from rosgraph_msgs.msg import Clock as ClockMsg
 from social_foraging_interfaces.msg import EntityArray, GripperCommand, StepAck, TrialEvent, WorldTick
@@ -36,6 +35,7 @@ from visualization_msgs.msg import Marker, MarkerArray
 from social_foraging.errors import EXIT_BAD_INPUT, InputError
 from social_foraging.nodes import qos
 from social_foraging.nodes.convert import entity_array_msg, pose_msg, time_msg, twist_from_msg
+from social_foraging.nodes.lean_node import LeanNode
 from social_foraging.nodes.team_setup import experiment_placement, load_team_scenario
 from social_foraging.world.entity_view import CARRIED, CLUSTERED, SINGLE
 from social_foraging.world.sequencer import TickFrame, TrialEventFrame, WorldSequencer
@@ -61,13 +61,13 @@ class _RobotLink:
     ack_grip_count: int = 0
 
 
-def _param(node: Node, name: str, default, description: str, read_only: bool = True):
+def _param(node: LeanNode, name: str, default, description: str, read_only: bool = True):
     """Declare a typed parameter with a descriptor and return its value."""
     return node.declare_parameter(name, default, ParameterDescriptor(description=description,
                                                                      read_only=read_only)).value
 
 
-class WorldSim(Node):
+class WorldSim(LeanNode):
     """The physical world node: steps the PhysicsWorld and publishes what robots observe."""
 
     def __init__(self) -> None:
