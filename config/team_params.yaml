@@ -24,6 +24,7 @@
     seed: 0
     lockstep: true
     control_period: 0.25
+    executor: single_threaded        # or events: rclpy's EventsExecutor, faster, experimental upstream
 /robot_1/robot:
   ros__parameters:
     robot_id: 1
@@ -69,6 +70,7 @@
     real_time_factor: 20.0
     control_period: 0.25
     physics_dt: 0.05
+    executor: single_threaded
     step_timeout: 5.0
     trial_timeout: 3600.0
     summary_file: ''

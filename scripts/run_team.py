@@ -19,6 +19,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "src"))
 
 from social_foraging.errors import run_cli  # noqa: E402
 from social_foraging.scenario_file import load_scenario  # noqa: E402
+from social_foraging.nodes.team_setup import EXECUTORS  # noqa: E402
 from social_foraging.team_run import DEFAULT_SCENARIO, TeamOptions, format_report, run_team  # noqa: E402
 
 
@@ -42,6 +43,8 @@ def main() -> int:
                         help="sim s per control tick (default 0.25; longer = faster runs, coarser control)")
     parser.add_argument("--step-timeout", type=float, default=5.0,
                         help="wall s a robot may take to answer a lockstep tick before it is stopped")
+    parser.add_argument("--executor", choices=EXECUTORS, default="single_threaded",
+                        help="rclpy executor of world_sim and the robots; events (experimental upstream) is faster")
     parser.add_argument("--domain-id", type=int, help="ROS_DOMAIN_ID to use (default: a free one in 40..99)")
     parser.add_argument("--run-dir", type=Path, help="directory for parameter files, logs and summaries")
     parser.add_argument("--no-progress", action="store_true", help="no progress bar")
@@ -50,7 +53,7 @@ def main() -> int:
                           learn=args.learn, lockstep=args.rtf is None, rtf=args.rtf if args.rtf is not None else 20.0,
                           record=not args.no_record, bag=args.bag, condition=args.condition,
                           train_trials=args.train_trials, control_period=args.control_period,
-                          step_timeout=args.step_timeout, domain_id=args.domain_id,
+                          step_timeout=args.step_timeout, executor=args.executor, domain_id=args.domain_id,
                           run_dir=args.run_dir, progress=not args.no_progress)
     result = run_team(options)
     print(format_report(result, load_scenario(options.scenario)))

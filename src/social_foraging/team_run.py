@@ -35,7 +35,7 @@ from social_foraging.core.scenario import Scenario
 from social_foraging.core.social_structure import build_social_structure
 from social_foraging.core.trainer import Condition, completion_time_on_tables, run_experiment
 from social_foraging.errors import InputError
-from social_foraging.nodes.team_setup import experiment_placement
+from social_foraging.nodes.team_setup import EXECUTORS, experiment_placement
 from social_foraging.scenario_file import load_scenario
 
 REPO = Path(__file__).resolve().parents[2]
@@ -68,6 +68,7 @@ class TeamOptions:
     train_trials: int = 10000
     control_period: float = 0.25
     physics_dt: float = 0.05
+    executor: str = "single_threaded"      # rclpy executor of world_sim and the robots (nodes/spin.py)
     step_timeout: float = 5.0
     trial_timeout: float = 3600.0
     domain_id: int | None = None
@@ -117,6 +118,7 @@ def validate(options: TeamOptions) -> Scenario:
                "must be positive and at most the control period"),
               ("--step-timeout", math.isfinite(options.step_timeout) and options.step_timeout > 0, "must be positive"),
               ("--condition", options.condition in CONDITIONS, "must be social or non_social"),
+              ("--executor", options.executor in EXECUTORS, f"must be one of {', '.join(EXECUTORS)}"),
               ("--domain-id", options.domain_id is None or 0 <= options.domain_id <= 101, "must be in 0..101"))
     for name, ok, problem in checks:
         if not ok:
@@ -199,7 +201,8 @@ def robot_parameters(scenario: Scenario, scenario_path: Path, robot_id: int, opt
         "policy_file": str(policy.resolve()), "learn": options.learn,
         "save_policy_file": str(run_dir / f"policy_robot_{robot_id}.npz") if options.learn else "",
         "condition": options.condition, "seed": options.seed, "lockstep": options.lockstep,
-        "control_period": options.control_period, "summary_file": str(run_dir / f"robot_{robot_id}.json"),
+        "control_period": options.control_period, "executor": options.executor,
+        "summary_file": str(run_dir / f"robot_{robot_id}.json"),
     }
 
 
@@ -208,7 +211,7 @@ def world_parameters(scenario_path: Path, options: TeamOptions, run_dir: Path, r
     return {
         "use_sim_time": True, "scenario_file": str(scenario_path.resolve()), "seed": options.seed,
         "trials": options.trials, "lockstep": options.lockstep, "real_time_factor": options.rtf,
-        "control_period": options.control_period, "physics_dt": options.physics_dt,
+        "control_period": options.control_period, "physics_dt": options.physics_dt, "executor": options.executor,
         "step_timeout": options.step_timeout, "trial_timeout": options.trial_timeout,
         "summary_file": str(run_dir / "world.json"), "recorder_topics": ",".join(recorder_topics),
     }

@@ -136,3 +136,15 @@ class TeamProcesses:
             child.wait()
         for log in self.logs:
             log.close()
+
+
+def local_completion_times(policy_path: Path, trials: int, seed: int = 0) -> list[float]:
+    """The same experiment stepped in-process (no ROS): the lockstep run must match it exactly."""
+    from social_foraging.core.policy_table import load_policy
+    from social_foraging.robot.local_team import agents_acting_on, run_local_team
+    from social_foraging.nodes.team_setup import experiment_placement
+    from social_foraging.scenario_file import load_scenario
+    scenario = load_scenario(SMALL_SCENARIO)
+    agents = agents_acting_on(scenario, load_policy(policy_path), seed)
+    run = run_local_team(scenario, experiment_placement(scenario, seed), agents, trials)
+    return [record.completion_time for record in run.records]

@@ -12,8 +12,8 @@ import pytest
 pytest.importorskip("rclpy")
 pytest.importorskip("social_foraging_interfaces.msg")
 
-from team_support import (REPO, SMALL_SCENARIO, DomainClaim, ros_env, run_team_cli, table_rows,  # noqa: E402
-                          train_small_policy)
+from team_support import (REPO, SMALL_SCENARIO, DomainClaim, local_completion_times, ros_env,  # noqa: E402
+                          run_team_cli, table_rows, train_small_policy)
 
 
 @pytest.fixture()
@@ -26,18 +26,6 @@ def domain():
 @pytest.fixture(scope="module")
 def policy(tmp_path_factory):
     return train_small_policy(tmp_path_factory.mktemp("team_policy") / "policy.npz")
-
-
-def _local_completion_times(policy_path: Path, trials: int, seed: int = 0) -> list[float]:
-    """The same experiment stepped in-process (no ROS): the lockstep run must match it exactly."""
-    from social_foraging.core.policy_table import load_policy
-    from social_foraging.robot.local_team import agents_acting_on, run_local_team
-    from social_foraging.nodes.team_setup import experiment_placement
-    from social_foraging.scenario_file import load_scenario
-    scenario = load_scenario(SMALL_SCENARIO)
-    agents = agents_acting_on(scenario, load_policy(policy_path), seed)
-    run = run_local_team(scenario, experiment_placement(scenario, seed), agents, trials)
-    return [record.completion_time for record in run.records]
 
 
 def test_two_lockstep_runs_with_the_same_seed_give_the_same_trials(policy, tmp_path, domain):
@@ -55,7 +43,7 @@ def test_two_lockstep_runs_with_the_same_seed_give_the_same_trials(policy, tmp_p
     assert [row[5:] for row in first] == [row[5:] for row in second]      # roles, conflicts, aborts, distance
     exact = [[t["completion_time"] for t in json.loads((tmp_path / f"run{k}" / "world.json").read_text())["trials"]]
              for k in (0, 1)]
-    assert exact[0] == exact[1] == _local_completion_times(policy, 2)
+    assert exact[0] == exact[1] == local_completion_times(policy, 2)
 
 
 @pytest.mark.parametrize("edit, message", [
@@ -170,15 +158,16 @@ def test_a_killed_robot_is_stopped_and_the_rest_of_the_team_finishes(policy, tmp
     assert all(t["active_robot_ids"] == [1, 2] for t in summary["trials"][1:])
 
 
-@pytest.mark.parametrize("sig", ["SIGINT", "SIGTERM"])
-def test_interrupting_run_team_ends_every_child(policy, tmp_path, domain, sig):
+@pytest.mark.parametrize("sig, executor", [("SIGINT", "single_threaded"), ("SIGTERM", "single_threaded"),
+                                           ("SIGINT", "events")])
+def test_interrupting_run_team_ends_every_child(policy, tmp_path, domain, sig, executor):
     import os
     import signal
     import time
     run_dir = tmp_path / "run"
     argv = [sys.executable, str(REPO / "scripts" / "run_team.py"), "--no-progress", "--domain-id", str(domain),
             "--scenario", str(SMALL_SCENARIO), "--trials", "50", "--policy", str(policy), "--no-record",
-            "--run-dir", str(run_dir)]
+            "--run-dir", str(run_dir), "--executor", executor]
     child = subprocess.Popen(argv, env=ros_env(domain), stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
                              cwd=REPO, start_new_session=True)
     try:

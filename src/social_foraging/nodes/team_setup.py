@@ -12,6 +12,10 @@ from social_foraging.core.scenario import Scenario, place_entities
 from social_foraging.errors import InputError
 from social_foraging.scenario_file import load_scenario
 
+# The rclpy executors a team node can be spun by (nodes/spin.py); run_team validates against this
+# without importing rclpy.
+EXECUTORS = ("single_threaded", "events")
+
 
 def load_team_scenario(path: str) -> Scenario:
     """Load and validate a scenario file (InputError naming file and field when it is wrong)."""

@@ -36,7 +36,8 @@ from social_foraging.errors import EXIT_BAD_INPUT, InputError
 from social_foraging.nodes import qos
 from social_foraging.nodes.convert import entity_array_msg, pose_msg, time_msg, twist_from_msg
 from social_foraging.nodes.lean_node import LeanNode
-from social_foraging.nodes.team_setup import experiment_placement, load_team_scenario
+from social_foraging.nodes.spin import make_executor, spin_until
+from social_foraging.nodes.team_setup import EXECUTORS, experiment_placement, load_team_scenario
 from social_foraging.world.entity_view import CARRIED, CLUSTERED, SINGLE
 from social_foraging.world.sequencer import TickFrame, TrialEventFrame, WorldSequencer
 
@@ -87,6 +88,8 @@ class WorldSim(LeanNode):
         self.markers_period = _param(self, "markers_period", 1.0, "sim s between marker updates")
         self.max_angular_speed = _param(self, "max_angular_speed", math.pi, "rad/s yaw-rate limit of every robot")
         self.summary_file = _param(self, "summary_file", "", "JSON written after every trial ('' = none)")
+        self.executor_kind = _param(self, "executor", "single_threaded",
+                                    f"rclpy executor that spins this node: {' or '.join(EXECUTORS)}")
         self.recorder_topics = [t for t in _param(
             self, "recorder_topics", "", "comma-separated topics a node named 'recorder' must subscribe to "
             "before tick 0 is left, so the bag misses nothing ('' = do not wait)").split(",") if t]
@@ -142,6 +145,8 @@ class WorldSim(LeanNode):
                 raise InputError(source, name, f"must be a positive number, got {value!r}")
         if self.trials < 0:
             raise InputError(source, "trials", f"must be >= 0, got {self.trials}")
+        if self.executor_kind not in EXECUTORS:
+            raise InputError(source, "executor", f"must be one of {', '.join(EXECUTORS)}, got {self.executor_kind!r}")
 
     # -- robot input -------------------------------------------------------------------------
     def _on_cmd_vel(self, link: _RobotLink, msg: Twist) -> None:
@@ -380,7 +385,7 @@ def main(args: list[str] | None = None) -> None:
     code = 0
     try:
         node = WorldSim()
-        rclpy.spin_until_future_complete(node, node.done)
+        spin_until(make_executor(node.executor_kind), node, node.done)
         code = node.exit_code
     except InputError as exc:
         print(f"error: {exc}", file=sys.stderr)

@@ -1,0 +1,42 @@
+"""How a team node is spun: rclpy's SingleThreadedExecutor (the default) or its EventsExecutor.
+
+The EventsExecutor (``rclpy.experimental``, in Jazzy's rclpy 7.1) dispatches from C++ and does not
+rebuild a wait set in Python on every wake-up, so a robot costs markedly less CPU per tick
+(``python scripts/bench_team.py --compare-executors``). It is experimental upstream, so it is an
+option (``executor: events``, ``run_team.py --executor events``), not the default; lockstep gives
+the same trials with either (``test/ros/test_executors.py``).
+"""
+
+from __future__ import annotations
+
+from rclpy.executors import Executor, SingleThreadedExecutor
+from rclpy.node import Node
+from rclpy.task import Future
+
+from social_foraging.nodes.team_setup import EXECUTORS
+# Wall seconds per spin_once. Always finite: rclpy 7.1's EventsExecutor dispatches nothing from a
+# spin_once() without a timeout, and a finite one lets the loop see shutdown and ``done``.
+SPIN_TIMEOUT = 0.1
+
+
+def make_executor(kind: str) -> Executor:
+    """An executor of the given kind (one of EXECUTORS) on the default context."""
+    if kind == "events":
+        from rclpy.experimental import EventsExecutor
+        return EventsExecutor()
+    if kind == "single_threaded":
+        return SingleThreadedExecutor()
+    raise ValueError(f"unknown executor {kind!r}, expected one of {', '.join(EXECUTORS)}")
+
+
+def spin_until(executor: Executor, node: Node, done: Future | None = None) -> None:
+    """Spin ``node`` until its context shuts down or ``done`` (if given) completes, then shut the executor down.
+
+    Raises ExternalShutdownException (or KeyboardInterrupt) as rclpy.spin does when a signal ends it.
+    """
+    executor.add_node(node)
+    try:
+        while executor.context.ok() and not (done is not None and done.done()):
+            executor.spin_once(timeout_sec=SPIN_TIMEOUT)
+    finally:
+        executor.shutdown()

@@ -1,0 +1,49 @@
+"""The EventsExecutor option (nodes/spin.py): lockstep gives the same trials whichever executor spins the team."""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+
+import pytest
+
+pytest.importorskip("rclpy")
+pytest.importorskip("social_foraging_interfaces.msg")
+
+from team_support import (REPO, SMALL_SCENARIO, DomainClaim, local_completion_times, ros_env,  # noqa: E402
+                          run_team_cli, table_rows, train_small_policy)
+
+pytestmark = [pytest.mark.ros, pytest.mark.slow]
+
+
+@pytest.fixture()
+def domain():
+    claim = DomainClaim()
+    yield claim.domain
+    claim.release()
+
+
+def test_an_events_executor_team_gives_exactly_the_trials_of_the_in_process_team(tmp_path, domain):
+    policy = train_small_policy(tmp_path / "policy.npz")
+    done = run_team_cli(["--scenario", str(SMALL_SCENARIO), "--trials", "2", "--policy", str(policy),
+                         "--no-record", "--executor", "events", "--run-dir", str(tmp_path / "run")], domain)
+    assert done.returncode == 0, done.stdout + done.stderr
+    assert all(row[1] == "yes" for row in table_rows(done.stdout))
+    params = (tmp_path / "run" / "team_params.yaml").read_text()
+    assert params.count("executor: events") == 2           # the robots' shared value and world_sim's
+    world = json.loads((tmp_path / "run" / "world.json").read_text())
+    assert [t["completion_time"] for t in world["trials"]] == local_completion_times(policy, 2)
+
+
+@pytest.mark.parametrize("node", ["robot", "world_sim"])
+def test_an_unknown_executor_is_refused_with_one_line(tmp_path, domain, node):
+    params = tmp_path / "team.yaml"
+    params.write_text((REPO / "config" / "team_params.yaml").read_text()
+                      .replace("executor: single_threaded", "executor: fastest"))
+    argv = [sys.executable, "-m", f"social_foraging.nodes.{node}", "--ros-args", "--params-file", str(params)]
+    if node == "robot":
+        argv[4:4] = ["-r", "__ns:=/robot_1"]
+    done = subprocess.run(argv, env=ros_env(domain), capture_output=True, text=True, timeout=60, cwd=REPO)
+    assert done.returncode == 2, done.stderr
+    assert "executor" in done.stderr and "fastest" in done.stderr and "Traceback" not in done.stderr
