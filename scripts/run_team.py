@@ -18,8 +18,8 @@ from pathlib import Path
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "src"))
 
 from social_foraging.errors import run_cli  # noqa: E402
-from social_foraging.scenario_file import load_scenario  # noqa: E402
 from social_foraging.nodes.team_setup import EXECUTORS  # noqa: E402
+from social_foraging.scenario_file import load_scenario  # noqa: E402
 from social_foraging.team_run import DEFAULT_SCENARIO, TeamOptions, format_report, run_team  # noqa: E402
 
 

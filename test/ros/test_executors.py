@@ -11,17 +11,10 @@ import pytest
 pytest.importorskip("rclpy")
 pytest.importorskip("social_foraging_interfaces.msg")
 
-from team_support import (REPO, SMALL_SCENARIO, DomainClaim, local_completion_times, ros_env,  # noqa: E402
+from team_support import (REPO, SMALL_SCENARIO, local_completion_times, ros_env,  # noqa: E402
                           run_team_cli, table_rows, train_small_policy)
 
 pytestmark = [pytest.mark.ros, pytest.mark.slow]
-
-
-@pytest.fixture()
-def domain():
-    claim = DomainClaim()
-    yield claim.domain
-    claim.release()
 
 
 def test_an_events_executor_team_gives_exactly_the_trials_of_the_in_process_team(tmp_path, domain):

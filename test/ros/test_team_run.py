@@ -12,15 +12,8 @@ import pytest
 pytest.importorskip("rclpy")
 pytest.importorskip("social_foraging_interfaces.msg")
 
-from team_support import (REPO, SMALL_SCENARIO, DomainClaim, local_completion_times, ros_env,  # noqa: E402
+from team_support import (REPO, SMALL_SCENARIO, local_completion_times, ros_env,  # noqa: E402
                           run_team_cli, table_rows, train_small_policy)
-
-
-@pytest.fixture()
-def domain():
-    claim = DomainClaim()
-    yield claim.domain
-    claim.release()
 
 
 @pytest.fixture(scope="module")

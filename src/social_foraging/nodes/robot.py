@@ -41,7 +41,7 @@ from social_foraging.nodes.lean_node import LeanNode
 from social_foraging.nodes.spin import make_executor, spin_until
 from social_foraging.robot.go_to_goal import ControllerGains
 from social_foraging.robot.agent import Observation, RobotAgent, StepOutput
-from social_foraging.nodes.team_setup import EXECUTORS, load_team_scenario
+from social_foraging.nodes.team_setup import EXECUTORS, check_executor, load_team_scenario
 
 CONDITIONS = {"social": Condition.social_default, "non_social": Condition.non_social}
 WARN_PERIOD = 2.0   # s between repeats of the same warning
@@ -77,10 +77,8 @@ class RobotNode(LeanNode):
         self.seed = _declare(self, "seed", 0, "experiment seed; the robot's generator is seeded (seed, robot_id)")
         self.lockstep = _declare(self, "lockstep", True, "wait for every pose of a tick before computing it")
         control_period = _declare(self, "control_period", 0.25, "sim s per tick (as world_sim's)")
-        self.executor_kind = _declare(self, "executor", "single_threaded",
-                                      f"rclpy executor that spins this node: {' or '.join(EXECUTORS)}")
-        if self.executor_kind not in EXECUTORS:
-            raise InputError(source, "executor", f"must be one of {', '.join(EXECUTORS)}, got {self.executor_kind!r}")
+        self.executor_kind = check_executor(source, _declare(
+            self, "executor", "single_threaded", f"rclpy executor that spins this node: {' or '.join(EXECUTORS)}"))
         self.summary_file = _declare(self, "summary_file", "", "JSON of per-trial tallies ('' = none)")
 
         scenario = load_team_scenario(scenario_file)

@@ -17,6 +17,13 @@ from social_foraging.scenario_file import load_scenario
 EXECUTORS = ("single_threaded", "events")
 
 
+def check_executor(source: str, kind: str) -> str:
+    """``kind`` when it names one of EXECUTORS; otherwise InputError naming ``source`` and ``executor``."""
+    if kind not in EXECUTORS:
+        raise InputError(source, "executor", f"must be one of {', '.join(EXECUTORS)}, got {kind!r}")
+    return kind
+
+
 def load_team_scenario(path: str) -> Scenario:
     """Load and validate a scenario file (InputError naming file and field when it is wrong)."""
     if not path:

@@ -37,7 +37,7 @@ from social_foraging.nodes import qos
 from social_foraging.nodes.convert import entity_array_msg, pose_msg, time_msg, twist_from_msg
 from social_foraging.nodes.lean_node import LeanNode
 from social_foraging.nodes.spin import make_executor, spin_until
-from social_foraging.nodes.team_setup import EXECUTORS, experiment_placement, load_team_scenario
+from social_foraging.nodes.team_setup import EXECUTORS, check_executor, experiment_placement, load_team_scenario
 from social_foraging.world.entity_view import CARRIED, CLUSTERED, SINGLE
 from social_foraging.world.sequencer import TickFrame, TrialEventFrame, WorldSequencer
 
@@ -145,8 +145,7 @@ class WorldSim(LeanNode):
                 raise InputError(source, name, f"must be a positive number, got {value!r}")
         if self.trials < 0:
             raise InputError(source, "trials", f"must be >= 0, got {self.trials}")
-        if self.executor_kind not in EXECUTORS:
-            raise InputError(source, "executor", f"must be one of {', '.join(EXECUTORS)}, got {self.executor_kind!r}")
+        check_executor(source, self.executor_kind)
 
     # -- robot input -------------------------------------------------------------------------
     def _on_cmd_vel(self, link: _RobotLink, msg: Twist) -> None:

@@ -1,0 +1,19 @@
+"""Fixtures of the team tests; the helper modules beside them are importable by name."""
+
+from __future__ import annotations
+
+import pathlib
+import sys
+
+import pytest
+
+sys.path.insert(0, str(pathlib.Path(__file__).resolve().parent))
+
+
+@pytest.fixture()
+def domain():
+    """A ROS_DOMAIN_ID of the team tests' range held for the test (team_support.DomainClaim)."""
+    from team_support import DomainClaim
+    claim = DomainClaim()
+    yield claim.domain
+    claim.release()
