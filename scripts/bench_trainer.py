@@ -21,6 +21,7 @@ sys.path.insert(0, str(ROOT / "src"))
 
 from social_foraging.core import kernels  # noqa: E402
 from social_foraging.core.scenario import place_entities  # noqa: E402
+from social_foraging.core.q_table import tables_equal  # noqa: E402
 from social_foraging.core.trainer import Condition, run_experiment  # noqa: E402
 from social_foraging.errors import InputError, run_cli  # noqa: E402
 from social_foraging.scenario_file import load_scenario  # noqa: E402
@@ -75,7 +76,7 @@ def main() -> int:
             break
     fast_seconds = (time.perf_counter() - start) / repeats
     fast_rate = episodes / fast_seconds
-    identical = all(np.array_equal(a.completion_time, b.completion_time) and np.array_equal(a.q_path, b.q_path)
+    identical = all(np.array_equal(a.completion_time, b.completion_time) and tables_equal(a.tables, b.tables)
                     for a, b in zip(fast_results, plain_results))
     print(f"workload: {scenario.name}, 2 conditions x {args.trials} trials, {episodes} agent-episodes")
     print(f"plain: {plain_rate:,.0f} agent-episodes/s ({plain_seconds:.2f} s)")

@@ -171,7 +171,7 @@ def predict_completion(scenario: Scenario, condition: Condition, placement: np.n
     ``samples`` simulated trials (generators seeded (seed, k)), since role draws make single trials vary.
     """
     return float(np.mean([
-        completion_time_on_tables(scenario, condition, placement, tables.q_role, tables.q_path, tables.eta,
+        completion_time_on_tables(scenario, condition, placement, tables.in_order(r.id for r in scenario.robots),
                                   trial_index, np.random.default_rng([seed, k]), learn=learn)
         for k in range(samples)]))
 
@@ -506,13 +506,15 @@ def _collect(result: TeamResult, scenario: Scenario, options: TeamOptions, place
 
 def _merge_learned(result: TeamResult, scenario: Scenario, policy: PolicyTables, run_dir: Path) -> None:
     """Join the robots' saved tables into one team policy next to the one the run started from."""
-    q_role, q_path, eta = policy.q_role.copy(), policy.q_path.copy(), policy.eta.copy()
-    for i, robot_id in enumerate(policy.robot_ids.tolist()):
+    tables, next_trial = dict(policy.tables), policy.next_trial_index
+    for robot_id in policy.robot_ids:
         path = run_dir / f"policy_robot_{robot_id}.npz"
         if path.is_file():
-            own = load_policy(path, scenario_name=scenario.name, encoding=state_encoding(scenario))
-            q_role[i], q_path[i], eta[i] = own.robot(robot_id)
-    learned = replace(policy, q_role=q_role, q_path=q_path, eta=eta)
+            own = load_policy(path, scenario_name=scenario.name, encoding=state_encoding(scenario),
+                              robot_ids=[robot_id])
+            tables[robot_id] = own.robot(robot_id)
+            next_trial = max(next_trial, own.next_trial_index)
+    learned = replace(policy, tables=tables, next_trial_index=next_trial)
     target = run_dir / "policy_learned.npz"
     save_policy(target, learned)
     result.policy_path = target

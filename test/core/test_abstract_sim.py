@@ -5,11 +5,22 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from social_foraging.core.q_table import CHOSEN, ETA, PATH_Q, table_arrays
 from social_foraging.core.scenario import place_entities
 from social_foraging.core.trainer import COMPONENTS, Condition, run_experiment, start_positions
 from social_foraging.scenario_file import load_scenario
 
 SCENARIOS = Path(__file__).resolve().parents[2] / "config" / "scenarios"
+
+
+def snapshot(tables):
+    """Every robot's (states, rows), comparable with assert_array_equal."""
+    return [np.concatenate([states[:, None], rows], axis=1) for states, rows in map(table_arrays, tables)]
+
+
+def assert_same_tables(a, b):
+    for robot_a, robot_b in zip(snapshot(a), snapshot(b), strict=True):
+        np.testing.assert_array_equal(robot_a, robot_b)
 
 
 @pytest.fixture(scope="module")
@@ -50,8 +61,9 @@ def test_same_seed_same_results_and_different_seed_differs(scenario2, placement2
     a = run_experiment(scenario2, Condition.social_default(), placement2, 50, np.random.default_rng(9))
     b = run_experiment(scenario2, Condition.social_default(), placement2, 50, np.random.default_rng(9))
     c = run_experiment(scenario2, Condition.social_default(), placement2, 50, np.random.default_rng(10))
-    for name in ("completion_time", "min_value", "distinct_states", "q_path", "q_role", "eta", "role_counts"):
+    for name in ("completion_time", "min_value", "distinct_states", "robot_state_actions", "role_counts"):
         np.testing.assert_array_equal(getattr(a, name), getattr(b, name))
+    assert_same_tables(a.tables, b.tables)
     assert not np.array_equal(a.completion_time, c.completion_time)
 
 
@@ -64,8 +76,10 @@ def test_fast_and_plain_agree_trial_by_trial(scenario_number, condition):
     fast = run_experiment(scenario, condition, placement, 12, np.random.default_rng(21), fast=True)
     plain = run_experiment(scenario, condition, placement, 12, np.random.default_rng(21), fast=False)
     for name in ("completion_time", "distinct_states", "distinct_state_actions", "min_value", "conflicts_avoided",
-                 "aborted_actions", "role_counts", "action_counts", "q_role", "q_path", "eta", "last_trial_deliveries"):
+                 "aborted_actions", "robot_states", "robot_state_actions", "role_counts", "action_counts",
+                 "last_trial_deliveries"):
         np.testing.assert_array_equal(getattr(fast, name), getattr(plain, name), err_msg=name)
+    assert_same_tables(fast.tables, plain.tables)
 
 
 def test_outputs_are_consistent(scenario2, placement2):
@@ -77,15 +91,25 @@ def test_outputs_are_consistent(scenario2, placement2):
     assert result.role_counts[:, :3, 1].sum() == 0  # P2 robots never sweep
     assert result.role_counts[:, 3:, :].sum() > 0
     assert result.conflicts_avoided.sum() > 0
+    # Each robot's table holds a row exactly for each state it decided in, and its chosen actions.
+    rows = snapshot(result.tables)
+    assert result.robot_states[-1] == sum(len(r) for r in rows)
+    assert result.robot_state_actions[-1] == sum(bin(int(c)).count("1") for r in rows for c in r[:, 1 + CHOSEN])
+    union = set().union(*(r[:, 0].astype(int).tolist() for r in rows))
+    assert result.distinct_states[-1] == len(union)
+    assert result.distinct_states[-1] <= result.robot_states[-1]
 
 
 def test_non_social_has_no_social_effects(scenario2, placement2):
     result = run_experiment(scenario2, Condition.non_social(), placement2, 100, np.random.default_rng(2))
     assert result.conflicts_avoided.sum() == 0
-    assert np.all(result.q_path[:, :, [2, 5]] == result.q_path.min())  # no leader actions taken
+    rows = np.concatenate(snapshot(result.tables))
+    chosen = rows[:, 1 + CHOSEN].astype(int)
+    assert not np.any(chosen & 0b100100)  # no leader actions (2, 5) taken
+    assert np.all(rows[:, 1 + PATH_Q + 2] == rows[:, 1 + PATH_Q + 2].min())
+    assert np.all(rows[:, 1 + ETA + 2] == -1)
     # mu is always 0: only even state indices (mu is the lowest digit) are ever visited
-    touched = np.flatnonzero((result.q_path > result.q_path.min()).any(axis=(0, 2)))
-    assert len(touched) and np.all(touched % 2 == 0)
+    assert len(rows) and np.all(rows[:, 0].astype(int) % 2 == 0)
 
 
 def test_filtering_reduces_aborts(scenario2, placement2):
@@ -113,15 +137,16 @@ def test_completion_time_on_tables_acts_on_copies_of_learned_tables(scenario2, p
     from social_foraging.core.trainer import completion_time_on_tables
     condition = Condition.social_default()
     learned = run_experiment(scenario2, condition, placement2, 300, np.random.default_rng(4))
-    tables = [learned.q_role.copy(), learned.q_path.copy(), learned.eta.copy()]
+    before = snapshot(learned.tables)
+
     def times_on(tables):
-        return [completion_time_on_tables(scenario2, condition, placement2, *tables, 300, np.random.default_rng([9, k]))
+        return [completion_time_on_tables(scenario2, condition, placement2, tables, 300, np.random.default_rng([9, k]))
                 for k in range(4)]
 
-    times = times_on(tables)
-    for before, after in zip((learned.q_role, learned.q_path, learned.eta), tables):
-        assert np.array_equal(before, after), "the tables must not change"
-    assert times == times_on(tables)
+    times = times_on(learned.tables)
+    for robot_before, robot_after in zip(before, snapshot(learned.tables), strict=True):
+        np.testing.assert_array_equal(robot_before, robot_after, err_msg="the tables must not change")
+    assert times == times_on(learned.tables)
     assert all(t > 0 for t in times)
     # Acting greedily on learned tables beats the mean first trial of learning from scratch.
     assert np.mean(times) <= learned.completion_time[:20].mean() * 1.05

@@ -9,10 +9,12 @@ import pytest
 
 from social_foraging.core import kernels
 from social_foraging.core.path_learner import PathLearner
+from social_foraging.core.q_table import QTable
 from social_foraging.core.role_learner import RoleLearner
 
 K = kernels.fast()
 ALL3 = np.ones(3, dtype=np.bool_)
+ALL8 = np.ones(8, dtype=np.bool_)
 
 
 @pytest.fixture(params=["fast", "plain"])
@@ -22,32 +24,32 @@ def ks(request):
 
 def test_optimistic_update_ignores_negative_td(ks):
     q = np.array([[-5.0, -5.0, -5.0], [-1.0, -2.0, -3.0]])
-    delta = ks.q_update_optimistic(q, 0, 1, -10.0, 1, False, ALL3, 0.5, 0.9)
+    delta = ks.q_update_optimistic(q[0], 1, -10.0, q[1], False, ALL3, 0.5, 0.9)
     assert delta == pytest.approx(-10.0 - 0.9 - (-5.0))
     assert q[0, 1] == -5.0  # eq. 7: negative TD error leaves Q unchanged
-    delta = ks.q_update_optimistic(q, 0, 1, -2.0, 1, False, ALL3, 0.5, 0.9)
+    delta = ks.q_update_optimistic(q[0], 1, -2.0, q[1], False, ALL3, 0.5, 0.9)
     assert delta == pytest.approx(-2.0 - 0.9 + 5.0)
     assert q[0, 1] == pytest.approx(-5.0 + 0.5 * delta)
 
 
 def test_standard_update_applies_negative_td(ks):
     q = np.array([[-5.0, -5.0, -5.0], [-1.0, -2.0, -3.0]])
-    ks.q_update_standard(q, 0, 1, -10.0, 1, False, ALL3, 0.5, 0.9)
+    ks.q_update_standard(q[0], 1, -10.0, q[1], False, ALL3, 0.5, 0.9)
     assert q[0, 1] == pytest.approx(0.5 * -5.0 + 0.5 * (-10.0 + 0.9 * -1.0))
 
 
 def test_terminal_mask_stops_bootstrap(ks):
     q = np.array([[0.0, 0.0], [100.0, 100.0]])
     mask = np.ones(2, dtype=np.bool_)
-    ks.q_update_standard(q, 0, 0, -4.0, 1, True, mask, 1.0, 0.9)
+    ks.q_update_standard(q[0], 0, -4.0, q[1], True, mask, 1.0, 0.9)
     assert q[0, 0] == -4.0
-    ks.q_update_standard(q, 0, 1, -4.0, 1, False, mask, 1.0, 0.9)
+    ks.q_update_standard(q[0], 1, -4.0, q[1], False, mask, 1.0, 0.9)
     assert q[0, 1] == pytest.approx(-4.0 + 90.0)
 
 
 def test_bootstrap_uses_only_available_actions(ks):
     q = np.array([[0.0, 0.0], [-1.0, 50.0]])
-    ks.q_update_standard(q, 0, 0, -4.0, 1, False, np.array([True, False]), 1.0, 0.5)
+    ks.q_update_standard(q[0], 0, -4.0, q[1], False, np.array([True, False]), 1.0, 0.5)
     assert q[0, 0] == pytest.approx(-4.5)
 
 
@@ -76,9 +78,9 @@ def test_eta_records_trial_only_when_td_nonnegative(ks):
     q = np.full((1, 2), -10.0)
     eta = np.full((1, 2), -1, dtype=np.int64)
     mask = np.ones(2, dtype=np.bool_)
-    ks.path_update(q, eta, 0, 0, -4.0, 0, True, mask, 0.99, 0.9, True, 7)
+    ks.path_update(q[0], eta[0], 0, -4.0, q[0], True, mask, 0.99, 0.9, True, 7)
     assert eta[0, 0] == 7
-    ks.path_update(q, eta, 0, 0, -8.0, 0, True, mask, 0.99, 0.9, True, 8)
+    ks.path_update(q[0], eta[0], 0, -8.0, q[0], True, mask, 0.99, 0.9, True, 8)
     assert eta[0, 0] == 7 and q[0, 0] == pytest.approx(-10 + 0.99 * 6)
 
 
@@ -118,15 +120,20 @@ def test_numba_and_numpy_share_the_generator_stream():
 
 
 def test_learner_classes_use_the_kernels():
-    role = RoleLearner(4, np.array([0.3, 0.7]), alpha=0.99, gamma=0.9)
+    table = QTable(q_floor=-100.0)
+    role = RoleLearner(table, np.array([0.3, 0.7]), alpha=0.99, gamma=0.9)
     probs = role.probabilities(2, np.ones(2, dtype=bool), tau=1.0)
     np.testing.assert_allclose(probs, [0.3, 0.7])
     assert role.choose(2, np.array([False, True]), np.random.default_rng(0), tau=1.0) == 1
+    assert len(table) == 0  # reading and choosing never grow the table
     role.update(2, 1, -5.0, 3, terminal=True)
-    assert role.q[2, 1] == pytest.approx(-4.95)
-    path = PathLearner(4, 3, alpha=0.99, gamma=0.9, w=1e-6, q_floor=-100.0)
+    assert role.values(2)[1] == pytest.approx(-4.95) and len(table) == 1
+    path = PathLearner(table, alpha=0.99, gamma=0.9, w=1e-6)
     path.update(1, 2, -5.0, 0, terminal=True, trial_index=3)
-    assert path.q[1, 2] == pytest.approx(-100 + 0.99 * 95) and path.eta[1, 2] == 3
-    assert path.greedy(1, np.ones(3, dtype=bool), np.random.default_rng(0)) == 2
+    assert path.values(1)[2] == pytest.approx(-100 + 0.99 * 95) and table.eta(1)[2] == 3
+    assert path.greedy(1, ALL8, np.random.default_rng(0)) == 2
     path.update(1, 2, -50.0, 0, terminal=True, trial_index=4)
-    assert path.eta[1, 2] == 3  # a worse outcome is ignored by eq. 7
+    assert table.eta(1)[2] == 3  # a worse outcome is ignored by eq. 7
+    # A state never visited reads as fresh: role 0, path at the floor, eta never.
+    assert list(role.values(9)) == [0.0, 0.0] and set(path.values(9)) == {-100.0} and set(table.eta(9)) == {-1.0}
+    assert len(table) == 2

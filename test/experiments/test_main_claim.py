@@ -9,7 +9,8 @@ from social_foraging.experiments.stats import mean_ci, paired_less, welch_less
 from social_foraging.experiments.study import NON_SOCIAL, SOCIAL, run_study
 from social_foraging.experiments.study_config import StudyConfig
 
-MEDIUM = StudyConfig(scenarios=("scenario_2",), experiments=40, trials=2000, ablation=False, workers=2)
+# 80 experiments: with 40 the paired test has too little power for the ~4 s gain at 2,000 trials (p = 0.054).
+MEDIUM = StudyConfig(scenarios=("scenario_2",), experiments=80, trials=2000, ablation=False, workers=2)
 
 
 @pytest.mark.slow

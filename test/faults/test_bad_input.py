@@ -130,9 +130,9 @@ def _policy_variant(kind: str, good: Path, scenario: Path, target: Path) -> str:
         save_policy(target, replace(tables, state_encoding=state_encoding(other).describe()))
         return "state_encoding: policy encoding"
     if kind == "non-finite table":
-        q_role = tables.q_role.copy()
-        q_role[0, 0, 0] = np.nan
-        save_policy(target, replace(tables, q_role=q_role))
+        table = tables.robot(1)
+        table.row(next(iter(table.table.keys())))[0] = np.nan
+        save_policy(target, tables)
         return "robot_1/q_role: contains non-finite values"
     assert kind == "missing"
     return "policy file not found"

@@ -12,7 +12,6 @@ import os
 import signal
 import time
 
-import numpy as np
 import pytest
 
 pytest.importorskip("rclpy")
@@ -28,6 +27,7 @@ CHILD_EXIT_LIMIT = 5.0      # s, every child gone after the signal
 def test_signal_ends_every_child_within_5_s_and_saves_bag_and_tables(fault_team, tmp_path, sig):
     from social_foraging.core.abstract_state import state_encoding
     from social_foraging.core.policy_table import load_policy
+    from social_foraging.core.q_table import tables_equal
     from social_foraging.scenario_file import load_scenario
     scenario_path, policy_path = fault_team
     run_dir, bag = tmp_path / "run", tmp_path / "team.mcap"
@@ -64,8 +64,8 @@ def test_signal_ends_every_child_within_5_s_and_saves_bag_and_tables(fault_team,
     start = load_policy(policy_path)
     learned = load_policy(run_dir / "policy_learned.npz", scenario_name=scenario.name,
                           encoding=state_encoding(scenario))
-    assert learned.robot_ids.tolist() == [1, 2, 3]
-    assert not (np.array_equal(learned.q_role, start.q_role) and np.array_equal(learned.q_path, start.q_path)), \
+    assert learned.robot_ids == [1, 2, 3]
+    assert not tables_equal(learned.in_order([1, 2, 3]), start.in_order([1, 2, 3])), \
         "the saved tables are not the ones learned online"
     for rid in (1, 2, 3):
         load_policy(run_dir / f"policy_robot_{rid}.npz", scenario_name=scenario.name)

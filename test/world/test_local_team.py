@@ -26,15 +26,12 @@ def trained_team(scenario, seed: int, trials: int = 10000):
     placement = experiment_placement(scenario, seed)
     tables = tables_from_result(scenario, CONDITION, run_experiment(scenario, CONDITION, placement, trials,
                                                                      np.random.default_rng(seed)))
-    offset = int(tables.eta.max()) + 1
+    offset = tables.next_trial_index
 
     def agents():
-        team = {}
-        for robot in scenario.robots:
-            role_q, path_q, eta = tables.robot(robot.id)
-            team[robot.id] = RobotAgent(scenario, robot.id, np.random.default_rng([seed, robot.id]), CONDITION,
-                                        learn=False, trial_offset=offset, role_q=role_q, path_q=path_q, path_eta=eta)
-        return team
+        return {robot.id: RobotAgent(scenario, robot.id, np.random.default_rng([seed, robot.id]), CONDITION,
+                                     learn=False, trial_offset=offset, table=tables.robot(robot.id))
+                for robot in scenario.robots}
     return placement, tables, offset, agents
 
 

@@ -24,11 +24,12 @@ import numpy as np
 
 from social_foraging.core.abstract_state import encode_state
 from social_foraging.core.actions import fill_masks, leader_reward_factor, select_target
-from social_foraging.core.intent_estimate import aligned_target
+from social_foraging.core.intent_estimate import aligned_target, aligned_target_among, approach_candidates
 from social_foraging.core.path_learner import path_choice, path_update
+from social_foraging.core.q_table import CHOSEN, ETA, PATH_Q, ROLE_Q, ROW_WIDTH, row_for_choice, row_or_fresh
 from social_foraging.core.role_learner import boltzmann_choice, masked_max, q_update_standard
 
-KERNELS = ("robot_xy", "abort_action", "simulate_trial", "run_trials")
+KERNELS = ("robot_xy", "abort_action", "wake_yielding", "refresh_candidates", "count_choice", "simulate_trial", "run_trials")
 
 # Robot parameter columns (float).
 P_SPEED, P_CARRY, P_SWEEP, P_GRIP, P_RELEASE, P_RADIUS, P_START_X, P_START_Y, P_LEADER_KIN = range(9)
@@ -53,8 +54,12 @@ N_FLAGS = 6
 L_ALPHA, L_GAMMA, L_W, L_LEADER_WEIGHT, L_LEADER_RADIUS = range(5)
 N_LEARN = 5
 # Per-trial outputs (float array columns).
-R_COMPLETION, R_STATES, R_STATE_ACTIONS, R_MIN_VALUE, R_CONFLICTS_AVOIDED, R_ABORTS, R_DECISIONS = range(7)
-N_RESULTS = 7
+(R_COMPLETION, R_STATES, R_STATE_ACTIONS, R_MIN_VALUE, R_CONFLICTS_AVOIDED, R_ABORTS, R_DECISIONS, R_ROBOT_STATES,
+ R_ROBOT_STATE_ACTIONS) = range(9)
+N_RESULTS = 9
+# Counters accumulated over an experiment's trials.
+C_STATES, C_STATE_ACTIONS, C_ROBOT_STATES, C_ROBOT_STATE_ACTIONS = range(4)
+N_COUNTERS = 4
 FIRST_SWEEP_ACTION = 6
 FIRST_CLUSTER_ACTION = 3
 MAX_DECISIONS_PER_ENTITY = 1000
@@ -91,19 +96,58 @@ def abort_action(rs_f, rs_i, k, t, pos):
     rs_f[k, F_NEXT] = t
 
 
+def wake_yielding(rs_f, rs_i, t):
+    """Robots waiting only because of eq. 9 filtering choose again at t: an approach just ended, so
+    the entity it covered may be free. Without this, a team whose covering robots all abort waits forever."""
+    for k in range(rs_i.shape[0]):
+        if rs_i[k, I_PHASE] == WAIT and rs_i[k, I_YIELDING] != 0:
+            rs_i[k, I_PHASE] = DECIDE
+            rs_f[k, F_NEXT] = t
+
+
+def refresh_candidates(rs_f, rs_i, rp_f, ent, entity_radius, cand, n_cand):
+    """Recompute every approaching robot's ``approach_candidates`` after an entity moved (a sweep)."""
+    for k in range(rs_i.shape[0]):
+        if rs_i[k, I_PHASE] != APPROACH:
+            continue
+        hx = rs_f[k, F_X1] - rs_f[k, F_X0]
+        hy = rs_f[k, F_Y1] - rs_f[k, F_Y0]
+        norm = math.sqrt(hx * hx + hy * hy)
+        if norm > 0.0:
+            n_cand[k] = approach_candidates(rs_f[k, F_X0], rs_f[k, F_Y0], hx / norm, hy / norm, ent,
+                                            rp_f[k, P_RADIUS] + entity_radius, cand[k])
+
+
+def count_choice(visited, counters, row, s, a):
+    """Count a choice of action a in state s: in the team's union (``visited``: state -> bit mask of
+    actions chosen) and in the chooser's own row (its ``CHOSEN`` bit mask)."""
+    bit = 1 << a
+    if s in visited:
+        seen = visited[s]
+    else:
+        seen = 0
+        counters[C_STATES] += 1
+    if seen & bit == 0:
+        visited[s] = seen | bit
+        counters[C_STATE_ACTIONS] += 1
+    own = int(row[CHOSEN])
+    if own & bit == 0:
+        row[CHOSEN] = own | bit
+        counters[C_ROBOT_STATE_ACTIONS] += 1
+
+
 def simulate_trial(entity_start, rp_f, rp_i, static_masks, role_pref, rank_order, home, entity_radius,
-                   cluster_gap, flags, learn, dims, sweeping_useful, q_role, q_path, eta, visited_s,
-                   visited_sa, counters, tau, epsilon, trial_index, rng, role_counts, action_counts, result,
-                   deliveries):
+                   cluster_gap, flags, learn, dims, sweeping_useful, tables, fresh, visited, counters, tau, epsilon,
+                   trial_index, rng, role_counts, action_counts, result, deliveries):
     """Run one trial, learning online; write its outputs into ``result`` (see R_* columns).
 
     ``deliveries`` (n, 3) is overwritten with, per entity, the number of times it was delivered,
     the delivery time and the delivering robot's index (a record of the trial for checks).
 
-    ``q_role`` (m, S, 2), ``q_path`` (m, S, 8) and ``eta`` (m, S, 8) are updated in place;
-    ``visited_s`` / ``visited_sa`` and ``counters`` (distinct states, distinct state-actions)
-    accumulate over trials; ``role_counts`` (m, 2) and ``action_counts`` (m, 8) receive this trial's
-    role and path choices.
+    ``tables`` (one ``q_table`` dict per robot) learn in place; a state gets its row when the robot
+    first decides in it, ``fresh`` being what it reads before. ``visited`` (state -> bit mask of the
+    path actions any robot chose there) and ``counters`` (``C_*``) accumulate over trials;
+    ``role_counts`` (m, 2) and ``action_counts`` (m, 8) receive this trial's role and path choices.
     """
     n = entity_start.shape[0]
     m = rp_f.shape[0]
@@ -123,6 +167,9 @@ def simulate_trial(entity_start, rp_f, rp_i, static_masks, role_pref, rank_order
         rs_i[i, I_T1] = -1
         rs_i[i, I_T2] = -1
     on_field = np.zeros(n, dtype=np.bool_)
+    # Per approaching robot, the entities its heading can point at (eq. 9 filtering scans only these).
+    cand = np.zeros((m, n), dtype=np.int64)
+    n_cand = np.zeros(m, dtype=np.int64)
     filtered = np.zeros(n, dtype=np.bool_)
     single_ok = np.zeros(n, dtype=np.bool_)
     cluster_ok = np.zeros(n, dtype=np.bool_)
@@ -178,6 +225,7 @@ def simulate_trial(entity_start, rp_f, rp_i, static_masks, role_pref, rank_order
                 # The target changed on the way (a sweep turned the single into a cluster part).
                 abort_action(rs_f, rs_i, j, t, other)
                 aborts += 1
+                wake_yielding(rs_f, rs_i, t)
                 continue
             px = ent[first, 0]
             py = ent[first, 1]
@@ -256,6 +304,8 @@ def simulate_trial(entity_start, rp_f, rp_i, static_masks, role_pref, rank_order
             else:
                 ent[first, 0] = rs_f[j, F_AUX_X]
                 ent[first, 1] = rs_f[j, F_AUX_Y]
+                if filtering:
+                    refresh_candidates(rs_f, rs_i, rp_f, ent, entity_radius, cand, n_cand)
                 if status[second] == SINGLE:
                     status[first] = CLUSTERED
                     status[second] = CLUSTERED
@@ -312,8 +362,8 @@ def simulate_trial(entity_start, rp_f, rp_i, static_masks, role_pref, rank_order
                         hy = rs_f[k, F_Y1] - rs_f[k, F_Y0]
                         norm = math.sqrt(hx * hx + hy * hy)
                         if norm > 0.0:
-                            e = aligned_target(other[0], other[1], hx / norm, hy / norm, ent, on_field,
-                                               rp_f[k, P_RADIUS] + entity_radius)
+                            e = aligned_target_among(other[0], other[1], hx / norm, hy / norm, ent, on_field,
+                                                     rp_f[k, P_RADIUS] + entity_radius, cand[k], n_cand[k])
                             if e >= 0:
                                 filtered[e] = True
                                 n_filtered += 1
@@ -330,11 +380,14 @@ def simulate_trial(entity_start, rp_f, rp_i, static_masks, role_pref, rank_order
                 if cluster_ok[e]:
                     n_cluster_ok += 1
             fill_masks(static_masks[j], n_single_ok, n_cluster_ok, sweeping_useful, action_mask, role_mask)
+            table = tables[j]
             if rs_i[j, I_PENDING] != 0:
                 reward = rs_f[j, F_REWARD]
-                q_update_standard(q_role[j], rs_i[j, I_STATE], rs_i[j, I_ROLE], reward, s, False, role_mask,
-                                  alpha, gamma)
-                path_update(q_path[j], eta[j], rs_i[j, I_STATE], rs_i[j, I_ACTION], reward, s, False,
+                prev = table[rs_i[j, I_STATE]]
+                nxt = row_or_fresh(table, s, fresh)
+                q_update_standard(prev[ROLE_Q:PATH_Q], rs_i[j, I_ROLE], reward, nxt[ROLE_Q:PATH_Q], False,
+                                  role_mask, alpha, gamma)
+                path_update(prev[PATH_Q:ETA], prev[ETA:CHOSEN], rs_i[j, I_ACTION], reward, nxt[PATH_Q:ETA], False,
                             action_mask, alpha, gamma, optimistic, trial_index)
                 rs_i[j, I_PENDING] = 0
             if not role_mask[0] and not role_mask[1]:
@@ -350,16 +403,19 @@ def simulate_trial(entity_start, rp_f, rp_i, static_masks, role_pref, rank_order
             rs_i[j, I_YIELDING] = 0
             if rs_i[j, I_S0] < 0:
                 rs_i[j, I_S0] = s
+            rows_before = len(table)
+            row = row_for_choice(table, s, fresh)
+            counters[C_ROBOT_STATES] += len(table) - rows_before
             if role_mask[0] and role_mask[1]:
                 if flags[FLAG_ROLE_PREFERENCE] != 0:
-                    role = boltzmann_choice(q_role[j, s], role_pref[j], role_mask, tau, rng)
+                    role = boltzmann_choice(row[ROLE_Q:PATH_Q], role_pref[j], role_mask, tau, rng)
                 else:
-                    role = boltzmann_choice(q_role[j, s], ones2, role_mask, tau, rng)
+                    role = boltzmann_choice(row[ROLE_Q:PATH_Q], ones2, role_mask, tau, rng)
             else:
                 role = 0 if role_mask[0] else 1
             for a in range(n_actions):
                 path_mask[a] = action_mask[a] and ((a < FIRST_SWEEP_ACTION) == (role == 0))
-            a = path_choice(q_path[j, s], eta[j, s], path_mask, w, temporal, epsilon, rng)
+            a = path_choice(row[PATH_Q:ETA], row[ETA:CHOSEN], path_mask, w, temporal, epsilon, rng)
             leader = rp_i[j, IP_LEADER]
             if leader >= 0:
                 robot_xy(rs_f, leader, t, leader_pos)
@@ -375,12 +431,7 @@ def simulate_trial(entity_start, rp_f, rp_i, static_masks, role_pref, rank_order
                               leader_pos[0], leader_pos[1], raw_targets)
                 if raw_targets[0] != targets[0] or raw_targets[1] != targets[1]:
                     conflicts_avoided += 1
-            if not visited_s[s]:
-                visited_s[s] = True
-                counters[0] += 1
-            if not visited_sa[s, a]:
-                visited_sa[s, a] = True
-                counters[1] += 1
+            count_choice(visited, counters, row, s, a)
             role_counts[j, role] += 1
             action_counts[j, a] += 1
             goal_x = ent[targets[0], 0]
@@ -407,6 +458,8 @@ def simulate_trial(entity_start, rp_f, rp_i, static_masks, role_pref, rank_order
             rs_f[j, F_NEXT] = rs_f[j, F_T1]
             rs_i[j, I_PHASE] = APPROACH
             if filtering and dist > 0.0:
+                n_cand[j] = approach_candidates(pos[0], pos[1], dx / dist, dy / dist, ent,
+                                                rp_f[j, P_RADIUS] + entity_radius, cand[j])
                 # Abort rule: lower-ranked robots driving to what this robot now heads for give way.
                 e = aligned_target(pos[0], pos[1], dx / dist, dy / dist, ent, on_field,
                                    rp_f[j, P_RADIUS] + entity_radius)
@@ -420,6 +473,7 @@ def simulate_trial(entity_start, rp_f, rp_i, static_masks, role_pref, rank_order
                         if k1 == e or k2 == e or (e_partner >= 0 and (k1 == e_partner or k2 == e_partner)):
                             abort_action(rs_f, rs_i, k, t, other)
                             aborts += 1
+                            wake_yielding(rs_f, rs_i, t)
         if wake:
             for k in range(m):
                 if rs_i[k, I_PHASE] == WAIT:
@@ -429,18 +483,21 @@ def simulate_trial(entity_start, rp_f, rp_i, static_masks, role_pref, rank_order
     for i in range(m):
         if rs_i[i, I_PENDING] != 0:
             reward = rs_f[i, F_REWARD]
-            q_update_standard(q_role[i], rs_i[i, I_STATE], rs_i[i, I_ROLE], reward, 0, True, role_mask,
+            prev = tables[i][rs_i[i, I_STATE]]
+            q_update_standard(prev[ROLE_Q:PATH_Q], rs_i[i, I_ROLE], reward, prev[ROLE_Q:PATH_Q], True, role_mask,
                               alpha, gamma)
-            path_update(q_path[i], eta[i], rs_i[i, I_STATE], rs_i[i, I_ACTION], reward, 0, True,
+            path_update(prev[PATH_Q:ETA], prev[ETA:CHOSEN], rs_i[i, I_ACTION], reward, prev[PATH_Q:ETA], True,
                         action_mask, alpha, gamma, optimistic, trial_index)
             rs_i[i, I_PENDING] = 0
         if rs_i[i, I_S0] >= 0:
-            value = masked_max(q_path[i, rs_i[i, I_S0]], static_masks[i])
+            value = masked_max(tables[i][rs_i[i, I_S0]][PATH_Q:ETA], static_masks[i])
             if value < min_value:
                 min_value = value
     result[R_COMPLETION] = last_delivery
-    result[R_STATES] = counters[0]
-    result[R_STATE_ACTIONS] = counters[1]
+    result[R_STATES] = counters[C_STATES]
+    result[R_STATE_ACTIONS] = counters[C_STATE_ACTIONS]
+    result[R_ROBOT_STATES] = counters[C_ROBOT_STATES]
+    result[R_ROBOT_STATE_ACTIONS] = counters[C_ROBOT_STATE_ACTIONS]
     result[R_MIN_VALUE] = min_value
     result[R_CONFLICTS_AVOIDED] = conflicts_avoided
     result[R_ABORTS] = aborts
@@ -448,14 +505,13 @@ def simulate_trial(entity_start, rp_f, rp_i, static_masks, role_pref, rank_order
 
 
 def run_trials(entity_start, rp_f, rp_i, static_masks, role_pref, rank_order, home, entity_radius,
-               cluster_gap, flags, learn, dims, sweeping_useful, q_role, q_path, eta, visited_s, visited_sa,
-               counters, taus, epsilons, first_trial, rng, role_counts, action_counts, results, deliveries):
+               cluster_gap, flags, learn, dims, sweeping_useful, tables, fresh, visited, counters, taus, epsilons,
+               first_trial, rng, role_counts, action_counts, results, deliveries):
     """Run ``len(taus)`` consecutive trials (indices first_trial, first_trial + 1, ...) of one experiment.
 
     ``deliveries`` ends up holding the record of the last trial.
     """
     for k in range(taus.shape[0]):
         simulate_trial(entity_start, rp_f, rp_i, static_masks, role_pref, rank_order, home, entity_radius,
-                       cluster_gap, flags, learn, dims, sweeping_useful, q_role, q_path, eta, visited_s,
-                       visited_sa, counters, taus[k], epsilons[k], first_trial + k, rng, role_counts[k],
-                       action_counts[k], results[k], deliveries)
+                       cluster_gap, flags, learn, dims, sweeping_useful, tables, fresh, visited, counters, taus[k],
+                       epsilons[k], first_trial + k, rng, role_counts[k], action_counts[k], results[k], deliveries)

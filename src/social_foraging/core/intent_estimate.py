@@ -14,7 +14,10 @@ from collections import deque
 
 import numpy as np
 
-KERNELS = ("aligned_target",)
+KERNELS = ("aligned_target", "aligned_target_among", "approach_candidates")
+
+
+CANDIDATE_SLACK = 1e-6   # m; re-evaluating along one segment moves a cross-track distance by ~1e-15 m
 
 
 def aligned_target(px, py, hx, hy, entity_xy, eligible, max_cross):
@@ -23,10 +26,17 @@ def aligned_target(px, py, hx, hy, entity_xy, eligible, max_cross):
     An entity qualifies when it lies ahead (positive along-track distance) and its cross-track
     distance is at most ``max_cross``; the smallest cross-track wins, then the nearest.
     """
+    n = entity_xy.shape[0]
+    return aligned_target_among(px, py, hx, hy, entity_xy, eligible, max_cross, np.arange(n), n)
+
+
+def aligned_target_among(px, py, hx, hy, entity_xy, eligible, max_cross, candidates, count):
+    """``aligned_target`` over ``candidates[:count]`` only (ascending entity indices), the same rule."""
     best = -1
     best_cross = math.inf
     best_along = math.inf
-    for e in range(entity_xy.shape[0]):
+    for k in range(count):
+        e = candidates[k]
         if not eligible[e]:
             continue
         dx = entity_xy[e, 0] - px
@@ -42,6 +52,27 @@ def aligned_target(px, py, hx, hy, entity_xy, eligible, max_cross):
             best_cross = cross
             best_along = along
     return best
+
+
+def approach_candidates(px, py, hx, hy, entity_xy, max_cross, out):
+    """Write into ``out`` the entities ``aligned_target`` can pick for a robot anywhere ahead on the straight
+    segment from (px, py) along (hx, hy), ascending; returns their number.
+
+    Along such a segment the cross-track distance of an entity does not change and its along-track
+    distance only shrinks, so only entities ahead of the start and near the line ever qualify: the
+    simulator scans these few instead of the whole field at every decision of a lower-ranked robot.
+    """
+    count = 0
+    for e in range(entity_xy.shape[0]):
+        dx = entity_xy[e, 0] - px
+        dy = entity_xy[e, 1] - py
+        if dx * hx + dy * hy <= -CANDIDATE_SLACK:
+            continue
+        if abs(dx * hy - dy * hx) > max_cross + CANDIDATE_SLACK:
+            continue
+        out[count] = e
+        count += 1
+    return count
 
 
 class IntentEstimator:

@@ -35,8 +35,8 @@ def matrix_game_plays(payoff, epsilons, q_a, eta_a, q_b, eta_b, alpha, w, optimi
         a = path_choice(q_a[0], eta_a[0], mask_a, w, temporal, epsilons[play], rng)
         b = path_choice(q_b[0], eta_b[0], mask_b, w, temporal, epsilons[play], rng)
         reward = payoff[a, b]
-        path_update(q_a, eta_a, 0, a, reward, 0, True, mask_a, alpha, 0.0, optimistic, play)
-        path_update(q_b, eta_b, 0, b, reward, 0, True, mask_b, alpha, 0.0, optimistic, play)
+        path_update(q_a[0], eta_a[0], a, reward, q_a[0], True, mask_a, alpha, 0.0, optimistic, play)
+        path_update(q_b[0], eta_b[0], b, reward, q_b[0], True, mask_b, alpha, 0.0, optimistic, play)
 
 
 def play_matrix_game(payoff: np.ndarray, n_plays: int, rng: np.random.Generator, *, optimistic: bool,

@@ -1,8 +1,9 @@
 """Role level of the hierarchy (Table I): Boltzmann role choice and standard Q-learning (eq. 4).
 
 Kernels (plain functions over numpy arrays, compiled by ``core.kernels``):
-``boltzmann_probabilities``, ``boltzmann_choice``, ``q_update_standard``. ``RoleLearner`` wraps
-one robot's role table for the ROS robot node; the batch trainer calls the same kernels.
+``boltzmann_probabilities``, ``boltzmann_choice``, ``q_update_standard``; they work on one state's
+row of values. ``RoleLearner`` applies them to the role part of one robot's ``QTable`` for the
+robot agent; the batch trainer calls the same kernels on the same rows.
 """
 
 from __future__ import annotations
@@ -10,6 +11,9 @@ from __future__ import annotations
 import math
 
 import numpy as np
+
+from social_foraging.core.actions import N_ROLES
+from social_foraging.core.q_table import QTable
 
 KERNELS = ("boltzmann_probabilities", "boltzmann_choice", "masked_max", "td_error", "q_update_standard")
 
@@ -69,46 +73,50 @@ def masked_max(q_row, mask):
     return best
 
 
-def td_error(q, s, a, r, s_next, terminal, next_mask, gamma):
-    """Delta = r + gamma max_a' Q(s',a') - Q(s,a), the max over the actions available in s'
-    (``next_mask``); no bootstrap when ``terminal`` (or nothing is available in s')."""
+def td_error(q_row, a, r, next_row, terminal, next_mask, gamma):
+    """Delta = r + gamma max_a' Q(s',a') - Q(s,a), from the row of s (``q_row``) and the row of s'
+    (``next_row``), the max over the actions available in s' (``next_mask``); no bootstrap when
+    ``terminal`` (or nothing is available in s')."""
     target = r
     if not terminal:
-        best = masked_max(q[s_next], next_mask)
+        best = masked_max(next_row, next_mask)
         if best > -math.inf:
             target = r + gamma * best
-    return target - q[s, a]
+    return target - q_row[a]
 
 
-def q_update_standard(q, s, a, r, s_next, terminal, next_mask, alpha, gamma):
-    """Standard Q-learning (eq. 4 / Table I role update); returns the TD error.
+def q_update_standard(q_row, a, r, next_row, terminal, next_mask, alpha, gamma):
+    """Standard Q-learning (eq. 4 / Table I role update) on the row of s; returns the TD error.
 
     Q(s,a) <- (1-alpha) Q(s,a) + alpha [r + gamma max_a' Q(s',a')] = Q(s,a) + alpha Delta.
     """
-    delta = td_error(q, s, a, r, s_next, terminal, next_mask, gamma)
-    q[s, a] = q[s, a] + alpha * delta
+    delta = td_error(q_row, a, r, next_row, terminal, next_mask, gamma)
+    q_row[a] = q_row[a] + alpha * delta
     return delta
 
 
 class RoleLearner:
-    """One robot's role-level learner: a (n_states, 2) Q table, Boltzmann choice, eq. 4 update.
+    """One robot's role-level learner on its ``QTable``: Boltzmann choice, eq. 4 update.
 
     ``preference`` is the robot's role standing (``SocialStructure.role_preference[i]``) when role
-    preference is on, else ones. The table starts at 0 (Table I).
+    preference is on, else ones. Role values start at 0 (Table I).
     """
 
-    def __init__(self, n_states: int, preference: np.ndarray, alpha: float, gamma: float,
-                 n_roles: int = 2) -> None:
-        self.q = np.zeros((n_states, n_roles))
+    def __init__(self, table: QTable, preference: np.ndarray, alpha: float, gamma: float) -> None:
+        self.table = table
         self.preference = np.ascontiguousarray(preference, dtype=float)
         self.alpha = float(alpha)
         self.gamma = float(gamma)
 
+    def values(self, state_index: int) -> np.ndarray:
+        """Q^(r)(s, .) at a state (a copy)."""
+        return self.table.role_q(state_index).copy()
+
     def probabilities(self, state_index: int, mask: np.ndarray, tau: float) -> np.ndarray:
         """Boltzmann probabilities of the roles at a state (zeros for masked roles)."""
         from social_foraging.core import kernels
-        out = np.empty(self.q.shape[1])
-        kernels.fast().boltzmann_probabilities(self.q[state_index], self.preference,
+        out = np.empty(N_ROLES)
+        kernels.fast().boltzmann_probabilities(self.table.role_q(state_index), self.preference,
                                                np.asarray(mask, dtype=np.bool_), float(tau), out)
         return out
 
@@ -121,14 +129,16 @@ class RoleLearner:
         mask = np.asarray(mask, dtype=np.bool_)
         if mask.sum() == 1:
             return int(np.flatnonzero(mask)[0])
-        return int(kernels.fast().boltzmann_choice(self.q[state_index], self.preference, mask, float(tau), rng))
+        return int(kernels.fast().boltzmann_choice(self.table.role_q(state_index), self.preference, mask,
+                                                   float(tau), rng))
 
     def update(self, s: int, a: int, r: float, s_next: int, terminal: bool,
                next_mask: np.ndarray | None = None) -> float:
-        """Apply the eq. 4 update for one role episode; returns the TD error."""
+        """Apply the eq. 4 update for one role episode (s must have a row: the robot chose in it)."""
         from social_foraging.core import kernels
         if next_mask is None:
-            next_mask = np.ones(self.q.shape[1], dtype=np.bool_)
-        return float(kernels.fast().q_update_standard(self.q, int(s), int(a), float(r), int(s_next), bool(terminal),
+            next_mask = np.ones(N_ROLES, dtype=np.bool_)
+        return float(kernels.fast().q_update_standard(self.table.role_q(s, insert=True), int(a), float(r),
+                                                      self.table.role_q(s_next), bool(terminal),
                                                       np.asarray(next_mask, dtype=np.bool_),
                                                       self.alpha, self.gamma))

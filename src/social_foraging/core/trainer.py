@@ -16,6 +16,7 @@ from social_foraging.core import abstract_sim as sim
 from social_foraging.core import kernels
 from social_foraging.core.abstract_state import StateEncoding, state_encoding
 from social_foraging.core.actions import N_ACTIONS, N_ROLES, static_action_mask
+from social_foraging.core.q_table import clone_team_tables, fresh_row, new_team_tables, visited_set
 from social_foraging.core.scenario import Scenario, schedule_value
 from social_foraging.core.social_structure import SocialStructure, build_social_structure
 
@@ -79,9 +80,11 @@ class ExperimentResult:
     ``min_value``: min over robots of V(s_0) = max_a Q^(p)(s_0, a) after the trial (the paper's
     min_V), s_0 being the robot's first state of the trial. ``distinct_states`` /
     ``distinct_state_actions``: cumulative number of distinct abstract states / (state, path action)
-    pairs visited by the team. ``role_counts``: (n_trials, m, 2) role choices per trial;
+    pairs in which any robot of the team decided (the union). ``robot_states`` /
+    ``robot_state_actions``: the same counted per robot and summed over the team (the entries of
+    the robots' own tables). ``role_counts``: (n_trials, m, 2) role choices per trial;
     ``action_counts``: (n_trials, m, 8) path actions chosen per trial (``actions.ACTION_NAMES``).
-    ``q_role`` (m, S, 2), ``q_path`` (m, S, 8), ``eta`` (m, S, 8): final tables.
+    ``tables``: the final ``q_table`` dict of each robot (a numba typed list, robot order).
     ``last_trial_deliveries`` (n, 3): per entity of the last trial, times delivered, delivery time,
     delivering robot index.
     """
@@ -93,11 +96,11 @@ class ExperimentResult:
     conflicts_avoided: np.ndarray
     aborted_actions: np.ndarray
     decisions: np.ndarray
+    robot_states: np.ndarray
+    robot_state_actions: np.ndarray
     role_counts: np.ndarray
     action_counts: np.ndarray
-    q_role: np.ndarray
-    q_path: np.ndarray
-    eta: np.ndarray
+    tables: object
     last_trial_deliveries: np.ndarray
 
 
@@ -220,13 +223,8 @@ def run_experiment(scenario: Scenario, condition: Condition, placement: np.ndarr
         raise ValueError(f"placement must have shape ({scenario.entities.count}, 2), got {placement.shape}")
     team = build_team_arrays(scenario, condition)
     m = scenario.n_robots
-    n_states = team.encoding.size
-    q_role = np.zeros((m, n_states, N_ROLES))
-    q_path = np.full((m, n_states, N_ACTIONS), team.q_floor)
-    eta = np.full((m, n_states, N_ACTIONS), -1, dtype=np.int64)
-    visited_s = np.zeros(n_states, dtype=np.bool_)
-    visited_sa = np.zeros((n_states, N_ACTIONS), dtype=np.bool_)
-    counters = np.zeros(2, dtype=np.int64)
+    tables = new_team_tables(m)
+    counters = np.zeros(sim.N_COUNTERS, dtype=np.int64)
     taus, epsilons = trial_schedules(scenario, 0, n_trials)
     role_counts = np.zeros((n_trials, m, N_ROLES), dtype=np.int64)
     action_counts = np.zeros((n_trials, m, N_ACTIONS), dtype=np.int64)
@@ -235,7 +233,7 @@ def run_experiment(scenario: Scenario, condition: Condition, placement: np.ndarr
     kernel_set = kernels.fast() if fast else kernels.plain()
     kernel_set.run_trials(placement, team.rp_f, team.rp_i, team.static_masks, team.role_pref, team.rank_order,
                           team.home, team.entity_radius, team.cluster_gap, team.flags, team.learn, team.dims,
-                          team.sweeping_useful, q_role, q_path, eta, visited_s, visited_sa, counters, taus,
+                          team.sweeping_useful, tables, fresh_row(team.q_floor), visited_set(), counters, taus,
                           epsilons, 0, rng, role_counts, action_counts, results, deliveries)
     return ExperimentResult(
         completion_time=results[:, sim.R_COMPLETION].copy(),
@@ -245,14 +243,14 @@ def run_experiment(scenario: Scenario, condition: Condition, placement: np.ndarr
         conflicts_avoided=results[:, sim.R_CONFLICTS_AVOIDED].astype(np.int64),
         aborted_actions=results[:, sim.R_ABORTS].astype(np.int64),
         decisions=results[:, sim.R_DECISIONS].astype(np.int64),
-        role_counts=role_counts, action_counts=action_counts, q_role=q_role, q_path=q_path, eta=eta,
-        last_trial_deliveries=deliveries)
+        robot_states=results[:, sim.R_ROBOT_STATES].astype(np.int64),
+        robot_state_actions=results[:, sim.R_ROBOT_STATE_ACTIONS].astype(np.int64),
+        role_counts=role_counts, action_counts=action_counts, tables=tables, last_trial_deliveries=deliveries)
 
 
-def completion_time_on_tables(scenario: Scenario, condition: Condition, placement: np.ndarray, q_role: np.ndarray,
-                   q_path: np.ndarray, eta: np.ndarray, trial_index: int, rng: np.random.Generator, *,
-                   learn: bool = False) -> float:
-    """One abstract-simulator trial with given tables (copied, never changed); its completion time (s).
+def completion_time_on_tables(scenario: Scenario, condition: Condition, placement: np.ndarray, tables,
+                              trial_index: int, rng: np.random.Generator, *, learn: bool = False) -> float:
+    """One abstract-simulator trial with a team's ``q_table`` tables (copied, never changed); its completion time (s).
 
     Mirrors a team acting on learned tables: at ``trial_index``'s temperature, and, unless ``learn``,
     with exploration off and no table change within the trial (alpha = 0).
@@ -264,14 +262,12 @@ def completion_time_on_tables(scenario: Scenario, condition: Condition, placemen
     if not learn:
         learn_array[sim.L_ALPHA] = 0.0
         epsilons[:] = 0.0
-    size = team.encoding.size
     m = scenario.n_robots
     results = np.zeros((1, sim.N_RESULTS))
     kernels.fast().run_trials(placement, team.rp_f, team.rp_i, team.static_masks, team.role_pref, team.rank_order,
                               team.home, team.entity_radius, team.cluster_gap, team.flags, learn_array, team.dims,
-                              team.sweeping_useful, q_role.copy(), q_path.copy(), eta.copy(),
-                              np.zeros(size, dtype=np.bool_), np.zeros((size, N_ACTIONS), dtype=np.bool_),
-                              np.zeros(2, dtype=np.int64), taus, epsilons, trial_index, rng,
+                              team.sweeping_useful, clone_team_tables(tables), fresh_row(team.q_floor), visited_set(),
+                              np.zeros(sim.N_COUNTERS, dtype=np.int64), taus, epsilons, trial_index, rng,
                               np.zeros((1, m, N_ROLES), dtype=np.int64), np.zeros((1, m, N_ACTIONS), dtype=np.int64),
                               results, np.zeros((scenario.entities.count, 3)))
     return float(results[0, sim.R_COMPLETION])

@@ -32,6 +32,7 @@ from social_foraging_interfaces.msg import (ActionState, EntityArray, GripperCom
 
 from social_foraging.core.abstract_state import state_encoding
 from social_foraging.core.policy_table import PolicyTables, load_policy, save_policy
+from social_foraging.core.q_table import PATH_Q
 from social_foraging.core.scenario import ScheduleSpec
 from social_foraging.core.trainer import Condition
 from social_foraging.errors import EXIT_BAD_INPUT, InputError
@@ -106,17 +107,16 @@ class RobotNode(LeanNode):
                                                     int(temperature_decay)))
         self.scenario = replace(scenario, learning=learning)
         self.condition = CONDITIONS[condition_name]()
-        tables, trial_offset = (None, None, None), 0
+        table, trial_offset = None, 0
         if self.policy_file:
-            policy = load_policy(self.policy_file, scenario_name=scenario.name, encoding=state_encoding(scenario))
-            try:
-                tables = policy.robot(self.robot_id)
-            except KeyError as exc:
-                raise InputError(self.policy_file, "robot_ids", str(exc)) from None
+            # Only this robot's arrays are read from the team's file.
+            policy = load_policy(self.policy_file, scenario_name=scenario.name, encoding=state_encoding(scenario),
+                                 robot_ids=[self.robot_id])
+            table = policy.robot(self.robot_id)
             trial_offset = policy.next_trial_index
         self.agent = RobotAgent(self.scenario, self.robot_id, np.random.default_rng([int(self.seed), self.robot_id]),
                                 self.condition, bool(self.learn), ControllerGains(control_period=control_period),
-                                trial_offset, *tables)
+                                trial_offset, table)
         if rank != self.agent.rank:
             raise InputError(source, "rank", f"robot {self.robot_id} has task-force rank {self.agent.rank} in "
                                              f"{scenario_file}, got {rank}")
@@ -289,9 +289,10 @@ class RobotNode(LeanNode):
                        "trials": {str(k): asdict(v) for k, v in sorted(self.agent.tallies.items())}}
             _write_json(self.summary_file, summary)
         if self.learn and self.save_policy_file:
+            table = self.agent.table
             tables = PolicyTables(self.scenario.name, self.agent.encoding.describe(), self.condition.as_dict(),
-                                  np.array([self.robot_id]), self.agent.role_learner.q[None],
-                                  self.agent.path_learner.q[None], self.agent.path_learner.eta[None])
+                                  float(table.fresh[PATH_Q]), {self.robot_id: table},
+                                  self.agent.trial_offset + max(self.agent.trial_index, 0) + 1)
             save_policy(self.save_policy_file, tables)
 
     def shutdown_outputs(self) -> None:

@@ -24,6 +24,7 @@ from social_foraging.core import kernels
 from social_foraging.core.abstract_state import build_abstract_state, state_encoding
 from social_foraging.core.intent_estimate import IntentEstimator
 from social_foraging.core.path_learner import PathLearner
+from social_foraging.core.q_table import QTable
 from social_foraging.core.role_learner import RoleLearner
 from social_foraging.core.scenario import ROLE_NAMES, Scenario
 from social_foraging.core.social_structure import build_social_structure
@@ -147,11 +148,11 @@ class RobotAgent:
 
     def __init__(self, scenario: Scenario, robot_id: int, rng: np.random.Generator,
                  condition: Condition | None = None, learn: bool = True, gains: ControllerGains | None = None,
-                 trial_offset: int = 0, role_q: np.ndarray | None = None, path_q: np.ndarray | None = None,
-                 path_eta: np.ndarray | None = None) -> None:
+                 trial_offset: int = 0, table: QTable | None = None) -> None:
         """``trial_offset``: trials already learned (a loaded policy's count), for the schedules.
 
-        ``role_q`` / ``path_q`` / ``path_eta``: this robot's tables from a policy (fresh when None).
+        ``table``: this robot's learned table from a policy (an empty one when None); a learning
+        agent updates it in place.
         """
         self.scenario = scenario
         self.robot_id = int(robot_id)
@@ -173,17 +174,11 @@ class RobotAgent:
         learning = scenario.learning
         preference = (self.structure.role_preference[self.index] if self.condition.role_preference
                       else np.ones(act.N_ROLES))
-        self.role_learner = RoleLearner(self.encoding.size, preference, learning.alpha, learning.gamma)
-        self.path_learner = PathLearner(self.encoding.size, act.N_ACTIONS, learning.alpha, learning.gamma,
-                                        learning.temporal_weight, q_floor=q_floor(scenario),
+        self.table = table if table is not None else QTable(q_floor(scenario))
+        self.role_learner = RoleLearner(self.table, preference, learning.alpha, learning.gamma)
+        self.path_learner = PathLearner(self.table, learning.alpha, learning.gamma, learning.temporal_weight,
                                         optimistic=self.condition.optimistic_update,
                                         temporal=self.condition.temporal_tiebreak)
-        for table, given in ((self.role_learner.q, role_q), (self.path_learner.q, path_q),
-                             (self.path_learner.eta, path_eta)):
-            if given is not None:
-                if given.shape != table.shape:
-                    raise ValueError(f"policy table shape {given.shape} does not match {table.shape}")
-                table[...] = given
         self.intent = IntentEstimator(max_cross=self.kind.radius + scenario.entities.radius)
         self.reach = self.kind.radius + scenario.entities.radius + GRIP_MARGIN
         self.trial_index = -1
@@ -345,13 +340,15 @@ class RobotAgent:
         role = self.role_learner.choose(state_index, roles, self.rng, tau)
         probabilities = self.role_learner.probabilities(state_index, roles, tau)
         singles, clusters, p2, s_p1, mu = counts
-        out.roles.append(RoleRecord(obs.now, ROLE_NAMES[role], tuple(float(q) for q in self.role_learner.q[state_index]),
+        out.roles.append(RoleRecord(obs.now, ROLE_NAMES[role], tuple(float(q) for q in self.role_learner.values(state_index)),
                                     tuple(float(p) for p in probabilities), float(tau), singles, clusters, p2, s_p1,
                                     bool(mu), state_index))
         self.tally.roles.append(ROLE_NAMES[role])
         path_mask = mask & (act.ROLE_OF_ACTION == role)
         epsilon = self.scenario.learning.exploration.at(trial) if self.learn else 0.0
         action = self.path_learner.choose(state_index, path_mask, self.rng, epsilon)
+        if self.learn:
+            self.table.mark_chosen(state_index, action)
         me = obs.poses[self.robot_id]
         leader = obs.poses.get(self.leader_id, me) if self.leader_id else me
         targets = self._select(action, view, single_ok, cluster_ok, me, leader)

@@ -37,10 +37,8 @@ def agents_acting_on(scenario: Scenario, tables: PolicyTables, seed: int) -> dic
     continuing the trial count where training ended."""
     agents = {}
     for robot in scenario.robots:
-        role_q, path_q, eta = tables.robot(robot.id)
         agents[robot.id] = RobotAgent(scenario, robot.id, np.random.default_rng([seed, robot.id]), learn=False,
-                                      trial_offset=tables.next_trial_index, role_q=role_q, path_q=path_q,
-                                      path_eta=eta)
+                                      trial_offset=tables.next_trial_index, table=tables.robot(robot.id))
     return agents
 
 
