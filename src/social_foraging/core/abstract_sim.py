@@ -24,12 +24,12 @@ import numpy as np
 
 from social_foraging.core.abstract_state import encode_state
 from social_foraging.core.actions import fill_masks, leader_reward_factor, select_target
-from social_foraging.core.intent_estimate import aligned_target, aligned_target_among, approach_candidates
+from social_foraging.core.intent_estimate import aligned_target_among, approach_candidates, update_candidate
 from social_foraging.core.path_learner import path_choice, path_update
 from social_foraging.core.q_table import CHOSEN, ETA, PATH_Q, ROLE_Q, ROW_WIDTH, row_for_choice, row_or_fresh
 from social_foraging.core.role_learner import boltzmann_choice, masked_max, q_update_standard
 
-KERNELS = ("robot_xy", "abort_action", "wake_yielding", "refresh_candidates", "count_choice", "simulate_trial", "run_trials")
+KERNELS = ("robot_xy", "abort_action", "wake_yielding", "set_status", "mark_filtered", "refresh_candidates", "count_choice", "simulate_trial", "run_trials")
 
 # Robot parameter columns (float).
 P_SPEED, P_CARRY, P_SWEEP, P_GRIP, P_RELEASE, P_RADIUS, P_START_X, P_START_Y, P_LEADER_KIN = range(9)
@@ -105,8 +105,37 @@ def wake_yielding(rs_f, rs_i, t):
             rs_f[k, F_NEXT] = t
 
 
-def refresh_candidates(rs_f, rs_i, rp_f, ent, entity_radius, cand, n_cand):
-    """Recompute every approaching robot's ``approach_candidates`` after an entity moved (a sweep)."""
+def set_status(status, partner, on_field, single_raw, cluster_raw, field_counts, e, value):
+    """Set entity e's status and keep the views the decisions read in step: on the field, single,
+    cluster anchor (the lower index of a pair; ``partner`` is set before a pair's status), and the
+    counts of singles and clustered entities (``field_counts``)."""
+    old = status[e]
+    if old == SINGLE:
+        field_counts[0] -= 1
+    elif old == CLUSTERED:
+        field_counts[1] -= 1
+    if value == SINGLE:
+        field_counts[0] += 1
+    elif value == CLUSTERED:
+        field_counts[1] += 1
+    status[e] = value
+    on_field[e] = value == SINGLE or value == CLUSTERED
+    single_raw[e] = value == SINGLE
+    cluster_raw[e] = value == CLUSTERED and e < partner[e]
+
+
+def mark_filtered(filtered, filtered_list, count, e):
+    """Mark entity e filtered out (eq. 9) once, listing it so the marks can be cleared cheaply; the new count."""
+    if not filtered[e]:
+        filtered[e] = True
+        filtered_list[count] = e
+        count += 1
+    return count
+
+
+def refresh_candidates(rs_f, rs_i, rp_f, ent, entity_radius, cand, n_cand, e):
+    """Entity e moved (a sweep): update every approaching robot's ``approach_candidates`` for e alone,
+    keeping each list ascending."""
     for k in range(rs_i.shape[0]):
         if rs_i[k, I_PHASE] != APPROACH:
             continue
@@ -114,8 +143,8 @@ def refresh_candidates(rs_f, rs_i, rp_f, ent, entity_radius, cand, n_cand):
         hy = rs_f[k, F_Y1] - rs_f[k, F_Y0]
         norm = math.sqrt(hx * hx + hy * hy)
         if norm > 0.0:
-            n_cand[k] = approach_candidates(rs_f[k, F_X0], rs_f[k, F_Y0], hx / norm, hy / norm, ent,
-                                            rp_f[k, P_RADIUS] + entity_radius, cand[k])
+            n_cand[k] = update_candidate(rs_f[k, F_X0], rs_f[k, F_Y0], hx / norm, hy / norm, ent,
+                                         rp_f[k, P_RADIUS] + entity_radius, cand[k], n_cand[k], e)
 
 
 def count_choice(visited, counters, row, s, a):
@@ -166,15 +195,19 @@ def simulate_trial(entity_start, rp_f, rp_i, static_masks, role_pref, rank_order
         rs_i[i, I_S0] = -1
         rs_i[i, I_T1] = -1
         rs_i[i, I_T2] = -1
-    on_field = np.zeros(n, dtype=np.bool_)
+    # The field as the decisions read it, kept in step by set_status.
+    on_field = np.ones(n, dtype=np.bool_)
+    single_raw = np.ones(n, dtype=np.bool_)
+    cluster_raw = np.zeros(n, dtype=np.bool_)
+    field_counts = np.array([n, 0], dtype=np.int64)     # singles, clustered entities
+    filtered_list = np.zeros(n, dtype=np.int64)
+    n_filtered_list = 0
     # Per approaching robot, the entities its heading can point at (eq. 9 filtering scans only these).
     cand = np.zeros((m, n), dtype=np.int64)
     n_cand = np.zeros(m, dtype=np.int64)
     filtered = np.zeros(n, dtype=np.bool_)
     single_ok = np.zeros(n, dtype=np.bool_)
     cluster_ok = np.zeros(n, dtype=np.bool_)
-    single_raw = np.zeros(n, dtype=np.bool_)
-    cluster_raw = np.zeros(n, dtype=np.bool_)
     action_mask = np.zeros(n_actions, dtype=np.bool_)
     path_mask = np.zeros(n_actions, dtype=np.bool_)
     role_mask = np.zeros(2, dtype=np.bool_)
@@ -229,9 +262,9 @@ def simulate_trial(entity_start, rp_f, rp_i, static_masks, role_pref, rank_order
                 continue
             px = ent[first, 0]
             py = ent[first, 1]
-            status[first] = HELD
+            set_status(status, partner, on_field, single_raw, cluster_raw, field_counts, first, HELD)
             if FIRST_CLUSTER_ACTION <= a < FIRST_SWEEP_ACTION:
-                status[second] = HELD
+                set_status(status, partner, on_field, single_raw, cluster_raw, field_counts, second, HELD)
             for k in range(m):
                 if k == j or rs_i[k, I_PHASE] != APPROACH:
                     continue
@@ -289,13 +322,13 @@ def simulate_trial(entity_start, rp_f, rp_i, static_masks, role_pref, rank_order
             duration = t - rs_f[j, F_START]
             reward = -duration * rs_f[j, F_FACTOR]
             if a < FIRST_SWEEP_ACTION:
-                status[first] = DELIVERED
+                set_status(status, partner, on_field, single_raw, cluster_raw, field_counts, first, DELIVERED)
                 delivered += 1
                 deliveries[first, 0] += 1.0
                 deliveries[first, 1] = t
                 deliveries[first, 2] = j
                 if a >= FIRST_CLUSTER_ACTION:
-                    status[second] = DELIVERED
+                    set_status(status, partner, on_field, single_raw, cluster_raw, field_counts, second, DELIVERED)
                     delivered += 1
                     deliveries[second, 0] += 1.0
                     deliveries[second, 1] = t
@@ -305,15 +338,15 @@ def simulate_trial(entity_start, rp_f, rp_i, static_masks, role_pref, rank_order
                 ent[first, 0] = rs_f[j, F_AUX_X]
                 ent[first, 1] = rs_f[j, F_AUX_Y]
                 if filtering:
-                    refresh_candidates(rs_f, rs_i, rp_f, ent, entity_radius, cand, n_cand)
+                    refresh_candidates(rs_f, rs_i, rp_f, ent, entity_radius, cand, n_cand, first)
                 if status[second] == SINGLE:
-                    status[first] = CLUSTERED
-                    status[second] = CLUSTERED
                     partner[first] = second
                     partner[second] = first
+                    set_status(status, partner, on_field, single_raw, cluster_raw, field_counts, first, CLUSTERED)
+                    set_status(status, partner, on_field, single_raw, cluster_raw, field_counts, second, CLUSTERED)
                 else:
                     # B was taken during the push: A is left where it was pushed, as a single.
-                    status[first] = SINGLE
+                    set_status(status, partner, on_field, single_raw, cluster_raw, field_counts, first, SINGLE)
                     reward = -duration
                     aborts += 1
             rs_f[j, F_X0] = rs_f[j, F_X1]
@@ -329,18 +362,20 @@ def simulate_trial(entity_start, rp_f, rp_i, static_masks, role_pref, rank_order
             decisions += 1
             if decisions > MAX_DECISIONS_PER_ENTITY * n:
                 raise RuntimeError("abstract simulator: too many decisions in one trial")
+            singles = field_counts[0]
+            clustered = field_counts[1]
+            if rs_i[j, I_PENDING] == 0 and fill_masks(static_masks[j], singles, clustered // 2, sweeping_useful,
+                                                      raw_mask, raw_roles) == 0:
+                # Woken with no episode to learn from and nothing it could do even unfiltered: the full
+                # decision below would end the same way (waiting, not yielding), at a fraction of the cost.
+                rs_i[j, I_YIELDING] = 0
+                rs_i[j, I_PHASE] = WAIT
+                rs_f[j, F_NEXT] = math.inf
+                continue
             robot_xy(rs_f, j, t, pos)
-            singles = 0
-            clustered = 0
-            for e in range(n):
-                on_field[e] = status[e] == SINGLE or status[e] == CLUSTERED
-                single_raw[e] = status[e] == SINGLE
-                cluster_raw[e] = status[e] == CLUSTERED and e < partner[e]
-                filtered[e] = False
-                if status[e] == SINGLE:
-                    singles += 1
-                elif status[e] == CLUSTERED:
-                    clustered += 1
+            for k in range(n_filtered_list):
+                filtered[filtered_list[k]] = False
+            n_filtered_list = 0
             active_p2 = 0
             active_s_p1 = 0
             mu = 0
@@ -365,20 +400,21 @@ def simulate_trial(entity_start, rp_f, rp_i, static_masks, role_pref, rank_order
                             e = aligned_target_among(other[0], other[1], hx / norm, hy / norm, ent, on_field,
                                                      rp_f[k, P_RADIUS] + entity_radius, cand[k], n_cand[k])
                             if e >= 0:
-                                filtered[e] = True
                                 n_filtered += 1
+                                n_filtered_list = mark_filtered(filtered, filtered_list, n_filtered_list, e)
                                 if status[e] == CLUSTERED:
-                                    filtered[partner[e]] = True
+                                    n_filtered_list = mark_filtered(filtered, filtered_list, n_filtered_list,
+                                                                    partner[e])
             s = encode_state(singles, clustered // 2, active_p2, active_s_p1, mu, dims[0], dims[1], dims[2])
-            n_single_ok = 0
-            n_cluster_ok = 0
-            for e in range(n):
-                single_ok[e] = single_raw[e] and not filtered[e]
-                cluster_ok[e] = cluster_raw[e] and not filtered[e] and not filtered[partner[e]]
-                if single_ok[e]:
-                    n_single_ok += 1
-                if cluster_ok[e]:
-                    n_cluster_ok += 1
+            # Targets left after filtering: a filtered cluster has both members marked, its anchor counts it.
+            n_single_ok = singles
+            n_cluster_ok = clustered // 2
+            for k in range(n_filtered_list):
+                e = filtered_list[k]
+                if single_raw[e]:
+                    n_single_ok -= 1
+                elif cluster_raw[e]:
+                    n_cluster_ok -= 1
             fill_masks(static_masks[j], n_single_ok, n_cluster_ok, sweeping_useful, action_mask, role_mask)
             table = tables[j]
             if rs_i[j, I_PENDING] != 0:
@@ -401,6 +437,9 @@ def simulate_trial(entity_start, rp_f, rp_i, static_masks, role_pref, rank_order
                 rs_f[j, F_NEXT] = math.inf
                 continue
             rs_i[j, I_YIELDING] = 0
+            for e in range(n):
+                single_ok[e] = single_raw[e] and not filtered[e]
+                cluster_ok[e] = cluster_raw[e] and not filtered[e] and not filtered[partner[e]]
             if rs_i[j, I_S0] < 0:
                 rs_i[j, I_S0] = s
             rows_before = len(table)
@@ -461,8 +500,8 @@ def simulate_trial(entity_start, rp_f, rp_i, static_masks, role_pref, rank_order
                 n_cand[j] = approach_candidates(pos[0], pos[1], dx / dist, dy / dist, ent,
                                                 rp_f[j, P_RADIUS] + entity_radius, cand[j])
                 # Abort rule: lower-ranked robots driving to what this robot now heads for give way.
-                e = aligned_target(pos[0], pos[1], dx / dist, dy / dist, ent, on_field,
-                                   rp_f[j, P_RADIUS] + entity_radius)
+                e = aligned_target_among(pos[0], pos[1], dx / dist, dy / dist, ent, on_field,
+                                         rp_f[j, P_RADIUS] + entity_radius, cand[j], n_cand[j])
                 if e >= 0:
                     e_partner = partner[e] if status[e] == CLUSTERED else -1
                     for k in range(m):

@@ -14,7 +14,7 @@ from collections import deque
 
 import numpy as np
 
-KERNELS = ("aligned_target", "aligned_target_among", "approach_candidates")
+KERNELS = ("aligned_target", "aligned_target_among", "approach_candidates", "may_align", "update_candidate")
 
 
 CANDIDATE_SLACK = 1e-6   # m; re-evaluating along one segment moves a cross-track distance by ~1e-15 m
@@ -64,15 +64,35 @@ def approach_candidates(px, py, hx, hy, entity_xy, max_cross, out):
     """
     count = 0
     for e in range(entity_xy.shape[0]):
-        dx = entity_xy[e, 0] - px
-        dy = entity_xy[e, 1] - py
-        if dx * hx + dy * hy <= -CANDIDATE_SLACK:
-            continue
-        if abs(dx * hy - dy * hx) > max_cross + CANDIDATE_SLACK:
-            continue
-        out[count] = e
-        count += 1
+        if may_align(px, py, hx, hy, entity_xy, max_cross, e):
+            out[count] = e
+            count += 1
     return count
+
+
+def may_align(px, py, hx, hy, entity_xy, max_cross, e):
+    """Whether entity e can be ``aligned_target`` for a robot ahead on the segment (``approach_candidates``)."""
+    dx = entity_xy[e, 0] - px
+    dy = entity_xy[e, 1] - py
+    return dx * hx + dy * hy > -CANDIDATE_SLACK and abs(dx * hy - dy * hx) <= max_cross + CANDIDATE_SLACK
+
+
+def update_candidate(px, py, hx, hy, entity_xy, max_cross, candidates, count, e):
+    """Entity e moved: drop it from the ascending ``candidates[:count]`` and put it back in order if it
+    still ``may_align``; returns the new count."""
+    kept = 0
+    for k in range(count):
+        if candidates[k] != e:
+            candidates[kept] = candidates[k]
+            kept += 1
+    if may_align(px, py, hx, hy, entity_xy, max_cross, e):
+        k = kept
+        while k > 0 and candidates[k - 1] > e:
+            candidates[k] = candidates[k - 1]
+            k -= 1
+        candidates[k] = e
+        kept += 1
+    return kept
 
 
 class IntentEstimator:
