@@ -29,7 +29,7 @@ from social_foraging.core.path_learner import path_choice, path_update
 from social_foraging.core.q_table import CHOSEN, ETA, PATH_Q, ROLE_Q, ROW_WIDTH, row_for_choice, row_or_fresh
 from social_foraging.core.role_learner import boltzmann_choice, masked_max, q_update_standard
 
-KERNELS = ("robot_xy", "abort_action", "wake_yielding", "set_status", "mark_filtered", "refresh_candidates", "count_choice", "simulate_trial", "run_trials")
+KERNELS = ("robot_xy", "abort_action", "wake_yielding", "set_status", "count_active", "mark_filtered", "refresh_candidates", "count_choice", "simulate_trial", "run_trials")
 
 # Robot parameter columns (float).
 P_SPEED, P_CARRY, P_SWEEP, P_GRIP, P_RELEASE, P_RADIUS, P_START_X, P_START_Y, P_LEADER_KIN = range(9)
@@ -122,6 +122,16 @@ def set_status(status, partner, on_field, single_raw, cluster_raw, field_counts,
     on_field[e] = value == SINGLE or value == CLUSTERED
     single_raw[e] = value == SINGLE
     cluster_raw[e] = value == CLUSTERED and e < partner[e]
+
+
+def count_active(rs_i, rp_i, capacity):
+    """Robots of a capacity (2: P2, 1: S_P1) still active: acting, choosing, or waiting only because
+    superiors cover the work left (eq. 6's n(P2), n(S_P1))."""
+    count = 0
+    for k in range(rs_i.shape[0]):
+        if rp_i[k, IP_CAPACITY] == capacity and (rs_i[k, I_PHASE] != WAIT or rs_i[k, I_YIELDING] != 0):
+            count += 1
+    return count
 
 
 def mark_filtered(filtered, filtered_list, count, e):
@@ -376,36 +386,27 @@ def simulate_trial(entity_start, rp_f, rp_i, static_masks, role_pref, rank_order
             for k in range(n_filtered_list):
                 filtered[filtered_list[k]] = False
             n_filtered_list = 0
-            active_p2 = 0
-            active_s_p1 = 0
             mu = 0
             n_filtered = 0
-            for k in range(m):
-                k_phase = rs_i[k, I_PHASE]
-                # Active: acting, choosing, or waiting only because superiors cover the work left.
-                if k_phase != WAIT or rs_i[k, I_YIELDING] != 0:
-                    if rp_i[k, IP_CAPACITY] >= 2:
-                        active_p2 += 1
-                    else:
-                        active_s_p1 += 1
-                if k_phase == APPROACH and rp_i[k, IP_RANK] < rp_i[j, IP_RANK]:
-                    if flags[FLAG_MU] != 0:
-                        mu = 1
-                    if filtering:
-                        robot_xy(rs_f, k, t, other)
-                        hx = rs_f[k, F_X1] - rs_f[k, F_X0]
-                        hy = rs_f[k, F_Y1] - rs_f[k, F_Y0]
-                        norm = math.sqrt(hx * hx + hy * hy)
-                        if norm > 0.0:
-                            e = aligned_target_among(other[0], other[1], hx / norm, hy / norm, ent, on_field,
-                                                     rp_f[k, P_RADIUS] + entity_radius, cand[k], n_cand[k])
-                            if e >= 0:
-                                n_filtered += 1
-                                n_filtered_list = mark_filtered(filtered, filtered_list, n_filtered_list, e)
-                                if status[e] == CLUSTERED:
-                                    n_filtered_list = mark_filtered(filtered, filtered_list, n_filtered_list,
-                                                                    partner[e])
-            s = encode_state(singles, clustered // 2, active_p2, active_s_p1, mu, dims[0], dims[1], dims[2])
+            for r in range(rp_i[j, IP_RANK] - 1):     # the higher-ranked robots (ranks are 1..m)
+                k = rank_order[r]
+                if rs_i[k, I_PHASE] != APPROACH:
+                    continue
+                if flags[FLAG_MU] != 0:
+                    mu = 1
+                if filtering:
+                    robot_xy(rs_f, k, t, other)
+                    hx = rs_f[k, F_X1] - rs_f[k, F_X0]
+                    hy = rs_f[k, F_Y1] - rs_f[k, F_Y0]
+                    norm = math.sqrt(hx * hx + hy * hy)
+                    if norm > 0.0:
+                        e = aligned_target_among(other[0], other[1], hx / norm, hy / norm, ent, on_field,
+                                                 rp_f[k, P_RADIUS] + entity_radius, cand[k], n_cand[k])
+                        if e >= 0:
+                            n_filtered += 1
+                            n_filtered_list = mark_filtered(filtered, filtered_list, n_filtered_list, e)
+                            if status[e] == CLUSTERED:
+                                n_filtered_list = mark_filtered(filtered, filtered_list, n_filtered_list, partner[e])
             # Targets left after filtering: a filtered cluster has both members marked, its anchor counts it.
             n_single_ok = singles
             n_cluster_ok = clustered // 2
@@ -416,6 +417,11 @@ def simulate_trial(entity_start, rp_f, rp_i, static_masks, role_pref, rank_order
                 elif cluster_raw[e]:
                     n_cluster_ok -= 1
             fill_masks(static_masks[j], n_single_ok, n_cluster_ok, sweeping_useful, action_mask, role_mask)
+            s = -1
+            if rs_i[j, I_PENDING] != 0 or role_mask[0] or role_mask[1]:
+                # The observed state, needed to learn or to choose (a robot waiting on does neither).
+                s = encode_state(singles, clustered // 2, count_active(rs_i, rp_i, 2), count_active(rs_i, rp_i, 1),
+                                 mu, dims[0], dims[1], dims[2])
             table = tables[j]
             if rs_i[j, I_PENDING] != 0:
                 reward = rs_f[j, F_REWARD]
