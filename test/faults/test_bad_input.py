@@ -41,6 +41,9 @@ def _scenario_edit(kind: str):
         "negative speed": (set_in(["robot_types", "P2", "speed"], -0.5), "robot_types.P2.speed: must be > 0"),
         "ranks": (set_in(["robots", 0, "physical_rank", "mobility"], 7), "physical_rank.mobility: ranks must be"),
         "unknown key": (set_in(["entities", "colour"], "red"), "entities.colour"),
+        "no robot can pick": (set_in(["robot_types", "P2", "capacity"], 0), "robot_types.P2.capacity: must be >= 1"),
+        "team does not fit on the home rim": (set_in(["field", "home", "radius"], 0.2),
+                                              "field.home.radius: 3 robots do not fit side by side"),
     }[kind]
 
 
@@ -76,7 +79,7 @@ def workspace(tmp_path, fault_team):
 
 @pytest.mark.parametrize("kind", ["unknown type", "duplicate id", "ids not 1..m", "no entities", "entities do not fit",
                                   "matrix rows", "asymmetric kinship", "matrix entry", "negative speed", "ranks",
-                                  "unknown key"])
+                                  "unknown key", "no robot can pick", "team does not fit on the home rim"])
 def test_scenario_with_one_mistake(workspace, kind):
     directory, _, policy = workspace
     edit, message = _scenario_edit(kind)

@@ -456,8 +456,23 @@ def validate_scenario(raw: dict, source: str) -> Scenario:
     social, features = _social(root, len(robots_raw))
     robots = _robots(root, robot_types, features)
     learning = _learning(root)
+    _check_start_fits(source, field, robots, robot_types)
     return Scenario(version, name, description, field, entities, MappingProxyType(robot_types), robots,
                     social, learning)
+
+
+def _check_start_fits(source: str, field: FieldSpec, robots, robot_types) -> None:
+    """Robots start evenly spaced on the home disc's rim; neighbours must not overlap there, or the
+    physical team could not even start the trial (the start layout of ``trainer.start_positions``)."""
+    m = len(robots)
+    if m < 2:
+        return
+    radii = [robot_types[r.type].radius for r in robots]
+    needed = max(radii[i] + radii[(i + 1) % m] for i in range(m)) / (2.0 * math.sin(math.pi / m))
+    if field.home_radius < needed:
+        raise InputError(source, "field.home.radius",
+                         f"{m} robots do not fit side by side on the home rim: the radius must be at least "
+                         f"{needed:.2f} m, got {field.home_radius:g}")
 
 
 def place_entities(scenario: Scenario, rng: np.random.Generator, max_attempts: int = 200_000) -> np.ndarray:
