@@ -24,7 +24,7 @@ import numpy as np
 
 from social_foraging.core.abstract_state import StateEncoding, state_encoding
 from social_foraging.core.actions import N_ACTIONS, N_ROLES
-from social_foraging.core.q_table import (CHOSEN, ETA, NEVER, PATH_Q, ROLE_Q, ROW_WIDTH, QTable,
+from social_foraging.core.q_table import (CHOSEN, ETA, PATH_Q, ROLE_Q, ROW_WIDTH, QTable,
                                           table_arrays, table_from_arrays)
 from social_foraging.core.trainer import q_floor
 from social_foraging.errors import InputError
@@ -224,8 +224,4 @@ def tables_from_result(scenario, condition, result) -> PolicyTables:
 def latest_trial(tables) -> int:
     """The latest trial index in the eta of any of ``tables`` (-1 when none paid off yet): eta (eq. 8)
     holds, per state and action, the latest trial at which the action paid off, so it dates the tables."""
-    latest = NEVER
-    for table in tables:
-        for row in table.table.values():
-            latest = max(latest, float(row[ETA:CHOSEN].max()))
-    return int(latest)
+    return max((table.latest_trial() for table in tables), default=-1)

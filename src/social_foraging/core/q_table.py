@@ -22,7 +22,8 @@ from numba.typed import Dict, List
 
 from social_foraging.core.actions import N_ACTIONS, N_ROLES
 
-KERNELS = ("row_or_fresh", "row_for_choice", "copy_table")
+KERNELS = ("empty_table", "empty_visited", "empty_team", "row_or_fresh", "row_for_choice", "clone_table",
+           "clone_team", "team_append", "table_size", "table_from_rows", "export_rows", "latest_eta")
 
 ROLE_Q = 0                           # row[ROLE_Q:PATH_Q] = Q^(r)(s, role)
 PATH_Q = ROLE_Q + N_ROLES            # row[PATH_Q:ETA] = Q^(p)(s, action)
@@ -32,6 +33,7 @@ ROW_WIDTH = CHOSEN + 1
 NEVER = -1.0
 
 ROW_TYPE = types.float64[::1]
+TABLE_TYPE = types.DictType(types.int64, ROW_TYPE)
 
 
 def fresh_row(q_floor: float) -> np.ndarray:
@@ -42,21 +44,24 @@ def fresh_row(q_floor: float) -> np.ndarray:
     return row
 
 
-def new_table():
+# Every operation on the typed containers is a cached kernel: the same operation called from the
+# interpreter would be compiled anew in every process (seconds of a robot node's start-up).
+
+def empty_table():
     """An empty table (numba typed dict: state index -> row)."""
     return Dict.empty(key_type=types.int64, value_type=ROW_TYPE)
 
 
-def visited_set():
+def empty_visited():
     """The team's visited states: state index -> bit mask of the path actions chosen there."""
     return Dict.empty(key_type=types.int64, value_type=types.int64)
 
 
-def new_team_tables(m: int):
-    """One empty table per robot, in a numba typed list (what the simulator kernel takes)."""
-    tables = List.empty_list(types.DictType(types.int64, ROW_TYPE))
+def empty_team(m):
+    """One empty table per robot, in a typed list (what the simulator kernel takes)."""
+    tables = List.empty_list(TABLE_TYPE)
     for _ in range(m):
-        tables.append(new_table())
+        tables.append(empty_table())
     return tables
 
 
@@ -79,10 +84,117 @@ def row_for_choice(table, s, fresh):
     return row
 
 
-def copy_table(table, out):
-    """Copy every row of ``table`` into the empty table ``out`` (rows are copied, not shared)."""
+def clone_table(table):
+    """A deep copy of one table (rows copied, not shared)."""
+    out = empty_table()
     for s, row in table.items():
         out[s] = row.copy()
+    return out
+
+
+def clone_team(tables):
+    """A deep copy of a typed list of tables."""
+    out = List.empty_list(TABLE_TYPE)
+    for table in tables:
+        out.append(clone_table(table))
+    return out
+
+
+def team_append(tables, table):
+    """Append a deep copy of ``table`` to the typed list ``tables``."""
+    tables.append(clone_table(table))
+
+
+def table_size(table):
+    """Rows in a table."""
+    return len(table)
+
+
+def table_from_rows(states, rows):
+    """A table from ``states`` (k,) and their ``rows`` (k, ROW_WIDTH)."""
+    table = empty_table()
+    for k in range(states.shape[0]):
+        table[states[k]] = rows[k].copy()
+    return table
+
+
+def export_rows(table, states, rows):
+    """Write a table's states and rows into ``states`` (k,) and ``rows`` (k, ROW_WIDTH), in dict order."""
+    k = 0
+    for s, row in table.items():
+        states[k] = s
+        rows[k] = row
+        k += 1
+
+
+def latest_eta(table):
+    """The largest eta in a table (-1 when no action ever paid off)."""
+    latest = NEVER
+    for row in table.values():
+        for a in range(ETA, CHOSEN):
+            if row[a] > latest:
+                latest = row[a]
+    return latest
+
+
+def _k():
+    from social_foraging.core import kernels
+    return kernels.fast()
+
+
+def new_table():
+    """An empty table."""
+    return _k().empty_table()
+
+
+def visited_set():
+    """An empty set of visited states (``empty_visited``)."""
+    return _k().empty_visited()
+
+
+def new_team_tables(m: int):
+    """One empty table per robot, in a typed list."""
+    return _k().empty_team(int(m))
+
+
+def table_arrays(table) -> tuple[np.ndarray, np.ndarray]:
+    """(states (k,), rows (k, ROW_WIDTH)) of a table, states ascending (a canonical order for files)."""
+    k = _k()
+    n = k.table_size(table)
+    states = np.empty(n, dtype=np.int64)
+    rows = np.empty((n, ROW_WIDTH))
+    if n:
+        k.export_rows(table, states, rows)
+    order = np.argsort(states, kind="stable")
+    return states[order], rows[order]
+
+
+def table_from_arrays(states: np.ndarray, rows: np.ndarray):
+    """A table from ``states`` (k,) and their ``rows`` (k, ROW_WIDTH)."""
+    return _k().table_from_rows(np.ascontiguousarray(states, dtype=np.int64), np.ascontiguousarray(rows, dtype=float))
+
+
+def clone_team_tables(tables):
+    """Deep copies of tables (a typed list, or any iterable of tables), in a typed list for the simulator."""
+    k = _k()
+    if isinstance(tables, List):
+        return k.clone_team(tables)
+    out = k.empty_team(0)
+    for table in tables:
+        k.team_append(out, table)
+    return out
+
+
+def tables_equal(a, b) -> bool:
+    """Whether two sequences of tables hold the same states with the same rows, robot by robot."""
+    a, b = list(a), list(b)
+    if len(a) != len(b):
+        return False
+    for table_a, table_b in zip(a, b):
+        (states_a, rows_a), (states_b, rows_b) = table_arrays(table_a), table_arrays(table_b)
+        if not (np.array_equal(states_a, states_b) and np.array_equal(rows_a, rows_b)):
+            return False
+    return True
 
 
 class QTable:
@@ -97,12 +209,11 @@ class QTable:
         self.table = new_table() if table is None else table
 
     def __len__(self) -> int:
-        return len(self.table)
+        return int(_k().table_size(self.table))
 
     def row(self, s: int, insert: bool = False) -> np.ndarray:
         """The row of state ``s``; the fresh row (read only) when absent, unless ``insert``."""
-        from social_foraging.core import kernels
-        k = kernels.fast()
+        k = _k()
         return (k.row_for_choice if insert else k.row_or_fresh)(self.table, int(s), self.fresh)
 
     def role_q(self, s: int, insert: bool = False) -> np.ndarray:
@@ -122,48 +233,6 @@ class QTable:
         row = self.row(s, insert=True)
         row[CHOSEN] = int(row[CHOSEN]) | (1 << int(a))
 
-
-def table_from_arrays(states: np.ndarray, rows: np.ndarray):
-    """A table from ``states`` (k,) and their ``rows`` (k, ROW_WIDTH)."""
-    table = new_table()
-    for s, row in zip(np.asarray(states, dtype=np.int64).tolist(), np.asarray(rows, dtype=float)):
-        table[s] = np.ascontiguousarray(row)
-    return table
-
-
-def table_arrays(table) -> tuple[np.ndarray, np.ndarray]:
-    """(states (k,), rows (k, ROW_WIDTH)) of a table, states ascending (a canonical order for files)."""
-    states = np.array(sorted(table.keys()), dtype=np.int64)
-    rows = np.empty((len(states), ROW_WIDTH))
-    for k, s in enumerate(states.tolist()):
-        rows[k] = table[s]
-    return states, rows
-
-
-def tables_equal(a, b) -> bool:
-    """Whether two sequences of tables hold the same states with the same rows, robot by robot."""
-    a, b = list(a), list(b)
-    if len(a) != len(b):
-        return False
-    for table_a, table_b in zip(a, b):
-        (states_a, rows_a), (states_b, rows_b) = table_arrays(table_a), table_arrays(table_b)
-        if not (np.array_equal(states_a, states_b) and np.array_equal(rows_a, rows_b)):
-            return False
-    return True
-
-
-def clone_table(table):
-    """A deep copy of one table."""
-    from social_foraging.core import kernels
-    out = new_table()
-    if len(table):
-        kernels.fast().copy_table(table, out)
-    return out
-
-
-def clone_team_tables(tables):
-    """Deep copies of tables (any iterable of them), in a typed list for the simulator kernel."""
-    out = List.empty_list(types.DictType(types.int64, ROW_TYPE))
-    for table in tables:
-        out.append(clone_table(table))
-    return out
+    def latest_trial(self) -> int:
+        """The latest trial index in this table's eta (-1 when none)."""
+        return int(_k().latest_eta(self.table))
