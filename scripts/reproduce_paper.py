@@ -5,6 +5,7 @@ report.md, CSV tables and run.json in --out.
     python scripts/reproduce_paper.py                      # the full study: 3 scenarios x 200 x 10,000
     python scripts/reproduce_paper.py --quick --out /tmp/q # a tiny run
     python scripts/reproduce_paper.py --scenario scenario_2 --experiments 20 --trials 2000
+    python scripts/reproduce_paper.py --beyond-the-paper   # also teams of 2-50 robots ("Beyond the paper")
 """
 
 from __future__ import annotations
@@ -14,7 +15,7 @@ import dataclasses
 import sys
 
 from social_foraging.errors import InputError, run_cli
-from social_foraging.experiments.study_config import PAPER_SCENARIOS, QUICK_OVERRIDES, StudyConfig
+from social_foraging.experiments.study_config import BEYOND_PAPER_TEAMS, PAPER_SCENARIOS, QUICK_OVERRIDES, StudyConfig
 
 
 class _Parser(argparse.ArgumentParser):
@@ -38,6 +39,12 @@ def parse_config(argv: list[str]) -> StudyConfig:
                         help=f"trials averaged for final performance ({defaults.final_window})")
     parser.add_argument("--no-ablation", action="store_true", help="skip the ablation on scenario 3")
     parser.add_argument("--plain", action="store_true", help="use the plain-Python core (slow reference)")
+    parser.add_argument("--beyond-the-paper", action="store_true",
+                        help="add the report's 'Beyond the paper' section: " + ", ".join(BEYOND_PAPER_TEAMS))
+    parser.add_argument("--beyond-experiments", type=int,
+                        help=f"experiments per team beyond the paper ({defaults.beyond_experiments})")
+    parser.add_argument("--beyond-trials", type=int,
+                        help=f"trials per experiment beyond the paper ({defaults.beyond_trials})")
     parser.add_argument("--quick", action="store_true",
                         help="tiny run for tests: " + ", ".join(f"{k}={v}" for k, v in QUICK_OVERRIDES.items()))
     args = parser.parse_args(argv)
@@ -48,6 +55,11 @@ def parse_config(argv: list[str]) -> StudyConfig:
     for name in ("experiments", "trials", "workers", "seed", "out", "final_window"):
         if getattr(args, name) is not None:
             values[name] = getattr(args, name)
+    for name in ("beyond_experiments", "beyond_trials"):
+        if getattr(args, name) is not None:
+            values[name] = getattr(args, name)
+    if args.beyond_the_paper:
+        values["beyond_paper"] = BEYOND_PAPER_TEAMS
     values["ablation"] = not args.no_ablation
     values["fast"] = not args.plain
     return dataclasses.replace(defaults, **values)

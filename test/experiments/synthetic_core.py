@@ -26,7 +26,8 @@ def synthetic_result(job: Job) -> SimpleNamespace:
     distinct_states = np.cumsum(new_states) + 1
     return SimpleNamespace(
         completion_time=completion, min_value=min_value, distinct_states=distinct_states,
-        distinct_state_actions=distinct_states * 3, conflicts_avoided=rng.poisson(2.0, job.trials) * social,
+        distinct_state_actions=distinct_states * 3, robot_states=distinct_states * 4,
+        robot_state_actions=distinct_states * 9, conflicts_avoided=rng.poisson(2.0, job.trials) * social,
         aborted_actions=rng.poisson(1.0, job.trials), role_counts=rng.integers(0, 5, (job.trials, 5, 2)))
 
 

@@ -122,3 +122,33 @@ def ablation_figure(study: StudyResult, scenario: str, conditions: list[str], pa
                     f"({study.config.experiments} experiments, {study.config.confidence:.0%} CI)", fontsize=11)
     figure.tight_layout()
     _save(figure, path)
+
+
+def beyond_paper_figure(points, path: Path) -> None:
+    """Beyond the paper: final completion time, relative social benefit and distinct states against team size."""
+    figure, axes = _panels(3, width=4.6, height=3.8)
+    robots = np.array([p.robots for p in points])
+    for condition, attribute in ((SOCIAL, "social"), (NON_SOCIAL, "non_social")):
+        finals = [getattr(p, attribute) for p in points]
+        axes[0].errorbar(robots, [c.mean for c in finals], yerr=np.nan_to_num([c.half_width for c in finals]),
+                         color=COLORS[condition], marker="o", capsize=3, label=LABELS[condition])
+        for suffix, style in (("_states", "-"), ("_robot_states", "--")):
+            values = [getattr(p, attribute + suffix) for p in points]
+            axes[2].plot(robots, [v.mean for v in values], style, color=COLORS[condition], marker="o",
+                         label=f"{LABELS[condition]}, {'team union' if suffix == '_states' else 'robot tables'}")
+    benefits = [mean_ci(100.0 * p.relative_benefit) for p in points]
+    axes[1].errorbar(robots, [b.mean for b in benefits], yerr=np.nan_to_num([b.half_width for b in benefits]),
+                     color="tab:green", marker="o", capsize=3)
+    axes[1].axhline(0.0, color="gray", lw=0.8)
+    for axis, label in zip(axes, ("final completion time (s)", "social benefit (% of non-social time)",
+                                  "distinct states (end of learning)")):
+        axis.set_xscale("log", base=2)
+        axis.set_xticks(robots, [str(m) for m in robots])
+        axis.set_xlabel("robots")
+        axis.set_ylabel(label)
+    axes[2].set_yscale("log")
+    axes[0].legend(fontsize=8)
+    axes[2].legend(fontsize=7)
+    figure.suptitle("Beyond the paper: social vs non-social as the team grows (95% CI)", fontsize=11)
+    figure.tight_layout()
+    _save(figure, path)

@@ -9,16 +9,16 @@ from social_foraging.experiments.complexity import paper_numbers, scenario_bound
 from social_foraging.experiments.paper_claims import Claim
 from social_foraging.experiments.report import write_outputs
 from social_foraging.experiments.study import Job, JobOutcome, run_job, run_study
-from social_foraging.experiments.study_config import StudyConfig, check_output_dir, scenario_label, validate
+from social_foraging.experiments.study_config import (StudyConfig, check_output_dir, needed_scenarios, scenario_label,
+                                                      validate)
 
 
 def scenario_teams(config: StudyConfig) -> dict[str, tuple[int, int]]:
     """(robots, entities) of every scenario the study needs, loading (and so validating) each file."""
     from social_foraging.scenario_file import load_scenario
 
-    needed = list(config.scenarios) + ([config.ablation_scenario] if config.ablation else [])
     teams = {}
-    for scenario in needed:
+    for scenario in needed_scenarios(config):
         loaded = load_scenario(config.scenario_path(scenario))
         teams[scenario_label(scenario)] = (loaded.n_robots, loaded.entities.count)
     return teams

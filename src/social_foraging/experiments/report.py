@@ -18,10 +18,10 @@ from pathlib import Path
 
 import numpy as np
 
-from social_foraging.experiments import figures
+from social_foraging.experiments import beyond_paper, figures
 from social_foraging.experiments.atomic_write import write_text_atomic
 from social_foraging.experiments.paper_claims import Claim, ScenarioBounds, claim_paper_numbers, evaluate_scenario
-from social_foraging.experiments.stats import convergence_trial, mean_ci, trailing_moving_average
+from social_foraging.experiments.stats import MeanCI, convergence_trial, mean_ci, trailing_moving_average
 from social_foraging.experiments.study import (
     ABLATION_PREFIX, CURVES, NON_SOCIAL, SOCIAL, ConditionResult, StudyResult, ablation_condition,
 )
@@ -32,6 +32,7 @@ FIGURE_FILES = {
     "min_value": "fig7_min_v_convergence.png",
     "distinct_states": "fig8_distinct_states.png",
     "ablation": "ablation.png",
+    "beyond_paper": "beyond_paper.png",
 }
 
 
@@ -58,12 +59,12 @@ def curve_convergence_trial(study: StudyResult, result: ConditionResult) -> floa
     """The ~90% convergence trial of the mean min_V curve (the point marked in Fig. 7)."""
     config = study.config
     return convergence_trial(result.curve_mean["min_value"], config.convergence_fraction, config.moving_average,
-                             config.effective_final_window)
+                             config.final_window_for(result.trials))
 
 
 def initial_completion_time(study: StudyResult, result: ConditionResult) -> float:
     """Mean completion time over the first final-window trials: the start of learning, to compare with the end."""
-    return float(result.curve_mean["completion_time"][:study.config.effective_final_window].mean())
+    return float(result.curve_mean["completion_time"][:study.config.final_window_for(result.trials)].mean())
 
 
 def role_shares(result: ConditionResult) -> tuple[float, float]:
@@ -77,6 +78,8 @@ SUMMARY_METRICS = (
     ("convergence_trial", "convergence_trial"),
     ("final_distinct_states", "distinct_states"),
     ("final_distinct_state_actions", "distinct_state_actions"),
+    ("final_robot_states", "robot_states"),
+    ("final_robot_state_actions", "robot_state_actions"),
     ("conflicts_avoided", "conflicts_avoided_per_trial"),
     ("aborted_actions", "aborted_actions_per_trial"),
 )
@@ -90,10 +93,10 @@ def summary_rows(study: StudyResult, robots_entities: dict) -> tuple[list[str], 
     header += ["initial_completion_time_s", "convergence_trial_of_mean_curve", "flat_min_v_experiments",
                "final_min_v_mean", "picker_share", "sweeper_share"]
     rows = []
-    window = study.config.effective_final_window
     for (scenario, condition), result in study.conditions.items():
         robots, entities = robots_entities[scenario]
-        row = [scenario, condition, robots, entities, result.experiments, study.config.trials, window]
+        window = study.config.final_window_for(result.trials)
+        row = [scenario, condition, robots, entities, result.experiments, result.trials, window]
         for attribute, _ in SUMMARY_METRICS:
             ci = mean_ci(getattr(result, attribute), study.config.confidence)
             row += [ci.mean, ci.low, ci.high]
@@ -280,9 +283,60 @@ def report_markdown(study: StudyResult, bounds: dict[str, ScenarioBounds], claim
                   "change = mean minus the full social mean.", "",
                   _markdown_table(["condition", "final completion time (s)", "change", "convergence trial",
                                    "change", "distinct states", "change"], ablation_table)]
+    if config.beyond_paper:
+        parts += ["", *beyond_paper_section(study, robots_entities)]
     parts += ["", "Tables: `summary.csv`, `curves_<scenario>.csv`, `complexity.csv`"
-              + (", `ablation.csv`" if config.ablation else "") + "; claims: `claims.json`.", ""]
+              + (", `ablation.csv`" if config.ablation else "") + (", `beyond_paper.csv`" if config.beyond_paper else "")
+              + "; claims: `claims.json`.", ""]
     return "\n".join(parts)
+
+
+def beyond_paper_section(study: StudyResult, robots_entities: dict) -> list[str]:
+    """report.md's "Beyond the paper" section: both conditions as the team grows, and the trend."""
+    config = study.config
+    confidence = config.confidence
+    points = beyond_paper.team_points(study, robots_entities)
+    fit = beyond_paper.trend(points, confidence)
+
+    def ci(value: MeanCI, digits: int = 4) -> str:
+        return "n/a" if not math.isfinite(value.mean) else f"{value.mean:.{digits}g} ± {value.half_width:.2g}"
+
+    table = [[p.scenario, f"{p.robots}/{p.entities}", ci(p.social), ci(p.non_social),
+              f"{p.difference.difference:+.4g} ± {p.difference.half_width:.2g} (p = {p.difference.p_one_sided:.2g})",
+              ci(mean_ci(100.0 * p.relative_benefit, confidence), 3) + " %",
+              f"{ci(p.social_convergence)} / {ci(p.non_social_convergence)}",
+              f"{ci(p.social_states)} / {ci(p.non_social_states)}",
+              f"{ci(p.social_robot_states)} / {ci(p.non_social_robot_states)}"] for p in points]
+    if not math.isfinite(fit.slope):
+        answer = "Too few teams or experiments to fit a trend."
+    elif fit.p_positive < config.significance:
+        answer = (f"**Yes**: the relative benefit grows by {100 * fit.slope:.2g} ± {100 * fit.half_width:.2g} "
+                  f"percentage points per doubling of the team (one-sided p = {fit.p_positive:.2g}).")
+    elif fit.slope + fit.half_width < 0:
+        answer = (f"**No, it shrinks**: the relative benefit changes by {100 * fit.slope:.2g} ± "
+                  f"{100 * fit.half_width:.2g} percentage points per doubling of the team.")
+    else:
+        answer = (f"**Not shown**: the relative benefit changes by {100 * fit.slope:.2g} ± {100 * fit.half_width:.2g} "
+                  f"percentage points per doubling of the team (one-sided p = {fit.p_positive:.2g} for growth).")
+    sizes = sorted({(p.experiments, p.trials) for p in points})
+    return [
+        "## Beyond the paper: does the social benefit grow with the team?",
+        "",
+        "Teams of " + ", ".join(str(p.robots) for p in points) + " robots (`config/scenarios/team_<m>.yaml`: three "
+        "P2 for every two S_P1, four entities per robot at scenario 3's density, coalitions of three), "
+        + "; ".join(f"{e} experiments x {t} trials" for e, t in sizes) + " per condition (the paper's 200 x 10,000 "
+        "would take hours at 50 robots on two cores). Relative benefit = (non-social - social) / non-social final "
+        "completion time, per experiment. Distinct states: the team's union of eq. 6 states decided in; table "
+        "entries: the states in the robots' own tables, summed over the team (what per-robot tables cost).",
+        "",
+        _markdown_table(["team", "robots/entities", "social final (s)", "non-social final (s)",
+                         "social - non-social (s, paired)", "relative benefit", "convergence trial social / non",
+                         "distinct states social / non", "table entries social / non"], table),
+        "",
+        answer,
+        "",
+        f"- Figure: `{FIGURE_FILES['beyond_paper']}`",
+    ]
 
 
 def diagnostic_rows(study: StudyResult, scenarios: list[str]) -> list[list[str]]:
@@ -358,6 +412,9 @@ def write_outputs(study: StudyResult, out: Path, bounds: dict[str, ScenarioBound
         figures.ablation_figure(study, scenario_label(config.ablation_scenario), ablation_conditions(study),
                                 out / FIGURE_FILES["ablation"])
 
+    if config.beyond_paper:
+        write_text_atomic(out / "beyond_paper.csv", _csv_text(*beyond_paper.rows(study, robots_entities)))
+        figures.beyond_paper_figure(beyond_paper.team_points(study, robots_entities), out / FIGURE_FILES["beyond_paper"])
     write_text_atomic(out / "report.md", report_markdown(study, bounds, claims, robots_entities))
     write_text_atomic(out / "run.json", json.dumps(run_facts(study, argv or sys.argv), indent=2) + "\n")
     return claims

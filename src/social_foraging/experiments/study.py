@@ -30,7 +30,8 @@ from social_foraging.experiments.study_config import StudyConfig, scenario_label
 SOCIAL = "social"
 NON_SOCIAL = "non_social"
 ABLATION_PREFIX = "without_"
-CURVES = ("completion_time", "min_value", "distinct_states", "distinct_state_actions")
+CURVES = ("completion_time", "min_value", "distinct_states", "distinct_state_actions", "robot_states",
+          "robot_state_actions")
 
 
 def ablation_condition(component: str) -> str:
@@ -64,8 +65,10 @@ class JobOutcome:
     curves: dict[str, np.ndarray]  # name -> (trials,) float64
     final_completion_time: float  # mean completion time over the final window, s
     convergence_trial: float  # 90% convergence trial of this experiment's min_V curve (nan: flat)
-    final_distinct_states: float
+    final_distinct_states: float  # the team's union of states decided in
     final_distinct_state_actions: float
+    final_robot_states: float  # entries of the robots' own tables, summed over the team
+    final_robot_state_actions: float
     conflicts_avoided: float  # per trial, mean over the final window
     aborted_actions: float  # per trial, mean over the final window
     role_share: np.ndarray  # (picker, sweeper) share of all role choices over the final window
@@ -98,14 +101,15 @@ def plan_conditions(config: StudyConfig) -> list[tuple[str, str]]:
 
 def plan_jobs(config: StudyConfig) -> list[Job]:
     """Every job of the study, in the fixed order in which results are reduced."""
-    pairs = plan_conditions(config)
-    window = config.effective_final_window
-    return [
-        Job(scenario_label(scenario), str(config.scenario_path(scenario)), condition, experiment, config.trials,
-            config.seed, window, config.moving_average, config.convergence_fraction, config.fast)
-        for scenario, condition in pairs
-        for experiment in range(config.experiments)
-    ]
+    def jobs(pairs, experiments: int, trials: int) -> list[Job]:
+        window = config.final_window_for(trials)
+        return [Job(scenario_label(scenario), str(config.scenario_path(scenario)), condition, experiment, trials,
+                    config.seed, window, config.moving_average, config.convergence_fraction, config.fast)
+                for scenario, condition in pairs for experiment in range(experiments)]
+
+    beyond = [(scenario, condition) for scenario in config.beyond_paper for condition in (SOCIAL, NON_SOCIAL)]
+    return (jobs(plan_conditions(config), config.experiments, config.trials)
+            + jobs(beyond, config.beyond_experiments, config.beyond_trials))
 
 
 @functools.lru_cache(maxsize=None)
@@ -149,6 +153,8 @@ def summarize_experiment(job: Job, result) -> JobOutcome:
                                             job.final_window),
         final_distinct_states=float(curves["distinct_states"][-1]),
         final_distinct_state_actions=float(curves["distinct_state_actions"][-1]),
+        final_robot_states=float(curves["robot_states"][-1]),
+        final_robot_state_actions=float(curves["robot_state_actions"][-1]),
         conflicts_avoided=float(np.asarray(result.conflicts_avoided, dtype=np.float64)[window].mean()),
         aborted_actions=float(np.asarray(result.aborted_actions, dtype=np.float64)[window].mean()),
         role_share=role_share,
@@ -181,9 +187,16 @@ class ConditionResult:
     convergence_trial: np.ndarray  # (experiments,), nan where an experiment's min_V curve is flat
     final_distinct_states: np.ndarray
     final_distinct_state_actions: np.ndarray
+    final_robot_states: np.ndarray
+    final_robot_state_actions: np.ndarray
     conflicts_avoided: np.ndarray
     aborted_actions: np.ndarray
     role_share: np.ndarray  # (experiments, roles)
+
+    @property
+    def trials(self) -> int:
+        """Trials per experiment of this condition."""
+        return len(self.curve_mean["completion_time"])
 
 
 @dataclass
@@ -226,6 +239,8 @@ class _Accumulator:
             final_completion_time=column("final_completion_time"), convergence_trial=column("convergence_trial"),
             final_distinct_states=column("final_distinct_states"),
             final_distinct_state_actions=column("final_distinct_state_actions"),
+            final_robot_states=column("final_robot_states"),
+            final_robot_state_actions=column("final_robot_state_actions"),
             conflicts_avoided=column("conflicts_avoided"), aborted_actions=column("aborted_actions"),
             role_share=np.array([o.role_share for o in outcomes], dtype=np.float64),
         )

@@ -15,6 +15,8 @@ DEFAULT_SCENARIO_DIR = REPO_ROOT / "config" / "scenarios"
 PAPER_SCENARIOS = ("scenario_1", "scenario_2", "scenario_3")
 # The components a social condition can switch off one at a time (Sec. III.C, Table I), and mu, the
 # eq. 6 state bit that says a higher-ranked robot is active (it doubles the states a team can visit).
+# The teams of the report's "Beyond the paper" section (config/scenarios/team_<m>.yaml).
+BEYOND_PAPER_TEAMS = ("team_2", "team_5", "team_10", "team_20", "team_50")
 ABLATION_COMPONENTS = ("role_preference", "filtering", "leader_reward", "optimistic_update", "temporal_tiebreak",
                        "mu_in_state")
 
@@ -57,11 +59,22 @@ class StudyConfig:
     """A claim comparing two conditions holds when the one-sided Welch p-value is below this."""
     fast: bool = True
     """Use the core's compiled path (False: the plain-Python reference; same outcomes, slower)."""
+    beyond_paper: tuple[str, ...] = ()
+    """Team scenarios of the "Beyond the paper" section, social vs non-social as the team grows
+    (``--beyond-the-paper``: ``BEYOND_PAPER_TEAMS``); empty = no such section."""
+    beyond_experiments: int = 30
+    """Monte Carlo experiments per team of the "Beyond the paper" section."""
+    beyond_trials: int = 2000
+    """Learning trials per experiment of the "Beyond the paper" section."""
 
     @property
     def effective_final_window(self) -> int:
         """The final-performance window actually used: ``final_window`` capped at trials/10, at least 1."""
-        return max(1, min(self.final_window, self.trials // 10))
+        return self.final_window_for(self.trials)
+
+    def final_window_for(self, trials: int) -> int:
+        """``final_window`` capped at a tenth of ``trials``, at least 1."""
+        return max(1, min(self.final_window, trials // 10))
 
     def scenario_path(self, scenario: str) -> Path:
         """Path of a scenario given by name or by path."""
@@ -87,7 +100,8 @@ def scenario_label(scenario: str) -> str:
 
 def validate(config: StudyConfig) -> StudyConfig:
     """Check every value; raise InputError naming the option on the first bad one. Writes nothing."""
-    for name in ("experiments", "trials", "workers", "final_window", "moving_average"):
+    for name in ("experiments", "trials", "workers", "final_window", "moving_average", "beyond_experiments",
+                 "beyond_trials"):
         value = getattr(config, name)
         if isinstance(value, bool) or not isinstance(value, int) or value < 1:
             raise InputError(f"--{name.replace('_', '-')}", "", f"must be a positive integer, got {value!r}")
@@ -102,8 +116,10 @@ def validate(config: StudyConfig) -> StudyConfig:
     labels = [scenario_label(s) for s in config.scenarios]
     if len(set(labels)) != len(labels):
         raise InputError("--scenario", "", f"given twice: {sorted(labels)}")
-    needed = list(config.scenarios) + ([config.ablation_scenario] if config.ablation else [])
-    for scenario in needed:
+    overlap = set(labels) & {scenario_label(s) for s in config.beyond_paper}
+    if overlap:
+        raise InputError("--scenario", "", f"in the main study and beyond the paper: {sorted(overlap)}")
+    for scenario in needed_scenarios(config):
         path = config.scenario_path(scenario)
         if not path.is_file():
             known = sorted(p.stem for p in Path(config.scenario_dir).glob("*.yaml"))
@@ -113,6 +129,12 @@ def validate(config: StudyConfig) -> StudyConfig:
     if unknown:
         raise InputError("ablation_components", "", f"unknown {unknown}; known {list(ABLATION_COMPONENTS)}")
     return config
+
+
+def needed_scenarios(config: StudyConfig) -> list[str]:
+    """Every scenario the study runs: the main ones, the ablation's, and those beyond the paper."""
+    return (list(config.scenarios) + ([config.ablation_scenario] if config.ablation else [])
+            + list(config.beyond_paper))
 
 
 def check_output_dir(out: Path) -> Path:
