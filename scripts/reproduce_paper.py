@@ -15,7 +15,8 @@ import dataclasses
 import sys
 
 from social_foraging.errors import InputError, run_cli
-from social_foraging.experiments.study_config import BEYOND_PAPER_TEAMS, PAPER_SCENARIOS, QUICK_OVERRIDES, StudyConfig
+from social_foraging.experiments.study_config import (BEYOND_PAPER_TEAMS, EXPLORATIONS, PAPER_SCENARIOS, QUICK_OVERRIDES,
+                                                      STATE_COUNTS, StudyConfig)
 
 
 class _Parser(argparse.ArgumentParser):
@@ -39,6 +40,12 @@ def parse_config(argv: list[str]) -> StudyConfig:
                         help=f"trials averaged for final performance ({defaults.final_window})")
     parser.add_argument("--no-ablation", action="store_true", help="skip the ablation on scenario 3")
     parser.add_argument("--plain", action="store_true", help="use the plain-Python core (slow reference)")
+    parser.add_argument("--exploration", choices=EXPLORATIONS,
+                        help=f"path exploration reading of the main study ({defaults.exploration})")
+    parser.add_argument("--readings", help="comma-separated exploration readings of the readings table "
+                                           f"({','.join(defaults.readings)})")
+    parser.add_argument("--state-count", choices=STATE_COUNTS,
+                        help=f"what the Fig. 8 claims count ({defaults.state_count})")
     parser.add_argument("--beyond-the-paper", action="store_true",
                         help="add the report's 'Beyond the paper' section: " + ", ".join(BEYOND_PAPER_TEAMS))
     parser.add_argument("--beyond-experiments", type=int,
@@ -55,9 +62,11 @@ def parse_config(argv: list[str]) -> StudyConfig:
     for name in ("experiments", "trials", "workers", "seed", "out", "final_window"):
         if getattr(args, name) is not None:
             values[name] = getattr(args, name)
-    for name in ("beyond_experiments", "beyond_trials"):
+    for name in ("beyond_experiments", "beyond_trials", "exploration", "state_count"):
         if getattr(args, name) is not None:
             values[name] = getattr(args, name)
+    if args.readings is not None:
+        values["readings"] = tuple(r.strip() for r in args.readings.split(",") if r.strip())
     if args.beyond_the_paper:
         values["beyond_paper"] = BEYOND_PAPER_TEAMS
     values["ablation"] = not args.no_ablation

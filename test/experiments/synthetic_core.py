@@ -9,7 +9,8 @@ from types import SimpleNamespace
 import numpy as np
 
 from social_foraging.errors import InputError
-from social_foraging.experiments.study import SOCIAL, Job, JobOutcome, experiment_streams, summarize_experiment
+from social_foraging.experiments.study import (SOCIAL, Job, JobOutcome, experiment_streams, split_reading,
+                                              summarize_experiment)
 
 
 def synthetic_result(job: Job) -> SimpleNamespace:
@@ -17,7 +18,7 @@ def synthetic_result(job: Job) -> SimpleNamespace:
     placement_rng = np.random.default_rng(placement_stream)
     rng = np.random.default_rng(learning_stream)
     difficulty = placement_rng.uniform(0.9, 1.1)
-    social = job.condition == SOCIAL
+    social = split_reading(job.condition, job.exploration)[0] == SOCIAL
     trials = np.arange(job.trials)
     level = (300.0 if social else 360.0) * difficulty
     completion = level * (1.0 + np.exp(-trials / 10.0)) + rng.normal(0.0, 5.0, job.trials)

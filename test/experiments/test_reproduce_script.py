@@ -58,7 +58,17 @@ def test_quick_study_writes_every_file_and_valid_images(quick_runs):
     assert "holds" in (out / "report.md").read_text()
     assert "study" in completed.stderr  # the progress bar
     summary = (out / "summary.csv").read_text().splitlines()
-    assert len(summary) == 1 + 3 * 2 + 6  # header, main conditions, ablation conditions
+    # header, main conditions, the same under the other exploration reading, ablation conditions
+    assert len(summary) == 1 + 3 * 2 + 3 * 2 + 6
+    assert sum(",social@epsilon_both," in line or ",non_social@epsilon_both," in line for line in summary) == 6
+    report = (out / "report.md").read_text()
+    readings = report[report.index("## Readings"):report.index("## Results")]
+    # Every claim x scenario under both explorations; the two counted claims under all three counts.
+    assert readings.count("| scenario_") == 3 * 2 * (2 + 2 * 3)
+    assert "paper_table_1, robot_table_state_actions (default)" in readings
+    for reading in ("paper_table_1", "epsilon_both"):
+        for kind in ("fig6_completion_time", "fig7_min_v_convergence", "fig8_distinct_states"):
+            assert (out / f"{kind}_{reading}.png").is_file()
 
 
 @pytest.mark.slow

@@ -10,7 +10,7 @@ from social_foraging.experiments.report import write_outputs
 from social_foraging.experiments.study import (
     NON_SOCIAL, SOCIAL, experiment_streams, plan_conditions, plan_jobs, run_study,
 )
-from social_foraging.experiments.study_config import StudyConfig
+from social_foraging.experiments.study_config import EXPLORATIONS, StudyConfig
 
 from synthetic_core import run_synthetic_job
 
@@ -44,11 +44,15 @@ def test_streams_are_keyed_by_scenario_and_experiment_only():
 
 def test_plan_covers_main_and_ablation_conditions_once():
     pairs = plan_conditions(CONFIG)
-    assert len(pairs) == len(set(pairs)) == 3 * 2 + 6
-    assert ("scenario_3", "without_filtering") in pairs
+    assert len(pairs) == len(set(pairs)) == 3 * 2 + 3 * 2 + 6     # main, main under epsilon_both, ablation
+    assert ("scenario_3", "without_filtering") in pairs and ("scenario_1", "non_social@epsilon_both") in pairs
     assert len(plan_jobs(CONFIG)) == len(pairs) * CONFIG.experiments
-    assert plan_conditions(dataclasses.replace(CONFIG, ablation=False)) == [
+    one_reading = dataclasses.replace(CONFIG, ablation=False, readings=("paper_table_1",))
+    assert plan_conditions(one_reading) == [
         (s, c) for s in ("scenario_1", "scenario_2", "scenario_3") for c in (SOCIAL, NON_SOCIAL)]
+    # The epsilon_both run of a condition is the same job whichever reading is the default.
+    flipped = dataclasses.replace(one_reading, exploration="epsilon_both", readings=EXPLORATIONS)
+    assert ("scenario_2", "social@paper_table_1") in plan_conditions(flipped)
 
 
 def test_same_seed_same_bytes_whatever_the_workers_and_another_seed_differs(tmp_path):

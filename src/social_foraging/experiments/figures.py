@@ -36,69 +36,100 @@ def _title(scenario: str, robots_entities: dict[str, tuple[int, int]]) -> str:
     return f"{scenario}: {robots} robots, {entities} entities"
 
 
-def _mean_curve_figure(study: StudyResult, scenarios: list[str], robots_entities: dict, path: Path, metric: str,
-                       ylabel: str, title: str, line_width: float) -> None:
-    """One panel per scenario: the mean of a per-trial metric for both conditions, with its band."""
+MAIN = {SOCIAL: SOCIAL, NON_SOCIAL: NON_SOCIAL}
+# The per-trial curve behind each reading of "distinct states" (study_config.STATE_COUNTS).
+COUNT_CURVES = {"robot_table_state_actions": ("robot_state_actions", "robot table (state, action) entries, summed"),
+                "robot_table_states": ("robot_states", "robot table states, summed"),
+                "team_union_states": ("distinct_states", "distinct states of the team (union)")}
+
+
+def _mean_curves(axis, study: StudyResult, scenario: str, names: dict, metric: str, limit: int,
+                 line_width: float) -> None:
+    """Both conditions' mean of a per-trial metric over the first ``limit`` trials, with its band."""
+    trials = np.arange(limit)
+    for condition in (SOCIAL, NON_SOCIAL):
+        result = study.conditions[(scenario, names[condition])]
+        mean = result.curve_mean[metric][:limit]
+        half = result.curve_half_width[metric][:limit]
+        axis.plot(trials, mean, color=COLORS[condition], lw=line_width, label=LABELS[condition])
+        axis.fill_between(trials, mean - half, mean + half, color=COLORS[condition], alpha=0.25, lw=0)
+    axis.set_xlabel("trial")
+    axis.legend(fontsize=8)
+
+
+def completion_time_figure(study: StudyResult, scenarios: list[str], robots_entities: dict, path: Path,
+                           names: dict = MAIN, limit: int | None = None) -> None:
+    """Fig. 6 analogue: mean team completion time against trial, both conditions, 95% band.
+
+    ``names`` maps social / non-social to the study's condition names (an exploration reading);
+    ``limit``: trials shown (all by default)."""
+    limit = limit or study.config.trials
     figure, axes = _panels(len(scenarios))
-    trials = np.arange(study.config.trials)
     for axis, scenario in zip(axes, scenarios):
-        for condition in (SOCIAL, NON_SOCIAL):
-            result = study.conditions[(scenario, condition)]
-            mean = result.curve_mean[metric]
-            half = result.curve_half_width[metric]
-            axis.plot(trials, mean, color=COLORS[condition], lw=line_width, label=LABELS[condition])
-            axis.fill_between(trials, mean - half, mean + half, color=COLORS[condition], alpha=0.25, lw=0)
+        _mean_curves(axis, study, scenario, names, "completion_time", limit, 0.8)
         axis.set_title(_title(scenario, robots_entities), fontsize=10)
-        axis.set_xlabel("trial")
-        axis.set_ylabel(ylabel)
-        axis.legend(fontsize=8)
-    figure.suptitle(title, fontsize=11)
+        axis.set_ylabel("team completion time (s)")
+    figure.suptitle(f"Team completion time, mean of {study.config.experiments} experiments "
+                    f"({study.config.confidence:.0%} band){_reading_note(names)}", fontsize=11)
     figure.tight_layout()
     _save(figure, path)
 
 
-def completion_time_figure(study: StudyResult, scenarios: list[str], robots_entities: dict, path: Path) -> None:
-    """Fig. 6 analogue: mean team completion time against trial, both conditions, 95% band."""
-    _mean_curve_figure(study, scenarios, robots_entities, path, "completion_time", "team completion time (s)",
-                       f"Team completion time, mean of {study.config.experiments} experiments "
-                       f"({study.config.confidence:.0%} band)", 0.8)
+def _reading_note(names: dict) -> str:
+    _, _, exploration = names[SOCIAL].partition("@")
+    return f"; exploration {exploration}" if exploration else ""
 
 
-def min_value_figure(study: StudyResult, scenarios: list[str], robots_entities: dict, path: Path) -> None:
+def min_value_figure(study: StudyResult, scenarios: list[str], robots_entities: dict, path: Path,
+                     names: dict = MAIN, limit: int | None = None) -> None:
     """Fig. 7 analogue: moving average of mean min_V with its ~90% convergence point (red diamond)."""
     config = study.config
+    limit = limit or config.trials
     figure, axes = _panels(len(scenarios))
-    trials = np.arange(config.trials)
+    trials = np.arange(limit)
     for axis, scenario in zip(axes, scenarios):
         points = []
         for offset, condition in zip((8, -16), (SOCIAL, NON_SOCIAL)):
-            mean = study.conditions[(scenario, condition)].curve_mean["min_value"]
+            mean = study.conditions[(scenario, names[condition])].curve_mean["min_value"]
             smoothed = trailing_moving_average(mean, config.moving_average)
-            axis.plot(trials, smoothed, color=COLORS[condition], lw=0.9, label=LABELS[condition])
+            axis.plot(trials, smoothed[:limit], color=COLORS[condition], lw=0.9, label=LABELS[condition])
             point = convergence_trial(mean, config.convergence_fraction, config.moving_average,
                                       config.effective_final_window)
-            if np.isfinite(point):
+            if np.isfinite(point) and point < limit:
                 points.append(point)
                 axis.plot([point], [smoothed[int(point)]], marker="D", color="red", ms=7, ls="none")
                 axis.annotate(f"trial {int(point)}", (point, smoothed[int(point)]), textcoords="offset points",
                               xytext=(8, offset), fontsize=8, color=COLORS[condition])
         # The approach to the plateau happens early: show it, not thousands of flat trials.
         if points:
-            axis.set_xlim(0, min(config.trials - 1, max(50.0, 5.0 * max(points))))
+            axis.set_xlim(0, min(limit - 1, max(50.0, 5.0 * max(points))))
         axis.set_title(_title(scenario, robots_entities), fontsize=10)
         axis.set_xlabel("trial")
         axis.set_ylabel(f"min_V ({config.moving_average}-trial moving average)")
         axis.legend(fontsize=8)
-    figure.suptitle(f"min_V convergence; red diamond: {config.convergence_fraction:.0%} convergence point",
-                    fontsize=11)
+    figure.suptitle(f"min_V convergence; red diamond: {config.convergence_fraction:.0%} convergence point"
+                    f"{_reading_note(names)}", fontsize=11)
     figure.tight_layout()
     _save(figure, path)
 
 
-def distinct_states_figure(study: StudyResult, scenarios: list[str], robots_entities: dict, path: Path) -> None:
-    """Fig. 8 analogue: mean number of distinct (team) states visited against trial."""
-    _mean_curve_figure(study, scenarios, robots_entities, path, "distinct_states", "distinct states visited",
-                       "Distinct abstract states visited (cumulative, team)", 0.9)
+def distinct_states_figure(study: StudyResult, scenarios: list[str], robots_entities: dict, path: Path,
+                           names: dict = MAIN, limit: int | None = None, counts: tuple[str, ...] | None = None) -> None:
+    """Fig. 8 analogue: what "distinct states" counts (one row per reading in ``counts``; the study's
+    ``state_count`` by default), cumulative, against trial."""
+    limit = limit or study.config.trials
+    counts = counts or (study.config.state_count,)
+    figure, grid = plt.subplots(len(counts), len(scenarios), figsize=(5.0 * len(scenarios), 3.6 * len(counts)),
+                                squeeze=False)
+    for row, count in zip(grid, counts):
+        metric, label = COUNT_CURVES[count]
+        for axis, scenario in zip(row, scenarios):
+            _mean_curves(axis, study, scenario, names, metric, limit, 0.9)
+            axis.set_title(_title(scenario, robots_entities), fontsize=10)
+            axis.set_ylabel(label, fontsize=9)
+    figure.suptitle(f"Distinct states visited (cumulative){_reading_note(names)}", fontsize=11)
+    figure.tight_layout()
+    _save(figure, path)
 
 
 def ablation_figure(study: StudyResult, scenario: str, conditions: list[str], path: Path) -> None:

@@ -163,20 +163,32 @@ def claim_paper_numbers(computed: dict[str, float]) -> Claim:
                  {key: float(computed[key]) for key in PAPER_PRINTED})
 
 
+# What each "distinct states" reading counts: (states measure, state-action measure) of a ConditionResult.
+STATE_COUNT_MEASURES = {
+    "robot_table_state_actions": ("final_robot_state_actions", "final_robot_state_actions"),
+    "robot_table_states": ("final_robot_states", "final_robot_state_actions"),
+    "team_union_states": ("final_distinct_states", "final_distinct_state_actions"),
+}
+
+
 def evaluate_scenario(scenario: str, social, non_social, bounds: ScenarioBounds, *, significance: float,
-                      confidence: float) -> list[Claim]:
-    """All data claims of one scenario, from its social and non-social ConditionResults."""
+                      confidence: float, state_count: str = "robot_table_state_actions") -> list[Claim]:
+    """All data claims of one scenario, from its social and non-social ConditionResults.
+
+    ``state_count`` (``STATE_COUNT_MEASURES``) picks what the Fig. 8 and eq. 11/12 claims count.
+    """
     options = {"significance": significance, "confidence": confidence}
+    states, state_actions = STATE_COUNT_MEASURES[state_count]
     return [
         claim_lower("completion_time_lower", "social completion time is lower than non-social (Fig. 6)", scenario,
                     social.final_completion_time, non_social.final_completion_time, unit="s", **options),
         claim_lower("converges_faster", "social learning converges faster: earlier ~90% point of min_V (Fig. 7)",
                     scenario, social.convergence_trial, non_social.convergence_trial, unit="trials", **options),
         claim_lower("fewer_distinct_states", "social learning visits fewer distinct states (Fig. 8)", scenario,
-                    social.final_distinct_states, non_social.final_distinct_states, **options),
-        claim_reduction_within_bounds(scenario, social.final_distinct_state_actions,
-                                      non_social.final_distinct_state_actions, social.final_distinct_states,
-                                      non_social.final_distinct_states, bounds, confidence=confidence),
+                    getattr(social, states), getattr(non_social, states), **options),
+        claim_reduction_within_bounds(scenario, getattr(social, state_actions), getattr(non_social, state_actions),
+                                      getattr(social, states), getattr(non_social, states), bounds,
+                                      confidence=confidence),
         claim_state_abstraction(scenario, bounds, float(max(np.max(social.final_distinct_states),
                                                             np.max(non_social.final_distinct_states)))),
     ]

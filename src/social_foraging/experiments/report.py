@@ -23,9 +23,17 @@ from social_foraging.experiments.atomic_write import write_text_atomic
 from social_foraging.experiments.paper_claims import Claim, ScenarioBounds, claim_paper_numbers, evaluate_scenario
 from social_foraging.experiments.stats import MeanCI, convergence_trial, mean_ci, trailing_moving_average
 from social_foraging.experiments.study import (
-    ABLATION_PREFIX, CURVES, NON_SOCIAL, SOCIAL, ConditionResult, StudyResult, ablation_condition,
+    ABLATION_PREFIX, CURVES, NON_SOCIAL, SOCIAL, ConditionResult, StudyResult, ablation_condition, reading_condition,
 )
-from social_foraging.experiments.study_config import scenario_label
+from social_foraging.experiments.study_config import STATE_COUNTS, scenario_label
+
+READING_FIGURE_TRIALS = 5000
+
+
+def reading_figure_file(kind: str, exploration: str) -> str:
+    """File of a figure variant under one exploration reading (first READING_FIGURE_TRIALS trials)."""
+    return FIGURE_FILES[kind].replace(".png", f"_{exploration}.png")
+
 
 FIGURE_FILES = {
     "completion_time": "fig6_completion_time.png",
@@ -172,14 +180,58 @@ def complexity_rows(bounds: dict[str, ScenarioBounds], claims: list[Claim]) -> t
 
 
 def evaluate_claims(study: StudyResult, bounds: dict[str, ScenarioBounds], paper_numbers: dict) -> list[Claim]:
-    """Every claim: per scenario of the main study, then the paper's printed numbers."""
-    claims: list[Claim] = []
-    for scenario in (scenario_label(s) for s in study.config.scenarios):
-        claims += evaluate_scenario(scenario, study.conditions[(scenario, SOCIAL)],
-                                    study.conditions[(scenario, NON_SOCIAL)], bounds[scenario],
-                                    significance=study.config.significance, confidence=study.config.confidence)
+    """Every claim under the study's default readings: per scenario of the main study, then the paper's
+    printed numbers."""
+    config = study.config
+    claims = reading_claims(study, bounds, config.exploration, config.state_count)
     claims.append(claim_paper_numbers(paper_numbers))
     return claims
+
+
+def reading_claims(study: StudyResult, bounds: dict[str, ScenarioBounds], exploration: str,
+                   state_count: str) -> list[Claim]:
+    """The data claims of every main scenario under one exploration reading and one state count."""
+    config = study.config
+    claims: list[Claim] = []
+    for scenario in (scenario_label(s) for s in config.scenarios):
+        social, non_social = (study.conditions[(scenario, reading_condition(c, exploration, config.exploration))]
+                              for c in (SOCIAL, NON_SOCIAL))
+        claims += evaluate_scenario(scenario, social, non_social, bounds[scenario], significance=config.significance,
+                                    confidence=config.confidence, state_count=state_count)
+    return claims
+
+
+READING_CLAIMS = ("completion_time_lower", "converges_faster", "fewer_distinct_states", "reduction_within_bounds")
+COUNTED_CLAIMS = ("fewer_distinct_states", "reduction_within_bounds")   # the ones a state count decides
+
+
+def readings_rows(study: StudyResult, bounds: dict[str, ScenarioBounds]) -> list[list[str]]:
+    """Rows of report.md's readings table: each claim x scenario x reading, holds or not, with its numbers."""
+    config = study.config
+    rows = []
+    for exploration in config.readings:
+        for state_count in STATE_COUNTS:
+            for claim in reading_claims(study, bounds, exploration, state_count):
+                if claim.key not in READING_CLAIMS:
+                    continue
+                counted = claim.key in COUNTED_CLAIMS
+                if not counted and state_count != STATE_COUNTS[0]:
+                    continue                     # the count does not touch this claim: one row per exploration
+                default = exploration == config.exploration and (not counted or state_count == config.state_count)
+                reading = exploration + (f", {state_count}" if counted else "") + (" (default)" if default else "")
+                rows.append(((READING_CLAIMS.index(claim.key), claim.scenario),
+                             [claim.statement, claim.scenario, reading,
+                              "**holds**" if claim.holds else "does not hold", _claim_numbers(claim)]))
+    return [row for _, row in sorted(rows, key=lambda keyed: keyed[0])]
+
+
+def _claim_numbers(claim: Claim) -> str:
+    n = claim.numbers
+    if claim.key == "reduction_within_bounds":
+        return (f"reduction {n['state_action_reduction']:.4g} in [{n['eq12_lower']:.4g}, {n['eq11_upper']:.4g}] "
+                f"(average-h bound {n['eq11_average_h_upper']:.4g})")
+    return (f"social {n['social_mean']:.4g} vs non-social {n['non_social_mean']:.4g}, paired difference "
+            f"{n['difference']:+.4g} ± {n['difference_half_width']:.2g}, p = {n['p_one_sided']:.2g}")
 
 
 def _markdown_table(header: list[str], rows: list[list]) -> str:
@@ -223,6 +275,17 @@ def report_markdown(study: StudyResult, bounds: dict[str, ScenarioBounds], claim
                         [[c.statement, c.scenario or "-", "**holds**" if c.holds else "**does not hold**",
                           c.evidence] for c in claims]),
         "",
+        "## Readings",
+        "",
+        f"Each claim under each reading of the text (`docs/model.md`, pre-registration): the exploration of the "
+        f"path level ({', '.join(config.readings)}) and, for the Fig. 8 and eq. 11/12 claims, what \"distinct "
+        f"states\" counts ({', '.join(STATE_COUNTS)}). The default, by the text's support: {config.exploration}, "
+        f"{config.state_count}. Figures per reading over the first {READING_FIGURE_TRIALS:,} trials (as the paper "
+        "shows them): " + ", ".join(f"`{reading_figure_file(kind, e)}`" for e in config.readings
+                                     for kind in ("completion_time", "min_value", "distinct_states")) + ".",
+        "",
+        _markdown_table(["claim", "scenario", "reading", "verdict", "numbers"], readings_rows(study, bounds)),
+        "",
         "## Results",
         "",
     ]
@@ -235,12 +298,15 @@ def report_markdown(study: StudyResult, bounds: dict[str, ScenarioBounds], claim
                 scenario, f"{robots}/{entities}", condition, _ci_text(r.final_completion_time, confidence),
                 _ci_text(r.convergence_trial, confidence), _num(curve_convergence_trial(study, r)),
                 _ci_text(r.final_distinct_states, confidence), _ci_text(r.final_distinct_state_actions, confidence),
+                _ci_text(r.final_robot_states, confidence), _ci_text(r.final_robot_state_actions, confidence),
                 _ci_text(r.conflicts_avoided, confidence), _ci_text(r.aborted_actions, confidence),
             ])
     parts += [
         _markdown_table(["scenario", "robots/entities", "condition", "final completion time (s)",
-                         "convergence trial (per experiment)", "convergence trial (mean curve)", "distinct states",
-                         "distinct state-action pairs", "conflicts avoided / trial", "aborted actions / trial"],
+                         "convergence trial (per experiment)", "convergence trial (mean curve)",
+                         "distinct states (team union)", "distinct state-action pairs (team union)",
+                         "robot table states (sum)", "robot table state-actions (sum)", "conflicts avoided / trial",
+                         "aborted actions / trial"],
                         result_rows),
         "",
         "## Why a claim holds or not: learning and interaction data",
@@ -407,6 +473,16 @@ def write_outputs(study: StudyResult, out: Path, bounds: dict[str, ScenarioBound
     figures.completion_time_figure(study, scenarios, robots_entities, out / FIGURE_FILES["completion_time"])
     figures.min_value_figure(study, figure_scenarios, robots_entities, out / FIGURE_FILES["min_value"])
     figures.distinct_states_figure(study, figure_scenarios, robots_entities, out / FIGURE_FILES["distinct_states"])
+    for exploration in config.readings:
+        names = {c: reading_condition(c, exploration, config.exploration) for c in (SOCIAL, NON_SOCIAL)}
+        limit = min(config.trials, READING_FIGURE_TRIALS)
+        figures.completion_time_figure(study, scenarios, robots_entities,
+                                       out / reading_figure_file("completion_time", exploration), names, limit)
+        figures.min_value_figure(study, figure_scenarios, robots_entities,
+                                 out / reading_figure_file("min_value", exploration), names, limit)
+        figures.distinct_states_figure(study, figure_scenarios, robots_entities,
+                                       out / reading_figure_file("distinct_states", exploration), names, limit,
+                                       counts=STATE_COUNTS)
     if config.ablation:
         write_text_atomic(out / "ablation.csv", _csv_text(*ablation_rows(study)))
         figures.ablation_figure(study, scenario_label(config.ablation_scenario), ablation_conditions(study),

@@ -13,6 +13,7 @@ condition on one scenario. Experiment e of scenario s draws everything from
 
 from __future__ import annotations
 
+import dataclasses
 import functools
 import multiprocessing
 import time
@@ -30,6 +31,7 @@ from social_foraging.experiments.study_config import StudyConfig, scenario_label
 SOCIAL = "social"
 NON_SOCIAL = "non_social"
 ABLATION_PREFIX = "without_"
+READING_SEPARATOR = "@"       # "social@epsilon_both": a main-study condition under another exploration reading
 CURVES = ("completion_time", "min_value", "distinct_states", "distinct_state_actions", "robot_states",
           "robot_state_actions")
 
@@ -37,6 +39,17 @@ CURVES = ("completion_time", "min_value", "distinct_states", "distinct_state_act
 def ablation_condition(component: str) -> str:
     """Condition name of the social condition with ``component`` switched off."""
     return ABLATION_PREFIX + component
+
+
+def reading_condition(condition: str, exploration: str, default: str) -> str:
+    """Name of ``condition`` under an exploration reading (the plain name under the study's default)."""
+    return condition if exploration == default else f"{condition}{READING_SEPARATOR}{exploration}"
+
+
+def split_reading(name: str, default: str) -> tuple[str, str]:
+    """(condition, exploration reading) of a condition name from ``reading_condition``."""
+    condition, _, exploration = name.partition(READING_SEPARATOR)
+    return condition, exploration or default
 
 
 @dataclass(frozen=True)
@@ -53,6 +66,7 @@ class Job:
     moving_average: int
     convergence_fraction: float
     fast: bool
+    exploration: str = "paper_table_1"  # the study's default reading; a condition name may name another
 
 
 @dataclass
@@ -91,6 +105,10 @@ def plan_conditions(config: StudyConfig) -> list[tuple[str, str]]:
     pairs: list[tuple[str, str]] = []
     for scenario in config.scenarios:
         pairs += [(scenario, SOCIAL), (scenario, NON_SOCIAL)]
+    for exploration in config.readings:
+        if exploration != config.exploration:
+            pairs += [(scenario, reading_condition(c, exploration, config.exploration))
+                      for scenario in config.scenarios for c in (SOCIAL, NON_SOCIAL)]
     if config.ablation:
         ablation = [(config.ablation_scenario, SOCIAL), (config.ablation_scenario, NON_SOCIAL)]
         ablation += [(config.ablation_scenario, ablation_condition(c)) for c in config.ablation_components]
@@ -104,7 +122,8 @@ def plan_jobs(config: StudyConfig) -> list[Job]:
     def jobs(pairs, experiments: int, trials: int) -> list[Job]:
         window = config.final_window_for(trials)
         return [Job(scenario_label(scenario), str(config.scenario_path(scenario)), condition, experiment, trials,
-                    config.seed, window, config.moving_average, config.convergence_fraction, config.fast)
+                    config.seed, window, config.moving_average, config.convergence_fraction, config.fast,
+                    config.exploration)
                 for scenario, condition in pairs for experiment in range(experiments)]
 
     beyond = [(scenario, condition) for scenario in config.beyond_paper for condition in (SOCIAL, NON_SOCIAL)]
@@ -117,6 +136,19 @@ def _load_scenario(path: str):
     from social_foraging.scenario_file import load_scenario
 
     return load_scenario(path)
+
+
+def with_exploration(scenario, exploration: str):
+    """The scenario as the exploration reading runs it: ``paper_table_1`` turns the path level's epsilon
+    off (Table I's greedy eq. 8); ``epsilon_both`` keeps the scenario's own schedule."""
+    from social_foraging.core.scenario import ScheduleSpec
+
+    if exploration == "epsilon_both":
+        return scenario
+    if exploration != "paper_table_1":
+        raise ValueError(f"unknown exploration reading {exploration!r}")
+    greedy = dataclasses.replace(scenario.learning, exploration=ScheduleSpec(0.0, 0.0, 0))
+    return dataclasses.replace(scenario, learning=greedy)
 
 
 def build_condition(name: str):
@@ -166,10 +198,11 @@ def run_job(job: Job) -> JobOutcome:
     from social_foraging.core.scenario import place_entities
     from social_foraging.core.trainer import run_experiment
 
-    scenario = _load_scenario(job.scenario_path)
+    condition, exploration = split_reading(job.condition, job.exploration)
+    scenario = with_exploration(_load_scenario(job.scenario_path), exploration)
     placement_stream, learning_stream = experiment_streams(job.seed, job.scenario, job.experiment)
     placement = place_entities(scenario, np.random.default_rng(placement_stream))
-    result = run_experiment(scenario, build_condition(job.condition), placement, job.trials,
+    result = run_experiment(scenario, build_condition(condition), placement, job.trials,
                             np.random.default_rng(learning_stream), fast=job.fast)
     return summarize_experiment(job, result)
 

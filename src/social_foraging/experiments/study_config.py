@@ -15,6 +15,12 @@ DEFAULT_SCENARIO_DIR = REPO_ROOT / "config" / "scenarios"
 PAPER_SCENARIOS = ("scenario_1", "scenario_2", "scenario_3")
 # The components a social condition can switch off one at a time (Sec. III.C, Table I), and mu, the
 # eq. 6 state bit that says a higher-ranked robot is active (it doubles the states a team can visit).
+# Readings of the paper's text (docs/model.md, "Readings of Figs. 7 and 8: pre-registration").
+# How the path level explores: Table I's greedy eq. 8 (no epsilon), or epsilon-greedy in both conditions.
+EXPLORATIONS = ("paper_table_1", "epsilon_both")
+# What Fig. 8's "distinct states" counts: each robot's own (state, action) entries or states summed over
+# the team, or the team's union of states.
+STATE_COUNTS = ("robot_table_state_actions", "robot_table_states", "team_union_states")
 # The teams of the report's "Beyond the paper" section (config/scenarios/team_<m>.yaml).
 BEYOND_PAPER_TEAMS = ("team_2", "team_5", "team_10", "team_20", "team_50")
 ABLATION_COMPONENTS = ("role_preference", "filtering", "leader_reward", "optimistic_update", "temporal_tiebreak",
@@ -59,6 +65,16 @@ class StudyConfig:
     """A claim comparing two conditions holds when the one-sided Welch p-value is below this."""
     fast: bool = True
     """Use the core's compiled path (False: the plain-Python reference; same outcomes, slower)."""
+    exploration: str = "paper_table_1"
+    """Path-level exploration reading of the main study (``EXPLORATIONS``): ``paper_table_1`` (the text's
+    best support: Table I's greedy eq. 8, exploration only through the Boltzmann roles, the optimistic
+    update and the masks) or ``epsilon_both`` (epsilon-greedy paths in both conditions)."""
+    readings: tuple[str, ...] = EXPLORATIONS
+    """Exploration readings of the report's readings table; each one other than ``exploration`` runs the
+    main scenarios' two conditions once more under it."""
+    state_count: str = "robot_table_state_actions"
+    """What the Fig. 8 and eq. 11/12 claims of the main section count (``STATE_COUNTS``; every count is
+    recorded and shown in the readings table)."""
     beyond_paper: tuple[str, ...] = ()
     """Team scenarios of the "Beyond the paper" section, social vs non-social as the team grows
     (``--beyond-the-paper``: ``BEYOND_PAPER_TEAMS``); empty = no such section."""
@@ -125,6 +141,12 @@ def validate(config: StudyConfig) -> StudyConfig:
             known = sorted(p.stem for p in Path(config.scenario_dir).glob("*.yaml"))
             raise InputError("--scenario", "",
                              f"unknown scenario {scenario!r} (no file {path}; known: {', '.join(known) or 'none'})")
+    for name, value, known in (("--exploration", [config.exploration], EXPLORATIONS),
+                               ("--readings", list(config.readings), EXPLORATIONS),
+                               ("--state-count", [config.state_count], STATE_COUNTS)):
+        wrong = [v for v in value if v not in known]
+        if wrong:
+            raise InputError(name, "", f"unknown reading {wrong[0]!r} (known: {', '.join(known)})")
     unknown = [c for c in config.ablation_components if c not in ABLATION_COMPONENTS]
     if unknown:
         raise InputError("ablation_components", "", f"unknown {unknown}; known {list(ABLATION_COMPONENTS)}")
