@@ -168,6 +168,9 @@ class PhysicsWorld:
         self.entities = {}
         self._entity_of_shape = {}
         ids = list(range(1, len(entity_positions) + 1)) if entity_ids is None else list(entity_ids)
+        if any(int(e) <= 0 for e in ids) or len(set(ids)) != len(ids):
+            # 0 means "none" in carrier_id, pushed_by, cluster_id and a robot's pushing.
+            raise ValueError("entity ids must be distinct and positive")
         for entity_id, (x, y) in zip(ids, entity_positions):
             body = pymunk.Body(body_type=pymunk.Body.KINEMATIC)
             body.position = (float(x), float(y))
@@ -309,6 +312,10 @@ class PhysicsWorld:
             return None
         if not robot.pushing:
             return self._rejected(robot_id, (), "not pushing")
+        if robot.pending is not None and robot.pending[0] == "cluster":
+            # The single reached its partner and the sweeper is already letting go (release time);
+            # ending the push now as well would leave the pending cluster without a push to end.
+            return self._rejected(robot_id, (robot.pushing,), "already letting go")
         entity_id = self._end_push(robot)
         self._events.append(WorldEvent(self.time, "push_ended", robot_id, (entity_id,)))
         return None

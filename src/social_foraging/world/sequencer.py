@@ -7,6 +7,10 @@ outcome does not depend on message arrival order), steps the physics ``control_p
 constant substeps, and yields the next :class:`TickFrame`. When every entity is home the trial's
 closing frame has ``trial_running = False`` (robots see the last delivery and close their
 episodes); the next tick resets the field to the experiment's placement for the next trial.
+
+In checking mode (``check_invariants=True``, or ``SOCIAL_FORAGING_CHECK_INVARIANTS=1`` in the
+environment, which the test suite sets) every frame is preceded by a check of the world's physical
+invariants (``world.invariants``); a violation raises :class:`InvariantViolation`.
 """
 
 from __future__ import annotations
@@ -16,6 +20,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from social_foraging.core.scenario import Scenario
+from social_foraging.world.invariants import InvariantViolation, checks_enabled_by_environment, first_violation
 from social_foraging.world.physics_world import DELIVERED, EntityView, WorldEvent, start_poses, world_from_scenario
 
 GRIP, RELEASE, PUSH_START, PUSH_END = 0, 1, 2, 3     # GripperCommand constants
@@ -74,6 +79,7 @@ class FaultRecord:
     trial_index: int
     reason: str
     dropped: list[int] = field(default_factory=list)
+    during_trial: bool = True     # False: stopped in the pause after trial ``trial_index`` had ended
 
 
 class WorldSequencer:
@@ -81,8 +87,8 @@ class WorldSequencer:
 
     def __init__(self, scenario: Scenario, placement: np.ndarray, trials: int, control_period: float = 0.25,
                  physics_dt: float = 0.05, trial_timeout: float = 3600.0, entities_period: float = 1.0,
-                 max_angular_speed: float = np.pi) -> None:
-        """``trials`` = 0 runs until the caller stops."""
+                 max_angular_speed: float = np.pi, check_invariants: bool | None = None) -> None:
+        """``trials`` = 0 runs until the caller stops; ``check_invariants`` None = as the environment says."""
         self.scenario = scenario
         self.placement = np.asarray(placement, dtype=float)
         self.trials = int(trials)
@@ -104,6 +110,7 @@ class WorldSequencer:
         self._entities: tuple[EntityView, ...] = ()
         self._entities_stamp = 0
         self._lost: set[int] = set()
+        self.check_invariants = checks_enabled_by_environment() if check_invariants is None else bool(check_invariants)
 
     @property
     def stamp_ns(self) -> int:
@@ -120,7 +127,8 @@ class WorldSequencer:
             return
         self._lost.add(robot_id)
         event = self.world.stop_robot(robot_id, reason)
-        self.faults.append(FaultRecord(robot_id, self.world.time, self.trial_index, reason, list(event.entity_ids)))
+        self.faults.append(FaultRecord(robot_id, self.world.time, self.trial_index, reason, list(event.entity_ids),
+                                       self.trial_running))
 
     def advance(self, commands: dict[int, tuple[float, float]],
                 requests: dict[int, list[tuple[int, tuple[int, ...]]]]) -> TickFrame | None:
@@ -189,7 +197,15 @@ class WorldSequencer:
         return TrialEventFrame(EVENT_END, self.trial_index, start, completion, completed,
                                tuple(self.world.active_robot_ids()))
 
+    def check(self) -> None:
+        """Raise InvariantViolation (invariant, trial, tick) when the world breaks a physical invariant."""
+        found = first_violation(self.world)
+        if found is not None:
+            raise InvariantViolation(found[0], self.trial_index, self.tick, self.world.time, found[1])
+
     def _frame(self, *events: TrialEventFrame) -> TickFrame:
+        if self.check_invariants:
+            self.check()
         stamp = self.stamp_ns
         pushing = any(self.world.pushing(rid) for rid in self.world.active_robot_ids())
         changed = self.world.version != self._sent_version or (
