@@ -1,10 +1,15 @@
-"""Bad messages injected by a test publisher on the team's topics during a lockstep run (issue 6).
+"""Bad and foreign messages injected by a test publisher on the team's topics during a lockstep run
+(issues 6 and 11).
 
-NaN and infinite poses and commands, gripper requests naming unknown entities or another robot, an
-entity list with unknown ids, the world's first entity list replayed later (back in time) and
-stamped far ahead (forward in time), a finite pose stamped far ahead, a pose and an ack from a robot
-that does not exist. No node
-crashes; each input is ignored with a throttled warning; every trial completes.
+NaN and infinite poses, acks carrying NaN or infinite commands, acks with gripper requests naming
+unknown entities or another robot, an entity list with unknown ids, the world's first entity list
+replayed later (back in time) and stamped far ahead (forward in time), a finite pose stamped far
+ahead, a pose and an ack from a robot that does not exist. No node crashes; each input is ignored
+with a throttled warning; every trial completes.
+
+Foreign but well-formed commands: a steady stream of valid ``cmd_vel`` and gripper requests on
+robot 1's topics, and well-formed acks of robot 1 for ticks other than the current one. They cannot
+move the robot or count toward the handshake: the trials equal the in-process team's exactly.
 """
 
 from __future__ import annotations
@@ -30,7 +35,7 @@ TRIALS = 6
 def _injector(probe: Probe):
     """Publishers of every bad message kind, and a function publishing one burst of them."""
     from geometry_msgs.msg import PoseStamped, Twist
-    from social_foraging_interfaces.msg import Entity, EntityArray, GripperCommand, StepAck
+    from social_foraging_interfaces.msg import Entity, EntityArray, GripperCommand, StepAck, WorldTick
     from social_foraging.nodes import qos
     node = probe.node
     pubs = {
@@ -43,7 +48,12 @@ def _injector(probe: Probe):
         "ghost_ack": node.create_publisher(StepAck, "/robot_9/step_ack", qos.LOCKSTEP),
     }
     count = {"bursts": 0}
-    seen = {"first": None, "latest_ns": 0}
+    seen = {"first": None, "latest_ns": 0, "tick": 0}
+
+    def on_tick(msg):
+        seen["tick"] = max(seen["tick"], msg.tick)
+
+    node.create_subscription(WorldTick, "/world/tick", on_tick, qos.LOCKSTEP)
 
     def on_entities(msg):
         # The world's own lists: every entity id (the injected lists with unknown ids are not).
@@ -72,13 +82,26 @@ def _injector(probe: Probe):
         ghost = PoseStamped()
         ghost.pose.position.x, ghost.pose.orientation.w = 1.0, 1.0
         pubs["ghost_pose"].publish(ghost)
+        # Foreign, well-formed commands for robot 1: full speed ahead, a grip and a release.
         cmd = Twist()
-        cmd.linear.x = math.inf if k % 2 else math.nan
-        cmd.angular.z = 0.1
+        cmd.linear.x, cmd.angular.z = 0.5, 1.0
         pubs["cmd"].publish(cmd)
-        grip = GripperCommand(robot_id=1, command=GripperCommand.GRIP, entity_ids=[999])
-        pubs["gripper"].publish(grip)
-        pubs["gripper"].publish(GripperCommand(robot_id=7, command=GripperCommand.RELEASE))
+        pubs["gripper"].publish(GripperCommand(robot_id=1, command=GripperCommand.GRIP, entity_ids=[1 + k % 4]))
+        pubs["gripper"].publish(GripperCommand(robot_id=1, command=GripperCommand.RELEASE))
+        # Well-formed acks of robot 1 for ticks other than the current one: stale (the world is at the
+        # latest tick seen or later) and far ahead. (An ack of the current tick with robot 1's id would
+        # be robot 1's answer by every field: DDS does not authenticate senders.)
+        tick = seen["tick"]
+        for other in (tick - 1, tick - 2, tick + 10 ** 6):
+            if other >= 0:
+                pubs["ack"].publish(StepAck(robot_id=1, tick=other, linear=0.5, angular=1.0, gripper=[
+                    GripperCommand(robot_id=1, command=GripperCommand.RELEASE)]))
+        # Malformed acks of robot 1: a non-finite command, requests naming an unknown entity or another robot.
+        pubs["ack"].publish(StepAck(robot_id=1, tick=tick, linear=math.inf if k % 2 else math.nan))
+        pubs["ack"].publish(StepAck(robot_id=1, tick=tick, gripper=[
+            GripperCommand(robot_id=1, command=GripperCommand.GRIP, entity_ids=[999])]))
+        pubs["ack"].publish(StepAck(robot_id=1, tick=tick, gripper=[
+            GripperCommand(robot_id=7, command=GripperCommand.RELEASE)]))
         unknown = EntityArray()
         unknown.entities = [Entity(id=1, state=Entity.STATE_SINGLE), Entity(id=555, state=Entity.STATE_SINGLE)]
         pubs["entities"].publish(unknown)
@@ -117,6 +140,8 @@ def test_injected_bad_messages_are_ignored_with_throttled_warnings_and_the_trial
     assert code == 0, team.stdout + team.stderr
     summary = json.loads((run_dir / "world.json").read_text())
     assert [t["completed"] for t in summary["trials"]] == [True] * TRIALS
+    # The foreign commands changed nothing: the same trials as the team stepped in one process.
+    assert [t["completion_time"] for t in summary["trials"]] == _alone_completion_times(scenario, policy, TRIALS)
     assert summary["faults"] == [] and all(t["active_robot_ids"] == [1, 2, 3] for t in summary["trials"])
     logs = {name: (run_dir / f"{name}.log").read_text() for name in ("world_sim", "robot_1", "robot_2", "robot_3")}
     for name, log in logs.items():
@@ -129,11 +154,23 @@ def test_injected_bad_messages_are_ignored_with_throttled_warnings_and_the_trial
                 ("robot_2", "/world/entities: list with unknown or missing entity ids ignored"),
                 ("robot_1", "/robot_2/pose: stamp ahead of the sim clock ignored"),
                 ("robot_3", "/world/entities: list stamped ahead of the sim clock ignored"),
-                ("world_sim", "/robot_1/cmd_vel: non-finite command ignored"),
-                ("world_sim", "/robot_1/gripper: request with robot_id 7"),
+                ("world_sim", "/robot_1/step_ack: non-finite command ignored"),
+                ("world_sim", "/robot_1/step_ack: request with robot_id 7"),
                 ("world_sim", "/robot_1/step_ack: ack of robot 9 ignored")]
     for name, text in expected:
         assert 1 <= _warnings(logs[name], text) <= most, (name, text, _warnings(logs[name], text), most)
     # Requests naming entities the world does not have are warned about (a robot's own requests may
     # be refused for a taken entity; an unknown id is a bad message).
     assert 1 <= _warnings(logs["world_sim"], "request naming unknown entities [999] ignored") <= most
+
+
+def _alone_completion_times(scenario_path, policy_path, trials: int, seed: int = 0) -> list[float]:
+    """The experiment stepped in-process with no ROS: what the lockstep run must reproduce exactly."""
+    from social_foraging.core.policy_table import load_policy
+    from social_foraging.nodes.team_setup import experiment_placement
+    from social_foraging.robot.local_team import agents_acting_on, run_local_team
+    from social_foraging.scenario_file import load_scenario
+    scenario = load_scenario(scenario_path)
+    agents = agents_acting_on(scenario, load_policy(policy_path), seed)
+    return [r.completion_time for r in run_local_team(scenario, experiment_placement(scenario, seed), agents,
+                                                      trials).records]

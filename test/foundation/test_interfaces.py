@@ -19,11 +19,22 @@ from message_samples import message_class, message_names, sample
 
 HERE = pathlib.Path(__file__).resolve().parent
 DOMAIN_ID = 61
-EXPECTED = {"Entity", "EntityArray", "RoleState", "ActionState", "TrialEvent", "GripperCommand"}
+EXPECTED = {"Entity", "EntityArray", "RoleState", "ActionState", "TrialEvent", "GripperCommand", "StepAck",
+            "WorldTick"}
 
 
 def test_every_issue_message_is_defined():
     assert EXPECTED <= set(message_names())
+
+
+def test_the_ack_carries_the_ticks_commands_bound_to_robot_and_tick():
+    # Issue 11: in lockstep the world applies only what the ack carries, not cmd_vel/gripper traffic.
+    cls = message_class("StepAck")
+    fields = cls.get_fields_and_field_types()
+    assert fields["robot_id"] == "uint32" and fields["tick"] == "uint64"
+    assert fields["linear"] == fields["angular"] == "double"
+    assert fields["gripper"] == "sequence<social_foraging_interfaces/GripperCommand>"
+    assert not {"cmd_vel_count", "gripper_count"} & set(fields)
 
 
 @pytest.mark.parametrize("name", message_names())

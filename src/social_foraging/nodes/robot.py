@@ -6,7 +6,8 @@ action, command or gripper topic (indirect communication, Sec. IV). Each tick it
 :class:`~social_foraging.robot.agent.Observation`, calls the agent (the core's learners and
 rules, the same code as the trainer) and publishes, relative to its namespace: ``cmd_vel``
 (geometry_msgs/Twist), ``gripper`` (GripperCommand), ``role`` (RoleState), ``action`` (ActionState)
-and, last, ``step_ack`` (StepAck) so the world knows the tick's commands are out.
+and, last, ``step_ack`` (StepAck), which carries the tick's command and requests: in lockstep the
+world applies those alone.
 
 In lockstep the tick is computed only once every active robot's pose with the tick's stamp and the
 entity snapshot the tick names have arrived, so the command is a function of message content alone.
@@ -141,8 +142,7 @@ class RobotNode(LeanNode):
         self.pending_tick: WorldTick | None = None
         self.done_tick = -1
         self.latest_tick_ns = 0
-        self.cmd_count = 0
-        self.gripper_count = 0
+        self.last_ack: StepAck | None = None       # the answer to done_tick, re-sent when the tick is
         self.trials_closed: set[int] = set()
         self.get_logger().info(f"robot {self.robot_id} ({spec.type}, rank {self.agent.rank}, {condition_name}, "
                                f"{'learning' if self.learn else 'fixed tables'}"
@@ -200,7 +200,7 @@ class RobotNode(LeanNode):
         if msg.tick < self.done_tick:
             return
         if msg.tick == self.done_tick:
-            self._ack(msg)              # a re-sent tick: answer again, compute nothing
+            self.ack_pub.publish(self.last_ack)     # a re-sent tick: the same answer again, compute nothing
             return
         self.pending_tick = msg
         self._try_compute()
@@ -221,16 +221,18 @@ class RobotNode(LeanNode):
         obs = Observation(stamp_ns(tick.header.stamp) / 1e9, int(tick.trial_index), bool(tick.trial_running), active,
                           {rid: self.poses[rid][1] for rid in active if rid in self.poses}, self.entities)
         out = self.agent.step(obs) if self.robot_id in active else StepOutput()
-        self._publish(tick, out)
+        gripper = self._publish(tick, out)
         self.done_tick = int(tick.tick)
-        self._ack(tick)
+        self.last_ack = self._ack(tick, out, gripper)
+        self.ack_pub.publish(self.last_ack)
         if not tick.trial_running and tick.trial_index not in self.trials_closed:
             self.trials_closed.add(int(tick.trial_index))
             self._write_outputs()
 
-    def _publish(self, tick: WorldTick, out: StepOutput) -> None:
+    def _publish(self, tick: WorldTick, out: StepOutput) -> list[GripperCommand]:
+        """Publish the tick's command, requests and records; return the requests (the ack carries them)."""
         self.cmd_pub.publish(twist_msg(out.linear, out.angular))
-        self.cmd_count += 1
+        gripper = []
         for command, entity_ids in out.gripper:
             msg = GripperCommand()
             msg.header.stamp = tick.header.stamp
@@ -238,7 +240,7 @@ class RobotNode(LeanNode):
             msg.command = command
             msg.entity_ids = [int(e) for e in entity_ids]
             self.gripper_pub.publish(msg)
-            self.gripper_count += 1
+            gripper.append(msg)
         for record in out.roles:
             msg = RoleState()
             msg.header.stamp = time_msg(round(record.now * 1e9))
@@ -271,15 +273,17 @@ class RobotNode(LeanNode):
             msg.filtered_by_higher_rank = record.filtered_by_higher_rank
             msg.aborted_by_higher_rank = record.aborted_by_higher_rank
             self.action_pub.publish(msg)
+        return gripper
 
-    def _ack(self, tick: WorldTick) -> None:
+    def _ack(self, tick: WorldTick, out: StepOutput, gripper: list[GripperCommand]) -> StepAck:
+        """The answer to a tick: the tick's command and requests, which are all the world applies in lockstep."""
         msg = StepAck()
         msg.header.stamp = tick.header.stamp
         msg.robot_id = self.robot_id
         msg.tick = tick.tick
-        msg.cmd_vel_count = self.cmd_count
-        msg.gripper_count = self.gripper_count
-        self.ack_pub.publish(msg)
+        msg.linear, msg.angular = float(out.linear), float(out.angular)
+        msg.gripper = gripper
+        return msg
 
     # -- outputs -----------------------------------------------------------------------------
     def _write_outputs(self) -> None:

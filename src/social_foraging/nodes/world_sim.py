@@ -7,10 +7,12 @@ at ``entities_period`` while a single is being pushed), ``/world/markers`` (ever
 and last ``/world/tick``.
 
 Lockstep (default): the next tick is computed only when every active robot has answered the current
-tick with a ``step_ack`` whose counts show that all of its commands for the tick have arrived. A robot
+tick with a ``step_ack``, which carries the robot's velocity command and gripper requests for that tick:
+only those are applied, so a command on ``cmd_vel`` or ``gripper`` from anyone cannot move a robot or
+count toward the handshake, and the order in which DDS delivers different topics does not matter. A robot
 that has not answered within ``step_timeout`` wall seconds is stopped (what it carries is dropped where
 it stands), reported, and left out of later ticks. Free-running: ticks follow a steady wall timer at
-``real_time_factor``.
+``real_time_factor`` and apply the latest ``cmd_vel`` and the ``gripper`` requests received since the last tick.
 """
 
 from __future__ import annotations
@@ -53,13 +55,11 @@ class _RobotLink:
 
     robot_id: int
     pose_pub: object
-    cmd_received: int = 0
-    grip_received: int = 0
-    latest_cmd: tuple[float, float] = (0.0, 0.0)
+    latest_cmd: tuple[float, float] = (0.0, 0.0)          # free-running: the latest cmd_vel
     grip_queue: list[tuple[int, tuple[int, ...]]] = field(default_factory=list)
-    ack_tick: int = -1
-    ack_cmd_count: int = 0
-    ack_grip_count: int = 0
+    ack_tick: int = -1                                     # lockstep: the tick answered and its commands
+    ack_cmd: tuple[float, float] = (0.0, 0.0)
+    ack_requests: list[tuple[int, tuple[int, ...]]] = field(default_factory=list)
 
 
 def _param(node: LeanNode, name: str, default, description: str, read_only: bool = True):
@@ -112,10 +112,14 @@ class WorldSim(LeanNode):
             ns = f"/robot_{robot.id}"
             link = _RobotLink(robot.id, self.create_publisher(PoseStamped, f"{ns}/pose", qos.POSE_STREAM))
             self.links[robot.id] = link
-            self.create_subscription(Twist, f"{ns}/cmd_vel", lambda m, l=link: self._on_cmd_vel(l, m), qos.COMMAND)
-            self.create_subscription(GripperCommand, f"{ns}/gripper", lambda m, l=link: self._on_gripper(l, m),
-                                     qos.COMMAND)
-            self.create_subscription(StepAck, f"{ns}/step_ack", lambda m, l=link: self._on_ack(l, m), qos.LOCKSTEP)
+            if self.lockstep:
+                self.create_subscription(StepAck, f"{ns}/step_ack", lambda m, l=link: self._on_ack(l, m),
+                                         qos.LOCKSTEP)
+            else:
+                self.create_subscription(Twist, f"{ns}/cmd_vel", lambda m, l=link: self._on_cmd_vel(l, m),
+                                         qos.COMMAND)
+                self.create_subscription(GripperCommand, f"{ns}/gripper", lambda m, l=link: self._on_gripper(l, m),
+                                         qos.COMMAND)
 
         self.steady = Clock(clock_type=ClockType.STEADY_TIME)
         self.finished = False
@@ -149,7 +153,6 @@ class WorldSim(LeanNode):
 
     # -- robot input -------------------------------------------------------------------------
     def _on_cmd_vel(self, link: _RobotLink, msg: Twist) -> None:
-        link.cmd_received += 1
         command = twist_from_msg(msg)
         if command is None:
             self.get_logger().warning(f"/robot_{link.robot_id}/cmd_vel: non-finite command ignored",
@@ -158,34 +161,47 @@ class WorldSim(LeanNode):
         link.latest_cmd = command
 
     def _on_gripper(self, link: _RobotLink, msg: GripperCommand) -> None:
-        link.grip_received += 1
+        request = self._gripper_request(link, msg, "gripper")
+        if request is not None:
+            link.grip_queue.append(request)
+
+    def _gripper_request(self, link: _RobotLink, msg: GripperCommand, topic: str) -> tuple[int, tuple[int, ...]] | None:
+        """(command, entity ids) of a well-formed request of this robot; None (with a warning) otherwise."""
         if msg.robot_id != link.robot_id or msg.command > GripperCommand.PUSH_END:
-            self.get_logger().warning(f"/robot_{link.robot_id}/gripper: request with robot_id {msg.robot_id} "
+            self.get_logger().warning(f"/robot_{link.robot_id}/{topic}: request with robot_id {msg.robot_id} "
                                       f"command {msg.command} ignored", throttle_duration_sec=WARN_PERIOD)
-            return
+            return None
         unknown = [int(e) for e in msg.entity_ids if int(e) not in self.world.entities]
         if unknown:
-            self.get_logger().warning(f"/robot_{link.robot_id}/gripper: request naming unknown entities {unknown} "
+            self.get_logger().warning(f"/robot_{link.robot_id}/{topic}: request naming unknown entities {unknown} "
                                       "ignored", throttle_duration_sec=WARN_PERIOD)
-            return
-        link.grip_queue.append((int(msg.command), tuple(int(e) for e in msg.entity_ids)))
+            return None
+        return int(msg.command), tuple(int(e) for e in msg.entity_ids)
 
     def _on_ack(self, link: _RobotLink, msg: StepAck) -> None:
         if msg.robot_id != link.robot_id:
             self.get_logger().warning(f"/robot_{link.robot_id}/step_ack: ack of robot {msg.robot_id} ignored",
                                       throttle_duration_sec=WARN_PERIOD)
             return
-        if msg.tick != self.frame.tick:
+        # The content is checked before the tick, so a malformed ack is reported whenever it comes.
+        if not (math.isfinite(msg.linear) and math.isfinite(msg.angular)):
+            self.get_logger().warning(f"/robot_{link.robot_id}/step_ack: non-finite command ignored",
+                                      throttle_duration_sec=WARN_PERIOD)
+            return
+        requests = [self._gripper_request(link, request, "step_ack") for request in msg.gripper]
+        if None in requests:
+            return
+        # Only the first ack of the current tick counts: a re-sent one repeats it, an old one is stale.
+        if msg.tick != self.frame.tick or link.ack_tick == self.frame.tick:
             return
         link.ack_tick = int(msg.tick)
-        link.ack_cmd_count = int(msg.cmd_vel_count)
-        link.ack_grip_count = int(msg.gripper_count)
-        if self.lockstep and self._all_answered():
+        link.ack_cmd = (float(msg.linear), float(msg.angular))
+        link.ack_requests = requests
+        if self._all_answered():
             self._advance()
 
     def _answered(self, link: _RobotLink) -> bool:
-        return (link.ack_tick == self.frame.tick and link.cmd_received >= link.ack_cmd_count
-                and link.grip_received >= link.ack_grip_count)
+        return link.ack_tick == self.frame.tick
 
     def _all_answered(self) -> bool:
         return (all(self._answered(self.links[rid]) for rid in self.frame.active_ids)
@@ -239,8 +255,14 @@ class WorldSim(LeanNode):
             self.wall_start = self.steady.now()
         commands, requests = {}, {}
         for rid, link in self.links.items():
-            commands[rid] = link.latest_cmd
-            requests[rid], link.grip_queue = link.grip_queue, []
+            if self.lockstep:
+                # A robot stopped for silence has no ack of this tick: it stands (the world ignores it anyway).
+                answered = link.ack_tick == self.frame.tick
+                commands[rid] = link.ack_cmd if answered else (0.0, 0.0)
+                requests[rid] = link.ack_requests if answered else []
+            else:
+                commands[rid] = link.latest_cmd
+                requests[rid], link.grip_queue = link.grip_queue, []
         frame = self.sequencer.advance(commands, requests)
         for rejected in self.sequencer.rejection_log:
             self.get_logger().debug(f"robot_{rejected.robot_id}: request rejected: {rejected.detail}")
