@@ -6,7 +6,9 @@ none is given or cached, derives each node's ``ros__parameters`` file from the o
 spawns the processes in their own process group on an isolated DDS domain (a free
 ``ROS_DOMAIN_ID`` claimed with a lock file, discovery limited to this host), waits for the trials,
 shuts every child down (SIGINT, then SIGTERM, then SIGKILL), and prints the per-trial table with the
-abstract simulator's prediction for the same placement and policy beside the physical time.
+abstract simulator's prediction for the same placement and policy beside the physical time. A child
+that crashed is named with its error; if run_team itself dies, the reaper (``nodes/reaper.py``) ends
+every child within ``REAPER_GRACE`` + 1 s, whatever the child is doing.
 """
 
 from __future__ import annotations
@@ -45,6 +47,11 @@ RUNS_DIR = REPO / "results" / "team_runs"
 DOMAIN_RANGE = range(40, 100)          # ids run_team may claim (tests use 10-39)
 LOCK_DIR = Path(tempfile.gettempdir())
 SHUTDOWN_GRACE = 2.0                  # s after SIGINT before SIGTERM, SIGKILL 1 s later: all end within 5 s
+REAPER_GRACE = 2.0                    # s after the reaper's SIGTERM before its SIGKILL (run_team died)
+REAPER = Path(__file__).resolve().parent / "nodes" / "reaper.py"
+# Signals that mean a child crashed (a fault of its own), not that it was stopped.
+CRASH_SIGNALS = (signal.SIGSEGV, signal.SIGABRT, signal.SIGBUS, signal.SIGFPE, signal.SIGILL)
+ERROR_LINE = re.compile(r"^([A-Za-z_][\w.]*(Error|Exception|Interrupt|Violation)\b.*)$", re.MULTILINE)
 CONDITIONS = {"social": Condition.social_default, "non_social": Condition.non_social}
 PR_SET_PDEATHSIG = 1                  # linux/prctl.h
 SHM_DIR = Path("/dev/shm")            # where Fast DDS keeps its shared-memory segments
@@ -263,6 +270,13 @@ class ProcessGroup:
         self.children: dict[str, subprocess.Popen] = {}
         self.pgid: int | None = None
         self.logs = []
+        # The reaper comes first, so no child ever runs without it. Only run_team holds the pipe's
+        # write end (pipes are not inherited by the children), so its death alone closes the pipe.
+        read_end, write_end = os.pipe()
+        self.reaper = subprocess.Popen([sys.executable, "-S", str(REAPER), str(REAPER_GRACE)], stdin=read_end,
+                                       stdout=subprocess.DEVNULL, start_new_session=True)
+        os.close(read_end)
+        self._reaper_pipe = os.fdopen(write_end, "w", buffering=1)
 
     def start(self, name: str, argv: list[str]) -> subprocess.Popen:
         """Start a child with stdout/stderr to ``<log_dir>/<name>.log``."""
@@ -272,6 +286,7 @@ class ProcessGroup:
                                  process_group=0 if self.pgid is None else self.pgid, preexec_fn=_end_with_parent)
         if self.pgid is None:
             self.pgid = child.pid
+            self._reaper_pipe.write(f"group {self.pgid}\n")
         self.children[name] = child
         return child
 
@@ -306,6 +321,21 @@ class ProcessGroup:
                 pass
         for log in self.logs:
             log.close()
+        self.release_reaper()
+
+    def release_reaper(self) -> None:
+        """Tell the reaper the children are stopped (it exits without a signal) and wait for it."""
+        if self._reaper_pipe.closed:
+            return
+        try:
+            self._reaper_pipe.write("done\n")
+            self._reaper_pipe.close()
+        except OSError:
+            pass                  # the reaper is gone already
+        try:
+            self.reaper.wait(timeout=5.0)
+        except subprocess.TimeoutExpired:
+            self.reaper.kill()
 
     def codes(self) -> dict[str, int | None]:
         """Exit code of every child (None while running)."""
@@ -418,9 +448,6 @@ def run_team(options: TeamOptions, say=print) -> TeamResult:
         _wait_for_world(world, group, robot_names, run_dir, options, interrupted, say)
         if interrupted["signal"] is not None:
             result.problems.append(f"interrupted by signal {interrupted['signal']}")
-        elif world.returncode not in (0, 1):
-            result.problems.append(f"world_sim exited with {_exit_description(world.returncode)} "
-                                   f"(see {run_dir / 'world_sim.log'})")
     finally:
         group.stop([n for n in group.children if n != "recorder"])
         if "recorder" in group.children:
@@ -430,6 +457,11 @@ def run_team(options: TeamOptions, say=print) -> TeamResult:
             signal.signal(s, handler)
         result.exit_codes = group.codes()
         domain_lock.close()
+    _record_exit_codes(run_dir, result.exit_codes)
+    for name, code in result.exit_codes.items():
+        line = crash_description(name, code, run_dir)
+        if line is not None:
+            result.problems.append(line)
     if record and result.exit_codes.get("recorder") not in (0, None):
         result.notes.append(recording_stopped(bag, result.exit_codes["recorder"]))
     _collect(result, scenario, options, placement, policy, run_dir, robot_names)
@@ -459,6 +491,40 @@ def _wait_for_world(world, group: ProcessGroup, robot_names, run_dir: Path, opti
             reported.add("recorder")
             say(f"recorder exited with {_exit_description(recorder.returncode)}; the team goes on unrecorded")
     bar.close()
+
+
+def crash_description(name: str, code: int | None, run_dir: Path) -> str | None:
+    """The problem line naming a child's crash and its error; None when it ended normally or was stopped.
+
+    world_sim exits 0 (every trial completed) or 1 (some did not); every node exits ``team_setup.EXIT_CRASH``
+    after an unexpected exception, having written it (trial, sim time, error) to its summary. A
+    signal counts as a crash only when it is the child's own fault (SIGSEGV, SIGABRT, ...): a SIGKILL
+    is a stop (a fault test's, or run_team's own shutdown).
+    """
+    normal = (0, 1) if name == "world_sim" else (0,)
+    if code is None or code in normal or (code < 0 and -code not in CRASH_SIGNALS):
+        return None
+    log = run_dir / f"{name}.log"
+    summary = _read_json(run_dir / ("world.json" if name == "world_sim" else f"{name}.json")) or {}
+    crash = summary.get("crash")
+    if crash:
+        return (f"{name} crashed in trial {crash['trial_index']} at t={crash['sim_time']:.1f} s: {crash['error']} "
+                f"(see {log})")
+    try:
+        errors = ERROR_LINE.findall(log.read_text(encoding="utf-8", errors="replace"))
+    except OSError:
+        errors = []
+    error = f": {errors[-1][0]}" if errors else ""
+    return f"{name} crashed ({_exit_description(code)}){error} (see {log})"
+
+
+def _record_exit_codes(run_dir: Path, codes: dict[str, int | None]) -> None:
+    """Add every child's real exit status to processes.json (what the summaries of a killed child lack)."""
+    path = run_dir / "processes.json"
+    info = _read_json(path)
+    if info is not None:
+        info["exit_codes"] = codes
+        path.write_text(json.dumps(info, indent=1), encoding="utf-8")
 
 
 def _exit_description(code: int) -> str:

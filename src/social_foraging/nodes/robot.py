@@ -21,6 +21,7 @@ import json
 import math
 import os
 import sys
+import traceback
 from dataclasses import asdict, replace
 
 import numpy as np
@@ -42,7 +43,7 @@ from social_foraging.nodes.lean_node import LeanNode
 from social_foraging.nodes.spin import make_executor, spin_until
 from social_foraging.robot.go_to_goal import ControllerGains
 from social_foraging.robot.agent import Observation, RobotAgent, StepOutput
-from social_foraging.nodes.team_setup import EXECUTORS, check_executor, load_team_scenario
+from social_foraging.nodes.team_setup import EXECUTORS, EXIT_CRASH, check_executor, load_team_scenario
 
 CONDITIONS = {"social": Condition.social_default, "non_social": Condition.non_social}
 WARN_PERIOD = 2.0   # s between repeats of the same warning
@@ -144,6 +145,8 @@ class RobotNode(LeanNode):
         self.latest_tick_ns = 0
         self.last_ack: StepAck | None = None       # the answer to done_tick, re-sent when the tick is
         self.trials_closed: set[int] = set()
+        self.trial_index = 0
+        self.crash: dict | None = None
         self.get_logger().info(f"robot {self.robot_id} ({spec.type}, rank {self.agent.rank}, {condition_name}, "
                                f"{'learning' if self.learn else 'fixed tables'}"
                                f"{', policy ' + self.policy_file if self.policy_file else ''}) ready")
@@ -203,6 +206,7 @@ class RobotNode(LeanNode):
             self.ack_pub.publish(self.last_ack)     # a re-sent tick: the same answer again, compute nothing
             return
         self.pending_tick = msg
+        self.trial_index = int(msg.trial_index)
         self._try_compute()
 
     # -- the tick ----------------------------------------------------------------------------
@@ -290,13 +294,19 @@ class RobotNode(LeanNode):
         """After each trial: the tallies for run_team and, when learning, this robot's tables (atomic)."""
         if self.summary_file:
             summary = {"robot_id": self.robot_id, "type": self.robot_type, "rank": self.agent.rank,
-                       "trials": {str(k): asdict(v) for k, v in sorted(self.agent.tallies.items())}}
+                       "trials": {str(k): asdict(v) for k, v in sorted(self.agent.tallies.items())},
+                       "crash": self.crash}
             _write_json(self.summary_file, summary)
         if self.learn and self.save_policy_file:
             tables = PolicyTables(self.scenario.name, self.agent.encoding.describe(), self.condition.as_dict(),
                                   np.array([self.robot_id]), self.agent.role_learner.q[None],
                                   self.agent.path_learner.q[None], self.agent.path_learner.eta[None])
             save_policy(self.save_policy_file, tables)
+
+    def record_crash(self, exc: BaseException) -> None:
+        """Note an unexpected exception (trial, sim time of the latest tick, error) for the summary."""
+        self.crash = {"trial_index": self.trial_index, "sim_time": self.latest_tick_ns / 1e9,
+                      "error": f"{type(exc).__name__}: {exc}"}
 
     def shutdown_outputs(self) -> None:
         """Write the tallies and tables once more at shutdown."""
@@ -324,10 +334,13 @@ def main(args: list[str] | None = None) -> None:
         code = EXIT_BAD_INPUT
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
-    except RuntimeError:
+    except Exception as exc:   # noqa: BLE001 - every crash is named in the summary and the exit status
         # A signal can shut the context down while the executor is taking a message (see world_sim).
-        if rclpy.ok():
-            raise
+        if not (isinstance(exc, RuntimeError) and not rclpy.ok()):
+            traceback.print_exc()
+            code = EXIT_CRASH
+            if node is not None:
+                node.record_crash(exc)
     finally:
         if node is not None:
             node.shutdown_outputs()

@@ -16,6 +16,8 @@ from social_foraging.scenario_file import load_scenario
 # without importing rclpy.
 EXECUTORS = ("single_threaded", "events")
 
+EXIT_CRASH = 70       # a node ended by an unexpected exception (sysexits EX_SOFTWARE); run_team names it
+
 
 def check_executor(source: str, kind: str) -> str:
     """``kind`` when it names one of EXECUTORS; otherwise InputError naming ``source`` and ``executor``."""

@@ -21,6 +21,7 @@ import json
 import math
 import os
 import sys
+import traceback
 from dataclasses import asdict, dataclass, field
 
 import rclpy
@@ -39,7 +40,8 @@ from social_foraging.nodes import qos
 from social_foraging.nodes.convert import entity_array_msg, pose_msg, time_msg, twist_from_msg
 from social_foraging.nodes.lean_node import LeanNode
 from social_foraging.nodes.spin import make_executor, spin_until
-from social_foraging.nodes.team_setup import EXECUTORS, check_executor, experiment_placement, load_team_scenario
+from social_foraging.nodes.team_setup import (EXECUTORS, EXIT_CRASH, check_executor, experiment_placement,
+                                              load_team_scenario)
 from social_foraging.world.entity_view import CARRIED, CLUSTERED, SINGLE
 from social_foraging.world.sequencer import TickFrame, TrialEventFrame, WorldSequencer
 
@@ -125,6 +127,7 @@ class WorldSim(LeanNode):
         self.finished = False
         self.done = Future()
         self.exit_code = 0
+        self.crash: dict | None = None
         self.last_markers_ns = None
         self.wall_start = None
         self.trial_wall_start = self.steady.now()
@@ -377,6 +380,13 @@ class WorldSim(LeanNode):
         markers.append(dots)
         return MarkerArray(markers=markers)
 
+    def record_crash(self, exc: BaseException) -> None:
+        """Note an unexpected exception (trial, sim time, error) in the summary, with the crash exit code."""
+        self.exit_code = EXIT_CRASH
+        self.crash = {"trial_index": self.sequencer.trial_index, "tick": self.sequencer.tick,
+                      "sim_time": self.world.time, "error": f"{type(exc).__name__}: {exc}"}
+        self._write_summary()
+
     def _write_summary(self) -> None:
         """The run so far as JSON for run_team (atomic: temporary file, then rename)."""
         if not self.summary_file:
@@ -391,7 +401,7 @@ class WorldSim(LeanNode):
         summary = {"scenario": self.scenario.name, "seed": self.seed, "lockstep": self.lockstep,
                    "control_period": self.control_period, "physics_dt": self.physics_dt, "trials": trials,
                    "faults": [asdict(f) for f in self.sequencer.faults], "sim_seconds": self.sequencer.sim_seconds,
-                   "wall_seconds": wall, "finished": self.finished, "exit_code": self.exit_code}
+                   "wall_seconds": wall, "finished": self.finished, "exit_code": self.exit_code, "crash": self.crash}
         directory = os.path.dirname(os.path.abspath(self.summary_file))
         tmp = os.path.join(directory, f".{os.path.basename(self.summary_file)}.tmp")
         with open(tmp, "w", encoding="utf-8") as handle:
@@ -413,12 +423,16 @@ def main(args: list[str] | None = None) -> None:
         code = EXIT_BAD_INPUT
     except (KeyboardInterrupt, ExternalShutdownException):
         code = 130 if node is None or not node.finished else node.exit_code
-    except RuntimeError:
+    except Exception as exc:   # noqa: BLE001 - every crash is named in the summary and the exit status
         # A signal can shut the context down while the executor is taking a message; rclpy then
-        # raises from the take. That is a shutdown, not a fault.
-        if rclpy.ok():
-            raise
-        code = 130 if node is None or not node.finished else node.exit_code
+        # raises a RuntimeError from the take. That is a shutdown, not a fault.
+        if isinstance(exc, RuntimeError) and not rclpy.ok():
+            code = 130 if node is None or not node.finished else node.exit_code
+        else:
+            traceback.print_exc()
+            code = EXIT_CRASH
+            if node is not None:
+                node.record_crash(exc)
     finally:
         if node is not None:
             node.destroy_node()
