@@ -51,6 +51,7 @@ REAPER_GRACE = 2.0                    # s after the reaper's SIGTERM before its 
 REAPER = Path(__file__).resolve().parent / "nodes" / "reaper.py"
 # Signals that mean a child crashed (a fault of its own), not that it was stopped.
 CRASH_SIGNALS = (signal.SIGSEGV, signal.SIGABRT, signal.SIGBUS, signal.SIGFPE, signal.SIGILL)
+EXIT_INTERRUPTED = 130                # a node's exit code after SIGINT (a stop, not a crash)
 ERROR_LINE = re.compile(r"^([A-Za-z_][\w.]*(Error|Exception|Interrupt|Violation)\b.*)$", re.MULTILINE)
 CONDITIONS = {"social": Condition.social_default, "non_social": Condition.non_social}
 PR_SET_PDEATHSIG = 1                  # linux/prctl.h
@@ -459,7 +460,7 @@ def run_team(options: TeamOptions, say=print) -> TeamResult:
         domain_lock.close()
     _record_exit_codes(run_dir, result.exit_codes)
     for name, code in result.exit_codes.items():
-        line = crash_description(name, code, run_dir)
+        line = crash_description(name, code, run_dir, interrupted["signal"] is not None)
         if line is not None:
             result.problems.append(line)
     if record and result.exit_codes.get("recorder") not in (0, None):
@@ -493,16 +494,18 @@ def _wait_for_world(world, group: ProcessGroup, robot_names, run_dir: Path, opti
     bar.close()
 
 
-def crash_description(name: str, code: int | None, run_dir: Path) -> str | None:
+def crash_description(name: str, code: int | None, run_dir: Path, interrupted: bool = False) -> str | None:
     """The problem line naming a child's crash and its error; None when it ended normally or was stopped.
 
-    world_sim exits 0 (every trial completed) or 1 (some did not); every node exits ``team_setup.EXIT_CRASH``
+    world_sim exits 0 (every trial completed) or 1 (some did not); every node exits ``EXIT_CRASH``
     after an unexpected exception, having written it (trial, sim time, error) to its summary. A
-    signal counts as a crash only when it is the child's own fault (SIGSEGV, SIGABRT, ...): a SIGKILL
-    is a stop (a fault test's, or run_team's own shutdown).
+    signal is a crash only when it is the child's own fault (SIGSEGV, SIGABRT, ...); code 130 (SIGINT) is
+    a stop too. A robot or the
+    recorder ended by another signal was stopped (a fault test, or run_team's own shutdown), while
+    world_sim ended by one before its trials were done (and run_team not interrupted) is named too.
     """
     normal = (0, 1) if name == "world_sim" else (0,)
-    if code is None or code in normal or (code < 0 and -code not in CRASH_SIGNALS):
+    if code is None or code in normal:
         return None
     log = run_dir / f"{name}.log"
     summary = _read_json(run_dir / ("world.json" if name == "world_sim" else f"{name}.json")) or {}
@@ -510,12 +513,16 @@ def crash_description(name: str, code: int | None, run_dir: Path) -> str | None:
     if crash:
         return (f"{name} crashed in trial {crash['trial_index']} at t={crash['sim_time']:.1f} s: {crash['error']} "
                 f"(see {log})")
-    try:
-        errors = ERROR_LINE.findall(log.read_text(encoding="utf-8", errors="replace"))
-    except OSError:
-        errors = []
-    error = f": {errors[-1][0]}" if errors else ""
-    return f"{name} crashed ({_exit_description(code)}){error} (see {log})"
+    if (code > 0 and code != EXIT_INTERRUPTED) or -code in CRASH_SIGNALS:
+        try:
+            errors = ERROR_LINE.findall(log.read_text(encoding="utf-8", errors="replace"))
+        except OSError:
+            errors = []
+        error = f": {errors[-1][0]}" if errors else ""
+        return f"{name} crashed ({_exit_description(code)}){error} (see {log})"
+    if name == "world_sim" and not interrupted:
+        return f"world_sim exited with {_exit_description(code)} (see {log})"
+    return None
 
 
 def _record_exit_codes(run_dir: Path, codes: dict[str, int | None]) -> None:

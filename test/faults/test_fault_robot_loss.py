@@ -80,8 +80,12 @@ def test_robot_killed_while_carrying_is_stopped_and_the_team_finishes(fault_team
     assert k in (killed["trial"], killed["trial"] - 1)   # killed as a trial closes: stopped in the gap after it
     assert [t["completed"] for t in summary["trials"]] == [True] * TRIALS
     # A trial that ended before the robot was stopped ends with the whole team; every later one without it.
+    # The world records whether the stop came during trial k or in the pause after it (a kill near the
+    # end of a trial may land either side; comparing sim times cannot tell an end and a stop at the
+    # same instant apart).
+    last_with_victim = k if not fault["during_trial"] else k - 1
     assert [t["active_robot_ids"] for t in summary["trials"]] == [
-        [1, 2, 3] if t["start_time"] + t["completion_time"] < fault["sim_time"] else [1, 2] for t in summary["trials"]]
+        [1, 2, 3] if t["trial_index"] <= last_with_victim else [1, 2] for t in summary["trials"]]
     assert summary["trials"][-1]["active_robot_ids"] == [1, 2]
     assert (fault["robot_id"], fault["trial_index"]) == (VICTIM, k)
     if killed["carried"] is not None:
