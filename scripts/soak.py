@@ -7,7 +7,7 @@
 Each job is one experiment (a scenario, a seed: its placement and its 10,000-trial tables from the
 fast trainer, as run_team trains them) run for ``--trials`` trials by the world sequencer in checking
 mode (world.invariants) and the non-learning robot agents. ``--random N`` adds N perturbed scenarios
-(2-5 robots, 1..50 entities; scripts/soak_scenarios.py) per paper scenario and seed. A job that raises
+(2-6 robots, 1..50 entities; scripts/soak_scenarios.py) per paper scenario and seed. A job that raises
 (an invariant or any other error) is a failure, named by scenario, seed, trial, tick and error; its
 remaining trials are not run. The summary goes to stdout and, after every job, to ``--out`` (JSON).
 Exit 0 when nothing failed, 1 otherwise, 2 for bad input.
@@ -57,9 +57,14 @@ def run_job(job: dict) -> dict:
                "trials_run": 0, "completed": 0, "failure": None}
     variant = "" if job["variant"] is None else f"_v{job['variant']}"
     policy = Path(job["policy_dir"]) / f"{scenario.name}{variant}_seed{seed}_social_{job['train_trials']}.npz"
-    if not policy.is_file():
-        policy.parent.mkdir(parents=True, exist_ok=True)
-        train_policy(scenario, CONDITIONS["social"](), seed, job["train_trials"], policy)
+    try:
+        if not policy.is_file():
+            policy.parent.mkdir(parents=True, exist_ok=True)
+            train_policy(scenario, CONDITIONS["social"](), seed, job["train_trials"], policy)
+    except Exception as exc:   # noqa: BLE001 - a trainer failure is this job's failure, not the soak's end
+        outcome["failure"] = {"trial": None, "tick": None, "sim_time": 0.0, "invariant": None,
+                              "error": f"training: {type(exc).__name__}: {exc}"}
+        return outcome
     tables = load_policy(policy, scenario_name=scenario.name, encoding=state_encoding(scenario))
     agents = agents_acting_on(scenario, tables, seed)
     # The loop of robot.local_team.run_local_team, kept here so a failure can name its tick.
@@ -92,6 +97,8 @@ def failure_line(outcome: dict) -> str:
     f = outcome["failure"]
     where = outcome["scenario"] + ("" if outcome["variant"] is None else f" (variant {outcome['variant']})")
     name = f"invariant '{f['invariant']}'" if f["invariant"] else f["error"]
+    if f["trial"] is None:
+        return f"{where} seed {outcome['seed']}: {name}"
     return f"{where} seed {outcome['seed']}: trial {f['trial']}, tick {f['tick']} (t={f['sim_time']:.2f} s): {name}"
 
 

@@ -16,15 +16,16 @@ import yaml
 from social_foraging.core.scenario import Scenario, validate_scenario
 
 SCENARIOS = Path(__file__).resolve().parents[1] / "config" / "scenarios"
-# Teams of 6+ robots can deadlock the fast trainer (abstract_sim) in the social condition until the
-# learning core's fix lands (seen with 6 robots and 49 entities), so the soak keeps to 2-5.
-TEAM_SIZES = range(2, 6)
+# Teams of 7+ robots deadlock in the social condition until the learning core's fix lands. The fast
+# trainer (core/abstract_sim.py) can also deadlock on some smaller teams (seen with 5 and 6 robots);
+# the soak reports that as a training failure, the bounded test in the suite skips such draws.
+TEAM_SIZES = range(2, 7)
 ENTITY_COUNTS = range(1, 51)
 COALITIONS = ("blue", "red", "yellow")
 
 
 def perturbed_raw(base: dict, rng: np.random.Generator) -> dict:
-    """A copy of a parsed scenario file with a new team (2-5 robots of its types, random ranks,
+    """A copy of a parsed scenario file with a new team (2-6 robots of its types, random ranks,
     coalitions and kinship), 1..50 entities and a field size near the base's."""
     raw = yaml.safe_load(yaml.safe_dump(base))
     m = int(rng.integers(TEAM_SIZES.start, TEAM_SIZES.stop))

@@ -271,6 +271,7 @@ class ProcessGroup:
         self.children: dict[str, subprocess.Popen] = {}
         self.pgid: int | None = None
         self.logs = []
+        self.signalled: set[str] = set()       # children still running when run_team first signalled them
         # The reaper comes first, so no child ever runs without it. Only run_team holds the pipe's
         # write end (pipes are not inherited by the children), so its death alone closes the pipe.
         read_end, write_end = os.pipe()
@@ -296,6 +297,7 @@ class ProcessGroup:
         for name in names:
             child = self.children[name]
             if child.poll() is None:
+                self.signalled.add(name)
                 try:
                     child.send_signal(sig)
                 except ProcessLookupError:
@@ -460,9 +462,11 @@ def run_team(options: TeamOptions, say=print) -> TeamResult:
         domain_lock.close()
     _record_exit_codes(run_dir, result.exit_codes)
     for name, code in result.exit_codes.items():
-        line = crash_description(name, code, run_dir, interrupted["signal"] is not None)
-        if line is not None:
-            result.problems.append(line)
+        line = crash_description(name, code, run_dir, name in group.signalled)
+        if line is None:
+            continue
+        # A child that crashes while run_team stops it is named, but what the run measured stands.
+        (result.notes if name in group.signalled else result.problems).append(line)
     if record and result.exit_codes.get("recorder") not in (0, None):
         result.notes.append(recording_stopped(bag, result.exit_codes["recorder"]))
     _collect(result, scenario, options, placement, policy, run_dir, robot_names)
@@ -494,7 +498,7 @@ def _wait_for_world(world, group: ProcessGroup, robot_names, run_dir: Path, opti
     bar.close()
 
 
-def crash_description(name: str, code: int | None, run_dir: Path, interrupted: bool = False) -> str | None:
+def crash_description(name: str, code: int | None, run_dir: Path, stopped: bool = False) -> str | None:
     """The problem line naming a child's crash and its error; None when it ended normally or was stopped.
 
     world_sim exits 0 (every trial completed) or 1 (some did not); every node exits ``EXIT_CRASH``
@@ -502,7 +506,8 @@ def crash_description(name: str, code: int | None, run_dir: Path, interrupted: b
     signal is a crash only when it is the child's own fault (SIGSEGV, SIGABRT, ...); code 130 (SIGINT) is
     a stop too. A robot or the
     recorder ended by another signal was stopped (a fault test, or run_team's own shutdown), while
-    world_sim ended by one before its trials were done (and run_team not interrupted) is named too.
+    world_sim ended by one before its trials were done (not by run_team) is named too. ``stopped``: run_team
+    was stopping the child when it ended (the line says so: what it did before stands).
     """
     normal = (0, 1) if name == "world_sim" else (0,)
     if code is None or code in normal:
@@ -510,17 +515,18 @@ def crash_description(name: str, code: int | None, run_dir: Path, interrupted: b
     log = run_dir / f"{name}.log"
     summary = _read_json(run_dir / ("world.json" if name == "world_sim" else f"{name}.json")) or {}
     crash = summary.get("crash")
+    while_stopped = " while being stopped" if stopped else ""
     if crash:
-        return (f"{name} crashed in trial {crash['trial_index']} at t={crash['sim_time']:.1f} s: {crash['error']} "
-                f"(see {log})")
+        return (f"{name} crashed{while_stopped} in trial {crash['trial_index']} at t={crash['sim_time']:.1f} s: "
+                f"{crash['error']} (see {log})")
     if (code > 0 and code != EXIT_INTERRUPTED) or -code in CRASH_SIGNALS:
         try:
             errors = ERROR_LINE.findall(log.read_text(encoding="utf-8", errors="replace"))
         except OSError:
             errors = []
         error = f": {errors[-1][0]}" if errors else ""
-        return f"{name} crashed ({_exit_description(code)}){error} (see {log})"
-    if name == "world_sim" and not interrupted:
+        return f"{name} crashed{while_stopped} ({_exit_description(code)}){error} (see {log})"
+    if name == "world_sim" and not stopped:
         return f"world_sim exited with {_exit_description(code)} (see {log})"
     return None
 

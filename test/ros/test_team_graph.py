@@ -16,9 +16,9 @@ import pytest
 rclpy = pytest.importorskip("rclpy")
 pytest.importorskip("social_foraging_interfaces.msg")
 
-from geometry_msgs.msg import PoseStamped, Twist  # noqa: E402
+from geometry_msgs.msg import PoseStamped  # noqa: E402
 from rclpy.node import Node  # noqa: E402
-from social_foraging_interfaces.msg import Entity, EntityArray, RoleState, WorldTick  # noqa: E402
+from social_foraging_interfaces.msg import Entity, EntityArray, RoleState, StepAck, WorldTick  # noqa: E402
 
 from team_support import SMALL_SCENARIO, DomainClaim, TeamProcesses, train_small_policy  # noqa: E402
 
@@ -137,8 +137,8 @@ def test_roles_can_be_watched(team):
 def test_non_finite_messages_are_ignored_with_throttled_warnings(team):
     processes, node, executor, ticks = team
     pose_pub = node.create_publisher(PoseStamped, "/robot_2/pose", 20)
-    cmd_pub = node.create_publisher(Twist, "/robot_1/cmd_vel", 20)
     from social_foraging.nodes import qos
+    ack_pub = node.create_publisher(StepAck, "/robot_1/step_ack", qos.LOCKSTEP)
     entities_pub = node.create_publisher(EntityArray, "/world/entities", qos.LATEST_STATE)
     time.sleep(1.0)
     before = len(ticks)
@@ -148,9 +148,8 @@ def test_non_finite_messages_are_ignored_with_throttled_warnings(team):
         bad_pose.pose.position.x = math.nan if k % 2 else math.inf
         bad_pose.pose.orientation.w = 1.0
         pose_pub.publish(bad_pose)
-        bad_cmd = Twist()
-        bad_cmd.linear.x = math.inf if k % 2 else math.nan
-        cmd_pub.publish(bad_cmd)
+        # In lockstep the ack carries the tick's command (a cmd_vel is not read): a NaN one is refused.
+        ack_pub.publish(StepAck(robot_id=1, tick=10 ** 9, linear=math.inf if k % 2 else math.nan))
         bad_entities = EntityArray()
         bad_entities.header.stamp.sec = 10 ** 6
         bad_entities.entities = [Entity(id=1, state=0)]
@@ -164,7 +163,7 @@ def test_non_finite_messages_are_ignored_with_throttled_warnings(team):
     world_log = processes.log("world_sim")
     pose_warnings = robot_log.count("/robot_2/pose: non-finite or invalid pose ignored")
     entity_warnings = robot_log.count("/world/entities: list with a non-finite position")
-    cmd_warnings = world_log.count("/robot_1/cmd_vel: non-finite command ignored")
+    cmd_warnings = world_log.count("/robot_1/step_ack: non-finite command ignored")
     # 60 bad messages of each kind within about two seconds: warned about, but throttled.
     assert 1 <= pose_warnings <= 4 and 1 <= entity_warnings <= 4 and 1 <= cmd_warnings <= 4, \
         (pose_warnings, entity_warnings, cmd_warnings)

@@ -12,7 +12,8 @@ it still for ``release_time`` and puts them down where it stands, inside the hom
 delivered (removed). A sweeper pushes a single in front of it; two lying singles whose centres come
 within ``cluster_distance`` form a cluster (pymunk sensor shapes of radius ``cluster_distance / 2``
 overlap exactly then). A sweep costs the type's grip time when the sweeper takes hold of the single
-and its release time when the single reaches its partner, like the abstract sweep.
+and its release time when the single reaches its partner, like the abstract sweep. A request to stop
+pushing during that release is refused (the sweeper is letting go already): the cluster forms.
 """
 
 from __future__ import annotations
