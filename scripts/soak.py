@@ -92,6 +92,36 @@ def run_job(job: dict) -> dict:
     return outcome
 
 
+def _outcomes(jobs: list[dict], workers: int):
+    """Run the jobs on ``workers`` processes, yielding each outcome as it is ready.
+
+    A worker that dies (a signal, a crash of native code) breaks the pool: the jobs it left unfinished
+    are run once more on a new pool, and a job that breaks a pool twice is a failure of its own, so the
+    soak neither hangs nor ends on it.
+    """
+    from concurrent.futures import ProcessPoolExecutor, as_completed
+    from concurrent.futures.process import BrokenProcessPool
+    pending, broke_before = list(jobs), set()
+    while pending:
+        retry = []
+        with ProcessPoolExecutor(workers, mp_context=multiprocessing.get_context("spawn")) as pool:
+            futures = {pool.submit(run_job, job): job for job in pending}
+            for future in as_completed(futures):
+                job = futures[future]
+                key = (job["base"], job["seed"], job["variant"])
+                try:
+                    yield future.result()
+                except BrokenProcessPool:
+                    if key in broke_before:
+                        yield {**job, "scenario": job["base"], "trials_run": 0, "completed": 0, "failure": {
+                            "trial": None, "tick": None, "sim_time": 0.0, "invariant": None,
+                            "error": "its worker process died twice (a signal or a native crash)"}}
+                    else:
+                        broke_before.add(key)
+                        retry.append(job)
+        pending = retry
+
+
 def failure_line(outcome: dict) -> str:
     """``scenario_2 seed 0: trial 4, tick 2851 (t=712.50 s): KeyError: 0``."""
     f = outcome["failure"]
@@ -146,15 +176,14 @@ def main() -> int:
     started = time.monotonic()
     outcomes: list[dict] = []
     bar = tqdm(total=sum(j["trials"] for j in jobs), desc="soak", unit="trial", file=sys.stderr)
-    with multiprocessing.get_context("spawn").Pool(args.workers) as pool:
-        for outcome in pool.imap_unordered(run_job, jobs):
-            outcomes.append(outcome)
-            bar.update(outcome["trials"])
-            if outcome["failure"]:
-                bar.write(f"FAILED: {failure_line(outcome)}")
-            tmp = args.out.with_name(f".{args.out.name}.tmp")
-            tmp.write_text(json.dumps(summary(outcomes, time.monotonic() - started), indent=1), encoding="utf-8")
-            os.replace(tmp, args.out)
+    for outcome in _outcomes(jobs, args.workers):
+        outcomes.append(outcome)
+        bar.update(outcome["trials"])
+        if outcome["failure"]:
+            bar.write(f"FAILED: {failure_line(outcome)}")
+        tmp = args.out.with_name(f".{args.out.name}.tmp")
+        tmp.write_text(json.dumps(summary(outcomes, time.monotonic() - started), indent=1), encoding="utf-8")
+        os.replace(tmp, args.out)
     bar.close()
     result = summary(outcomes, time.monotonic() - started)
     print(f"soak: {result['jobs']} experiments, {result['trials_run']} trials run, "
