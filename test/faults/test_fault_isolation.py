@@ -60,16 +60,18 @@ def test_two_runs_at_once_do_not_see_each_other(fault_team, tmp_path):
             run.wait_until(lambda: run.processes() is not None, 60, "processes.json")
         domains = [run.processes()["domain_id"] for run in runs]
         assert domains[0] != domains[1]
-        for domain in domains:
-            probe = Probe(domain, name="isolation_probe")
-            try:
-                deadline = time.monotonic() + 15.0
-                while not set(OWN_NODES) <= set(probe.node.get_node_names_and_namespaces()):
-                    assert time.monotonic() < deadline, "the run's own nodes were not discovered"
-                    time.sleep(0.1)
-                time.sleep(1.0)       # time for any foreign node to show up as well
-                seen.append(probe.node.get_node_names_and_namespaces())
-            finally:
+        # Both probes join at once, as the nodes start: probing one domain after the other let the second
+        # run finish its trials (its nodes gone) before its probe was there, on a loaded machine.
+        probes = [Probe(domain, name="isolation_probe") for domain in domains]
+        try:
+            deadline = time.monotonic() + 30.0
+            while not all(set(OWN_NODES) <= set(probe.node.get_node_names_and_namespaces()) for probe in probes):
+                assert time.monotonic() < deadline, "the runs' own nodes were not discovered"
+                time.sleep(0.1)
+            time.sleep(1.0)       # time for any foreign node to show up as well
+            seen = [probe.node.get_node_names_and_namespaces() for probe in probes]
+        finally:
+            for probe in probes:
                 probe.close()
         codes = [run.wait(timeout=120) for run in runs]
     finally:
