@@ -6,7 +6,8 @@ action, command or gripper topic (indirect communication, Sec. IV). Each tick it
 :class:`~social_foraging.robot.agent.Observation`, calls the agent (the core's learners and
 rules, the same code as the trainer) and publishes, relative to its namespace: ``cmd_vel``
 (geometry_msgs/Twist), ``gripper`` (GripperCommand), ``role`` (RoleState), ``action`` (ActionState)
-and, last, ``step_ack`` (StepAck) so the world knows the tick's commands are out.
+and, last, ``step_ack`` (StepAck), which carries the tick's command and requests: in lockstep the
+world applies those alone.
 
 In lockstep the tick is computed only once every active robot's pose with the tick's stamp and the
 entity snapshot the tick names have arrived, so the command is a function of message content alone.
@@ -20,6 +21,7 @@ import json
 import math
 import os
 import sys
+import traceback
 from dataclasses import asdict, replace
 
 import numpy as np
@@ -42,7 +44,7 @@ from social_foraging.nodes.lean_node import LeanNode
 from social_foraging.nodes.spin import make_executor, spin_until
 from social_foraging.robot.go_to_goal import ControllerGains
 from social_foraging.robot.agent import Observation, RobotAgent, StepOutput
-from social_foraging.nodes.team_setup import EXECUTORS, check_executor, load_team_scenario
+from social_foraging.nodes.team_setup import EXECUTORS, EXIT_CRASH, check_executor, load_team_scenario
 
 CONDITIONS = {"social": Condition.social_default, "non_social": Condition.non_social}
 WARN_PERIOD = 2.0   # s between repeats of the same warning
@@ -141,9 +143,10 @@ class RobotNode(LeanNode):
         self.pending_tick: WorldTick | None = None
         self.done_tick = -1
         self.latest_tick_ns = 0
-        self.cmd_count = 0
-        self.gripper_count = 0
+        self.last_ack: StepAck | None = None       # the answer to done_tick, re-sent when the tick is
         self.trials_closed: set[int] = set()
+        self.trial_index = 0
+        self.crash: dict | None = None
         self.get_logger().info(f"robot {self.robot_id} ({spec.type}, rank {self.agent.rank}, {condition_name}, "
                                f"{'learning' if self.learn else 'fixed tables'}"
                                f"{', policy ' + self.policy_file if self.policy_file else ''}) ready")
@@ -200,9 +203,10 @@ class RobotNode(LeanNode):
         if msg.tick < self.done_tick:
             return
         if msg.tick == self.done_tick:
-            self._ack(msg)              # a re-sent tick: answer again, compute nothing
+            self.ack_pub.publish(self.last_ack)     # a re-sent tick: the same answer again, compute nothing
             return
         self.pending_tick = msg
+        self.trial_index = int(msg.trial_index)
         self._try_compute()
 
     # -- the tick ----------------------------------------------------------------------------
@@ -221,16 +225,18 @@ class RobotNode(LeanNode):
         obs = Observation(stamp_ns(tick.header.stamp) / 1e9, int(tick.trial_index), bool(tick.trial_running), active,
                           {rid: self.poses[rid][1] for rid in active if rid in self.poses}, self.entities)
         out = self.agent.step(obs) if self.robot_id in active else StepOutput()
-        self._publish(tick, out)
+        gripper = self._publish(tick, out)
         self.done_tick = int(tick.tick)
-        self._ack(tick)
+        self.last_ack = self._ack(tick, out, gripper)
+        self.ack_pub.publish(self.last_ack)
         if not tick.trial_running and tick.trial_index not in self.trials_closed:
             self.trials_closed.add(int(tick.trial_index))
             self._write_outputs()
 
-    def _publish(self, tick: WorldTick, out: StepOutput) -> None:
+    def _publish(self, tick: WorldTick, out: StepOutput) -> list[GripperCommand]:
+        """Publish the tick's command, requests and records; return the requests (the ack carries them)."""
         self.cmd_pub.publish(twist_msg(out.linear, out.angular))
-        self.cmd_count += 1
+        gripper = []
         for command, entity_ids in out.gripper:
             msg = GripperCommand()
             msg.header.stamp = tick.header.stamp
@@ -238,7 +244,7 @@ class RobotNode(LeanNode):
             msg.command = command
             msg.entity_ids = [int(e) for e in entity_ids]
             self.gripper_pub.publish(msg)
-            self.gripper_count += 1
+            gripper.append(msg)
         for record in out.roles:
             msg = RoleState()
             msg.header.stamp = time_msg(round(record.now * 1e9))
@@ -271,22 +277,25 @@ class RobotNode(LeanNode):
             msg.filtered_by_higher_rank = record.filtered_by_higher_rank
             msg.aborted_by_higher_rank = record.aborted_by_higher_rank
             self.action_pub.publish(msg)
+        return gripper
 
-    def _ack(self, tick: WorldTick) -> None:
+    def _ack(self, tick: WorldTick, out: StepOutput, gripper: list[GripperCommand]) -> StepAck:
+        """The answer to a tick: the tick's command and requests, which are all the world applies in lockstep."""
         msg = StepAck()
         msg.header.stamp = tick.header.stamp
         msg.robot_id = self.robot_id
         msg.tick = tick.tick
-        msg.cmd_vel_count = self.cmd_count
-        msg.gripper_count = self.gripper_count
-        self.ack_pub.publish(msg)
+        msg.linear, msg.angular = float(out.linear), float(out.angular)
+        msg.gripper = gripper
+        return msg
 
     # -- outputs -----------------------------------------------------------------------------
     def _write_outputs(self) -> None:
         """After each trial: the tallies for run_team and, when learning, this robot's tables (atomic)."""
         if self.summary_file:
             summary = {"robot_id": self.robot_id, "type": self.robot_type, "rank": self.agent.rank,
-                       "trials": {str(k): asdict(v) for k, v in sorted(self.agent.tallies.items())}}
+                       "trials": {str(k): asdict(v) for k, v in sorted(self.agent.tallies.items())},
+                       "crash": self.crash}
             _write_json(self.summary_file, summary)
         if self.learn and self.save_policy_file:
             table = self.agent.table
@@ -294,6 +303,11 @@ class RobotNode(LeanNode):
                                   float(table.fresh[PATH_Q]), {self.robot_id: table},
                                   self.agent.trial_offset + max(self.agent.trial_index, 0) + 1)
             save_policy(self.save_policy_file, tables)
+
+    def record_crash(self, exc: BaseException) -> None:
+        """Note an unexpected exception (trial, sim time of the latest tick, error) for the summary."""
+        self.crash = {"trial_index": self.trial_index, "sim_time": self.latest_tick_ns / 1e9,
+                      "error": f"{type(exc).__name__}: {exc}"}
 
     def shutdown_outputs(self) -> None:
         """Write the tallies and tables once more at shutdown."""
@@ -321,10 +335,13 @@ def main(args: list[str] | None = None) -> None:
         code = EXIT_BAD_INPUT
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
-    except RuntimeError:
+    except Exception as exc:   # noqa: BLE001 - every crash is named in the summary and the exit status
         # A signal can shut the context down while the executor is taking a message (see world_sim).
-        if rclpy.ok():
-            raise
+        if not (isinstance(exc, RuntimeError) and not rclpy.ok()):
+            traceback.print_exc()
+            code = EXIT_CRASH
+            if node is not None:
+                node.record_crash(exc)
     finally:
         if node is not None:
             node.shutdown_outputs()
