@@ -6,8 +6,8 @@
 
 Each job is one experiment (a scenario, a seed: its placement and its 10,000-trial tables from the
 fast trainer, as run_team trains them) run for ``--trials`` trials by the world sequencer in checking
-mode (world.invariants) and the non-learning robot agents. ``--random N`` adds N perturbed scenarios
-(2-6 robots, 1..50 entities; scripts/soak_scenarios.py) per paper scenario and seed. A job that raises
+mode (world.invariants) and the non-learning robot agents. ``--random N`` adds N random valid
+scenarios (1-20 robots, 1-80 entities; experiments.random_scenarios) per paper scenario and seed. A job that raises
 (an invariant or any other error) is a failure, named by scenario, seed, trial, tick and error; its
 remaining trials are not run. The summary goes to stdout and, after every job, to ``--out`` (JSON).
 Exit 0 when nothing failed, 1 otherwise, 2 for bad input.
@@ -33,6 +33,10 @@ from social_foraging.world.invariants import CHECK_ENV  # noqa: E402
 REPO = Path(__file__).resolve().parents[1]
 SCENARIOS = REPO / "config" / "scenarios"
 PAPER = ("scenario_1", "scenario_2", "scenario_3")
+# Random valid teams of the soak (experiments.random_scenarios): up to 20 robots and 80 entities, so
+# that a trial of the in-process physical team takes seconds, not minutes.
+RANDOM_ROBOTS = (1, 20)
+RANDOM_ENTITIES = (1, 80)
 
 
 def run_job(job: dict) -> dict:
@@ -46,13 +50,14 @@ def run_job(job: dict) -> dict:
     from social_foraging.team_run import CONDITIONS, train_policy
     from social_foraging.world.invariants import InvariantViolation
     from social_foraging.world.sequencer import WorldSequencer
-    from soak_scenarios import perturbed_scenario
+    from social_foraging.experiments.random_scenarios import random_scenario
 
     os.environ[CHECK_ENV] = "1"
     seed = job["seed"]
     scenario = load_scenario(SCENARIOS / f"{job['base']}.yaml")
     if job["variant"] is not None:
-        scenario = perturbed_scenario(scenario, np.random.default_rng([seed, job["variant"]]))
+        scenario = random_scenario(np.random.default_rng([seed, job["variant"]]), robots=RANDOM_ROBOTS,
+                                   entities=RANDOM_ENTITIES, name=f"{job['base']}_random")
     outcome = {**job, "scenario": scenario.name, "robots": scenario.n_robots, "entities": scenario.entities.count,
                "trials_run": 0, "completed": 0, "failure": None}
     variant = "" if job["variant"] is None else f"_v{job['variant']}"
@@ -148,8 +153,8 @@ def main() -> int:
     parser.add_argument("--seeds", type=int, default=20, help="seeds 0..N-1 per scenario (default 20)")
     parser.add_argument("--first-seed", type=int, default=0, help="first seed (default 0)")
     parser.add_argument("--trials", type=int, default=500, help="trials per experiment (default 500)")
-    parser.add_argument("--random", type=int, default=0, help="perturbed scenarios per paper scenario and seed")
-    parser.add_argument("--random-trials", type=int, default=50, help="trials per perturbed experiment (default 50)")
+    parser.add_argument("--random", type=int, default=0, help="random valid scenarios per paper scenario and seed")
+    parser.add_argument("--random-trials", type=int, default=50, help="trials per random-scenario experiment (default 50)")
     parser.add_argument("--train-trials", type=int, default=10000, help="fast-trainer trials per policy")
     parser.add_argument("--workers", type=int, default=1, help="processes (default 1)")
     parser.add_argument("--policy-dir", type=Path, default=REPO / "results" / "policies", help="policy cache")

@@ -1,18 +1,18 @@
 """The world's physical invariants: the push-end crash's regression, the checking mode's errors, and a
-bounded soak (hypothesis over paper and perturbed scenarios and seeds) in the suite."""
+bounded soak (hypothesis over paper and random valid scenarios and seeds) in the suite."""
 
 from __future__ import annotations
 
 import math
-import sys
 from pathlib import Path
 
 import numpy as np
 import pytest
-from hypothesis import HealthCheck, given, reject, settings, strategies as st
+from hypothesis import HealthCheck, given, settings, strategies as st
 
 from social_foraging.core.policy_table import load_policy
 from social_foraging.core.abstract_state import state_encoding
+from social_foraging.experiments.random_scenarios import random_scenario
 from social_foraging.nodes.team_setup import experiment_placement
 from social_foraging.robot.local_team import agents_acting_on, run_local_team
 from social_foraging.scenario_file import load_scenario
@@ -22,8 +22,6 @@ from social_foraging.world.physics_world import CARRIED, CLUSTERED, start_poses,
 from social_foraging.world.sequencer import WorldSequencer
 
 REPO = Path(__file__).resolve().parents[2]
-sys.path.insert(0, str(REPO / "scripts"))
-from soak_scenarios import perturbed_scenario  # noqa: E402
 
 SCENARIOS = REPO / "config" / "scenarios"
 S_P1 = 4   # an S_P1 of scenario 2
@@ -106,21 +104,15 @@ def test_the_suite_runs_the_sequencer_in_checking_mode(scenario_2):
 @pytest.mark.slow
 @settings(max_examples=12, deadline=None, derandomize=True,
           suppress_health_check=[HealthCheck.too_slow, HealthCheck.function_scoped_fixture])
-@given(base=st.sampled_from([1, 2, 3]), seed=st.integers(0, 10_000), perturb=st.booleans())
-def test_bounded_soak_keeps_every_invariant(tmp_path_factory, base, seed, perturb):
-    # A short version of scripts/soak.py: a few trials per drawn (scenario, seed), checked every tick.
+@given(base=st.sampled_from([1, 2, 3]), seed=st.integers(0, 10_000), random_team=st.booleans())
+def test_bounded_soak_keeps_every_invariant(tmp_path_factory, base, seed, random_team):
+    # A short version of scripts/soak.py: a few trials per drawn (scenario, seed), checked every tick;
+    # random teams (1-10 robots, 1-40 entities) from the shared generator, as the soak draws them.
     scenario = load_scenario(SCENARIOS / f"scenario_{base}.yaml")
-    if perturb:
-        scenario = perturbed_scenario(scenario, np.random.default_rng(seed))
-    try:
-        policy = train_policy(scenario, CONDITIONS["social"](), seed, 300, tmp_path_factory.mktemp("soak") / "p.npz")
-    except RuntimeError as exc:
-        # The fast trainer's known deadlock (core/abstract_sim.py, being fixed in the learning core)
-        # is not the world's: such a draw has no tables to run.
-        if "deadlock" not in str(exc):
-            raise
-        reject()
+    if random_team:
+        scenario = random_scenario(np.random.default_rng(seed), robots=(1, 10), entities=(1, 40))
+    policy = train_policy(scenario, CONDITIONS["social"](), seed, 300, tmp_path_factory.mktemp("soak") / "p.npz")
     tables = load_policy(policy, scenario_name=scenario.name, encoding=state_encoding(scenario))
     run = run_local_team(scenario, experiment_placement(scenario, seed), agents_acting_on(scenario, tables, seed), 2,
                          trial_timeout=900.0)
-    assert len(run.records) == 2
+    assert len(run.records) == 2 and all(r.completed for r in run.records)
