@@ -384,19 +384,33 @@ class PhysicsWorld:
                     self._finish_pending(robot)
 
     def _separate_robots(self, robot_ids: list[int]) -> None:
-        """Undo overlaps left by velocity control: each pair moves apart by half the overlap."""
-        for k, first in enumerate(robot_ids):
-            a = self.robots[first]
-            for second in robot_ids[k + 1:]:
-                b = self.robots[second]
-                delta = b.body.position - a.body.position
-                gap = delta.length
-                overlap = a.spec.radius + b.spec.radius - gap
+        """Undo overlaps left by velocity control: each pair moves apart by half the overlap.
+
+        Pairs are taken in order and each sees the moves of the pairs before it. The arithmetic is
+        pymunk's Vec2d arithmetic written out on plain floats (the same results), because the m^2 pair
+        loop over pymunk objects was most of a large team's world step.
+        """
+        bodies = [self.robots[rid].body for rid in robot_ids]
+        radii = [self.robots[rid].spec.radius for rid in robot_ids]
+        xs = [body.position.x for body in bodies]
+        ys = [body.position.y for body in bodies]
+        moved = [False] * len(bodies)
+        for i in range(len(bodies)):
+            for j in range(i + 1, len(bodies)):
+                dx = xs[j] - xs[i]
+                dy = ys[j] - ys[i]
+                gap = math.sqrt(dx ** 2 + dy ** 2)
+                overlap = radii[i] + radii[j] - gap
                 if overlap <= 0.0:
                     continue
-                direction = delta / gap if gap > 1e-9 else pymunk.Vec2d(1.0, 0.0)
-                a.body.position -= direction * (overlap / 2.0)
-                b.body.position += direction * (overlap / 2.0)
+                ux, uy = (dx / gap, dy / gap) if gap > 1e-9 else (1.0, 0.0)
+                half = overlap / 2.0
+                xs[i], ys[i] = xs[i] - ux * half, ys[i] - uy * half
+                xs[j], ys[j] = xs[j] + ux * half, ys[j] + uy * half
+                moved[i] = moved[j] = True
+        for body, x, y, was_moved in zip(bodies, xs, ys, moved):
+            if was_moved:
+                body.position = (x, y)
 
     def _carry_along(self, robot: _Robot) -> None:
         position = robot.body.position
