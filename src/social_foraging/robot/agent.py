@@ -189,10 +189,20 @@ class RobotAgent:
         self.last_reward = 0.0
         self.tally = TrialTally()
         self.tallies: dict[int, TrialTally] = {}
+        self._view_cache: tuple | None = None
 
     # -- observation helpers -----------------------------------------------------------------
+    def _view(self, obs: Observation) -> _View:
+        """The entity list as arrays; rebuilt only when a new list arrives (the same tuple object is the
+        same list: a robot node keeps the last one it received)."""
+        if self._view_cache is not None and self._view_cache[0] is obs.entities:
+            return self._view_cache[1]
+        view = self._build_view(obs)
+        self._view_cache = (obs.entities, view)
+        return view
+
     @staticmethod
-    def _view(obs: Observation) -> _View:
+    def _build_view(obs: Observation) -> _View:
         entities = sorted(obs.entities, key=lambda e: e.entity_id)
         ids = np.array([e.entity_id for e in entities], dtype=np.int64)
         position = {int(e.entity_id): k for k, e in enumerate(entities)}
@@ -229,14 +239,23 @@ class RobotAgent:
         return result
 
     def _neighbours(self, obs: Observation) -> list[Neighbour]:
-        """Other robots for the controller; a moving higher-ranked robot has right of way."""
+        """Other robots for the controller; a moving higher-ranked robot has right of way.
+
+        Only robots the controller can react to are listed: go_to_goal ignores a robot whose gap is
+        ``avoid_range`` or more (the same test, on the same numbers), and estimating every far robot's
+        heading made this the m^2 part of a large team's tick.
+        """
         result = []
+        x, y, _ = obs.poses[self.robot_id]
         for rid, (ox, oy, _) in obs.poses.items():
             if rid == self.robot_id:
                 continue
+            other_radius = self._radius_of(rid)
+            if math.hypot(ox - x, oy - y) - self.kind.radius - other_radius >= self.gains.avoid_range:
+                continue
             heading = self.intent.heading(rid, obs.now)
             moving = heading is not None and heading[4]
-            result.append(Neighbour(ox, oy, self._radius_of(rid), moving and self.structure.rank[rid - 1] < self.rank))
+            result.append(Neighbour(ox, oy, other_radius, moving and self.structure.rank[rid - 1] < self.rank))
         return result
 
     def _aligned(self, rid: int, heading: tuple, view: _View, on_field: np.ndarray) -> int:
