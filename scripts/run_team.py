@@ -45,6 +45,8 @@ def main() -> int:
                         help="wall s a robot may take to answer a lockstep tick before it is stopped")
     parser.add_argument("--executor", choices=EXECUTORS, default="single_threaded",
                         help="rclpy executor of world_sim and the robots; events (experimental upstream) is faster")
+    parser.add_argument("--robots-per-process", type=int, default=1,
+                        help="robot nodes per process, sharing one DDS participant (default 1: a process each)")
     parser.add_argument("--domain-id", type=int, help="ROS_DOMAIN_ID to use (default: a free one in 40..99)")
     parser.add_argument("--run-dir", type=Path, help="directory for parameter files, logs and summaries")
     parser.add_argument("--no-progress", action="store_true", help="no progress bar")
@@ -54,6 +56,7 @@ def main() -> int:
                           record=not args.no_record, bag=args.bag, condition=args.condition,
                           train_trials=args.train_trials, control_period=args.control_period,
                           step_timeout=args.step_timeout, executor=args.executor, domain_id=args.domain_id,
+                          robots_per_process=args.robots_per_process,
                           run_dir=args.run_dir, progress=not args.no_progress)
     result = run_team(options)
     print(format_report(result, load_scenario(options.scenario)))

@@ -77,6 +77,7 @@ class TeamOptions:
     control_period: float = 0.25
     physics_dt: float = 0.05
     executor: str = "single_threaded"      # rclpy executor of world_sim and the robots (nodes/spin.py)
+    robots_per_process: int = 1            # robot nodes sharing one process (one context, one DDS participant)
     step_timeout: float = 5.0
     trial_timeout: float = 3600.0
     domain_id: int | None = None
@@ -94,6 +95,7 @@ class TeamResult:
     faults: list[dict] = field(default_factory=list)
     sim_seconds: float = 0.0
     wall_seconds: float = 0.0
+    startup_seconds: float = 0.0       # wall s from spawning the team's processes to the world's first step
     exit_codes: dict[str, int | None] = field(default_factory=dict)
     domain_id: int = 0
     run_dir: Path = Path()
@@ -127,6 +129,7 @@ def validate(options: TeamOptions) -> Scenario:
               ("--step-timeout", math.isfinite(options.step_timeout) and options.step_timeout > 0, "must be positive"),
               ("--condition", options.condition in CONDITIONS, "must be social or non_social"),
               ("--executor", options.executor in EXECUTORS, f"must be one of {', '.join(EXECUTORS)}"),
+              ("--robots-per-process", options.robots_per_process >= 1, "must be >= 1"),
               ("--domain-id", options.domain_id is None or 0 <= options.domain_id <= 101, "must be in 0..101"))
     for name, ok, problem in checks:
         if not ok:
@@ -429,6 +432,8 @@ def run_team(options: TeamOptions, say=print) -> TeamResult:
 
     previous = {s: signal.signal(s, on_signal) for s in (signal.SIGINT, signal.SIGTERM)}
     robot_names = [f"robot_{r.id}" for r in scenario.robots]
+    robot_groups = robot_process_groups([r.id for r in scenario.robots], options.robots_per_process)
+    spawned_at = time.time()
     bag = Path(options.bag) if options.bag else REPO / "bags" / f"{scenario.name}_seed{options.seed}_{stamp}.mcap"
     try:
         if record:
@@ -438,9 +443,12 @@ def run_team(options: TeamOptions, say=print) -> TeamResult:
                                      f"scenario_path:={scenario_path.resolve()}", "-p",
                                      f"topics:=[{','.join(recorded_topics(scenario))}]"])
             say(f"recording to {bag}")
-        for robot in scenario.robots:
-            group.start(f"robot_{robot.id}", [python, "-m", "social_foraging.nodes.robot", "--ros-args", "-r",
-                                              f"__ns:=/robot_{robot.id}", "--params-file", str(team_params)])
+        warm_up_kernels(scenario, policy, placement)
+        spawned_at = time.time()
+        for name, ids in robot_groups.items():
+            where = (["--ros-args", "-r", f"__ns:=/robot_{ids[0]}"] if len(ids) == 1
+                     else ["--robots", ",".join(map(str, ids)), "--ros-args"])
+            group.start(name, [python, "-m", "social_foraging.nodes.robot", *where, "--params-file", str(team_params)])
         world = group.start("world_sim", [python, "-m", "social_foraging.nodes.world_sim", "--ros-args",
                                           "--params-file", str(team_params)])
         (run_dir / "processes.json").write_text(json.dumps(
@@ -448,7 +456,7 @@ def run_team(options: TeamOptions, say=print) -> TeamResult:
              "pids": {name: child.pid for name, child in group.children.items()}}, indent=1), encoding="utf-8")
         say(f"team of {scenario.n_robots} on ROS_DOMAIN_ID={domain} ({'lockstep' if options.lockstep else f'x{options.rtf:g}'}"
             f"), logs in {run_dir}")
-        _wait_for_world(world, group, robot_names, run_dir, options, interrupted, say)
+        _wait_for_world(world, group, list(robot_groups), run_dir, options, interrupted, say)
         if interrupted["signal"] is not None:
             result.problems.append(f"interrupted by signal {interrupted['signal']}")
     finally:
@@ -470,7 +478,24 @@ def run_team(options: TeamOptions, say=print) -> TeamResult:
     if record and result.exit_codes.get("recorder") not in (0, None):
         result.notes.append(recording_stopped(bag, result.exit_codes["recorder"]))
     _collect(result, scenario, options, placement, policy, run_dir, robot_names)
+    started = (_read_json(run_dir / "world.json") or {}).get("stepping_started_at", 0.0)
+    result.startup_seconds = max(0.0, started - spawned_at) if started else 0.0
     return result
+
+
+def robot_process_groups(robot_ids: list[int], per_process: int) -> dict[str, list[int]]:
+    """Process name -> the robot ids it runs: ``robot_<id>`` each by default, else runs of ``per_process``."""
+    if per_process <= 1:
+        return {f"robot_{rid}": [rid] for rid in robot_ids}
+    chunks = [robot_ids[k:k + per_process] for k in range(0, len(robot_ids), per_process)]
+    return {(f"robots_{c[0]}-{c[-1]}" if len(c) > 1 else f"robot_{c[0]}"): c for c in chunks}
+
+
+def warm_up_kernels(scenario: Scenario, policy: PolicyTables, placement) -> None:
+    """Compile (or load from numba's on-disk cache) the kernels the nodes call, once, here: m robot
+    processes starting on a stale cache would each compile them at the same time."""
+    from social_foraging.robot.local_team import agents_acting_on, run_local_team
+    run_local_team(scenario, placement, agents_acting_on(scenario, policy, 0), 1, max_ticks=40)
 
 
 def _wait_for_world(world, group: ProcessGroup, robot_names, run_dir: Path, options: TeamOptions, interrupted,
@@ -631,5 +656,7 @@ def format_report(result: TeamResult, scenario: Scenario) -> str:
     lines.extend(result.notes)
     for problem in result.problems:
         lines.append(f"problem: {problem}")
+    if result.startup_seconds:
+        lines.append(f"start-up: {result.startup_seconds:.1f} s from spawning the team to its first step")
     lines.append(f"real-time factor: {result.real_time_factor:.1f}")
     return "\n".join(lines)

@@ -83,7 +83,7 @@ def table_rows(stdout: str) -> list[list[str]]:
     start = next(i for i, line in enumerate(lines) if line.lstrip().startswith("trial"))
     rows = []
     for line in lines[start + 1:]:
-        if line.startswith("real-time factor") or line.startswith("robot ") or line.startswith("problem"):
+        if line.startswith(("real-time factor", "start-up", "robot ", "problem")):
             break
         rows.append(line.split())
     return rows

@@ -60,8 +60,9 @@ def _declare(node: LeanNode, name: str, default, description: str):
 class RobotNode(LeanNode):
     """A robot of the team: observations in, commands and decision records out."""
 
-    def __init__(self) -> None:
-        super().__init__("robot")
+    def __init__(self, namespace: str | None = None) -> None:
+        """``namespace``: ``/robot_<id>`` when several robots share a process (else the ``__ns`` remap)."""
+        super().__init__("robot", namespace=namespace)
         source = f"{self.get_namespace()}/robot parameters"
         self.robot_id = _declare(self, "robot_id", 0, "robot id in the scenario (1..m)")
         scenario_file = _declare(self, "scenario_file", "", "scenario YAML the team runs")
@@ -322,14 +323,40 @@ def _write_json(path: str, data: dict) -> None:
     os.replace(tmp, path)
 
 
+def group_ids(argv: list[str]) -> list[int] | None:
+    """The robot ids of ``--robots 1,2,3`` before ``--ros-args`` (None: one robot, namespaced by remap)."""
+    own = argv[:argv.index("--ros-args")] if "--ros-args" in argv else argv
+    if "--robots" not in own:
+        return None
+    index = own.index("--robots")
+    try:
+        ids = [int(v) for v in own[index + 1].split(",")]
+    except (IndexError, ValueError):
+        raise InputError("command line", "--robots", "expected comma-separated robot ids, e.g. --robots 1,2,3") from None
+    if not ids or min(ids) < 1 or len(set(ids)) != len(ids):
+        raise InputError("command line", "--robots", f"expected distinct robot ids >= 1, got {own[index + 1]}")
+    return ids
+
+
 def main(args: list[str] | None = None) -> None:
-    """Run one robot node until shut down."""
-    rclpy.init(args=args)
-    node = None
+    """Run one robot node, or several (``--robots 1,2,3``), until shut down.
+
+    Several robots in one process are several RobotNodes, each with its own namespace, parameters,
+    learners and generator, spun by one executor on one context, so they share one DDS participant
+    (as rclcpp components in a container do); they still learn about each other only from the world's
+    topics.
+    """
+    argv = sys.argv if args is None else args
+    rclpy.init(args=argv)
+    nodes: list[RobotNode] = []
     code = 0
     try:
-        node = RobotNode()
-        spin_until(make_executor(node.executor_kind), node)
+        ids = group_ids(argv)
+        if ids is None:
+            nodes.append(RobotNode())
+        else:
+            nodes.extend(RobotNode(namespace=f"/robot_{rid}") for rid in ids)
+        spin_until(make_executor(nodes[0].executor_kind), nodes)
     except InputError as exc:
         print(f"error: {exc}", file=sys.stderr)
         code = EXIT_BAD_INPUT
@@ -340,10 +367,10 @@ def main(args: list[str] | None = None) -> None:
         if not (isinstance(exc, RuntimeError) and not rclpy.ok()):
             traceback.print_exc()
             code = EXIT_CRASH
-            if node is not None:
+            for node in nodes:       # the process ends for all of them: each summary names the error
                 node.record_crash(exc)
     finally:
-        if node is not None:
+        for node in nodes:
             node.shutdown_outputs()
             node.destroy_node()
         rclpy.try_shutdown()

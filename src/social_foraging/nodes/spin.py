@@ -29,12 +29,14 @@ def make_executor(kind: str) -> Executor:
     raise ValueError(f"unknown executor {kind!r}, expected one of {', '.join(EXECUTORS)}")
 
 
-def spin_until(executor: Executor, node: Node, done: Future | None = None) -> None:
-    """Spin ``node`` until its context shuts down or ``done`` (if given) completes, then shut the executor down.
+def spin_until(executor: Executor, nodes: Node | list[Node], done: Future | None = None) -> None:
+    """Spin ``nodes`` (one node or several sharing the process) until their context shuts down or ``done``
+    (if given) completes, then shut the executor down.
 
     Raises ExternalShutdownException (or KeyboardInterrupt) as rclpy.spin does when a signal ends it.
     """
-    executor.add_node(node)
+    for node in nodes if isinstance(nodes, list) else [nodes]:
+        executor.add_node(node)
     try:
         while executor.context.ok() and not (done is not None and done.done()):
             executor.spin_once(timeout_sec=SPIN_TIMEOUT)

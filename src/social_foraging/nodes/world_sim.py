@@ -21,6 +21,7 @@ import json
 import math
 import os
 import sys
+import time
 import traceback
 from dataclasses import asdict, dataclass, field
 
@@ -130,6 +131,7 @@ class WorldSim(LeanNode):
         self.crash: dict | None = None
         self.last_markers_ns = None
         self.wall_start = None
+        self.stepping_started_at = 0.0
         self.trial_wall_start = self.steady.now()
         self.trial_wall: dict[int, float] = {}
         self.frame: TickFrame = self.sequencer.begin()
@@ -256,6 +258,7 @@ class WorldSim(LeanNode):
             return
         if self.wall_start is None:
             self.wall_start = self.steady.now()
+            self.stepping_started_at = time.time()   # epoch: run_team measures the team's start-up to here
         commands, requests = {}, {}
         for rid, link in self.links.items():
             if self.lockstep:
@@ -401,7 +404,8 @@ class WorldSim(LeanNode):
         summary = {"scenario": self.scenario.name, "seed": self.seed, "lockstep": self.lockstep,
                    "control_period": self.control_period, "physics_dt": self.physics_dt, "trials": trials,
                    "faults": [asdict(f) for f in self.sequencer.faults], "sim_seconds": self.sequencer.sim_seconds,
-                   "wall_seconds": wall, "finished": self.finished, "exit_code": self.exit_code, "crash": self.crash}
+                   "wall_seconds": wall, "stepping_started_at": self.stepping_started_at, "finished": self.finished,
+                   "exit_code": self.exit_code, "crash": self.crash}
         directory = os.path.dirname(os.path.abspath(self.summary_file))
         tmp = os.path.join(directory, f".{os.path.basename(self.summary_file)}.tmp")
         with open(tmp, "w", encoding="utf-8") as handle:
