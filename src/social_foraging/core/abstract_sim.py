@@ -29,7 +29,8 @@ from social_foraging.core.path_learner import path_choice, path_update
 from social_foraging.core.q_table import CHOSEN, ETA, PATH_Q, ROLE_Q, ROW_WIDTH, row_for_choice, row_or_fresh
 from social_foraging.core.role_learner import boltzmann_choice, masked_max, q_update_standard
 
-KERNELS = ("robot_xy", "abort_action", "wake_yielding", "set_status", "count_active", "mark_filtered", "refresh_candidates", "count_choice", "simulate_trial", "run_trials")
+KERNELS = ("robot_xy", "abort_action", "wake_yielding", "set_status", "count_active", "mark_filtered",
+           "refresh_candidates", "count_choice", "simulate_trial", "run_trials")
 
 # Robot parameter columns (float).
 P_SPEED, P_CARRY, P_SWEEP, P_GRIP, P_RELEASE, P_RADIUS, P_START_X, P_START_Y, P_LEADER_KIN = range(9)

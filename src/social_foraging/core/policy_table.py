@@ -2,7 +2,8 @@
 
 Layout (schema 2, sparse): ``schema_version`` (int), ``scenario_name``, ``state_encoding``
 (``StateEncoding.describe()``), ``condition`` (JSON of the Condition switches), ``q_floor`` (the
-fresh path value), ``next_trial_index`` (trials learned, for the schedules), ``robot_ids`` (m,), and per robot only the states it decided in:
+fresh path value), ``next_trial_index`` (trials learned, for the schedules), ``robot_ids`` (m,), and per
+robot only the states it decided in:
 ``robot_<id>/states`` (k,) ascending eq. 6 indices, ``robot_<id>/q_role`` (k, 2),
 ``robot_<id>/q_path`` (k, 8), ``robot_<id>/eta`` (k, 8) and ``robot_<id>/chosen`` (k,) bit masks of
 the path actions chosen. A file grows with the entries visited, and a reader can load one robot's

@@ -111,6 +111,7 @@ def team_scenario_dict(m: int, n: int | None = None) -> dict:
     role_weights = {"picker": {"mobility": 0.3, "sensing": 0.2, "capacity": 0.5},
                     "sweeper": {"mobility": 0.7, "sensing": 0.3, "capacity": 0.0}}
     n = ENTITIES_PER_ROBOT * m if n is None else n
-    return _scenario(f"team_{m}" if n == ENTITIES_PER_ROBOT * m else f"team_{m}_{n}", f"{m - n_s_p1} P2 and {n_s_p1} S_P1 robots, {n} entities at scenario 3's "
+    name = f"team_{m}" if n == ENTITIES_PER_ROBOT * m else f"team_{m}_{n}"
+    return _scenario(name, f"{m - n_s_p1} P2 and {n_s_p1} S_P1 robots, {n} entities at scenario 3's "
                      f"density", types, field_side_for(n, m, SCENARIO_3_DENSITY), n, ranks, role_weights,
                      coalition, kinship)
