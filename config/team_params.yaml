@@ -24,7 +24,7 @@
     seed: 0
     lockstep: true
     control_period: 0.25
-    executor: single_threaded        # or events: rclpy's EventsExecutor, faster, experimental upstream
+    executor: events                 # rclpy's EventsExecutor (faster); or single_threaded
 /robot_1/robot:
   ros__parameters:
     robot_id: 1
@@ -70,7 +70,7 @@
     real_time_factor: 20.0
     control_period: 0.25
     physics_dt: 0.05
-    executor: single_threaded
+    executor: events
     step_timeout: 5.0
     trial_timeout: 3600.0
     summary_file: ''

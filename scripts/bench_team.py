@@ -1,7 +1,7 @@
 #!/usr/bin/env python3
 """Benchmark: real-time factor of the ROS team on scenario 2 in lockstep (not a timed test).
 
-    python scripts/bench_team.py [--trials N] [--seed S] [--record] [--executor events]
+    python scripts/bench_team.py [--trials N] [--seed S] [--record] [--executor single_threaded]
     python scripts/bench_team.py [--record] --compare-qos-events | --compare-executors [--rounds R]
     python scripts/bench_team.py --robots 5,10,20,50 [--robots-per-process K] [--plot FILE.png]
 
@@ -151,7 +151,7 @@ def main() -> int:
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--record", action="store_true", help="also run the recorder (as run_team does by default)")
     parser.add_argument("--control-period", type=float, default=0.25, help="sim s per control tick (default 0.25)")
-    parser.add_argument("--executor", choices=EXECUTORS, default="single_threaded")
+    parser.add_argument("--executor", choices=EXECUTORS, default="events")
     compare = parser.add_mutually_exclusive_group()
     compare.add_argument("--compare-qos-events", dest="compare", action="store_const", const="qos_events",
                          help="alternate runs with and without rclpy's default QoS event handlers")

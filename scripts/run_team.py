@@ -43,7 +43,7 @@ def main() -> int:
                         help="sim s per control tick (default 0.25; longer = faster runs, coarser control)")
     parser.add_argument("--step-timeout", type=float, default=5.0,
                         help="wall s a robot may take to answer a lockstep tick before it is stopped")
-    parser.add_argument("--executor", choices=EXECUTORS, default="single_threaded",
+    parser.add_argument("--executor", choices=EXECUTORS, default="events",
                         help="rclpy executor of world_sim and the robots; events (experimental upstream) is faster")
     parser.add_argument("--robots-per-process", type=int, default=1,
                         help="robot nodes per process, sharing one DDS participant (default 1: a process each)")

@@ -76,7 +76,7 @@ class TeamOptions:
     train_trials: int = 10000
     control_period: float = 0.25
     physics_dt: float = 0.05
-    executor: str = "single_threaded"      # rclpy executor of world_sim and the robots (nodes/spin.py)
+    executor: str = "events"               # rclpy executor of world_sim and the robots (nodes/spin.py)
     robots_per_process: int = 1            # robot nodes sharing one process (one context, one DDS participant)
     step_timeout: float = 5.0
     trial_timeout: float = 3600.0

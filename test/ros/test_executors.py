@@ -1,4 +1,5 @@
-"""The EventsExecutor option (nodes/spin.py): lockstep gives the same trials whichever executor spins the team."""
+"""The executors (nodes/spin.py): lockstep gives the same trials whichever executor spins the team (the
+EventsExecutor is the default, the SingleThreadedExecutor an option)."""
 
 from __future__ import annotations
 
@@ -17,14 +18,15 @@ from team_support import (REPO, SMALL_SCENARIO, local_completion_times, ros_env,
 pytestmark = [pytest.mark.ros, pytest.mark.slow]
 
 
-def test_an_events_executor_team_gives_exactly_the_trials_of_the_in_process_team(tmp_path, domain):
+def test_a_single_threaded_executor_team_gives_exactly_the_trials_of_the_in_process_team(tmp_path, domain):
     policy = train_small_policy(tmp_path / "policy.npz")
     done = run_team_cli(["--scenario", str(SMALL_SCENARIO), "--trials", "2", "--policy", str(policy),
-                         "--no-record", "--executor", "events", "--run-dir", str(tmp_path / "run")], domain)
+                         "--no-record", "--executor", "single_threaded", "--run-dir", str(tmp_path / "run")],
+                        domain)
     assert done.returncode == 0, done.stdout + done.stderr
     assert all(row[1] == "yes" for row in table_rows(done.stdout))
     params = (tmp_path / "run" / "team_params.yaml").read_text()
-    assert params.count("executor: events") == 2           # the robots' shared value and world_sim's
+    assert params.count("executor: single_threaded") == 2   # the robots' shared value and world_sim's
     world = json.loads((tmp_path / "run" / "world.json").read_text())
     assert [t["completion_time"] for t in world["trials"]] == local_completion_times(policy, 2)
 
@@ -33,7 +35,7 @@ def test_an_events_executor_team_gives_exactly_the_trials_of_the_in_process_team
 def test_an_unknown_executor_is_refused_with_one_line(tmp_path, domain, node):
     params = tmp_path / "team.yaml"
     params.write_text((REPO / "config" / "team_params.yaml").read_text()
-                      .replace("executor: single_threaded", "executor: fastest"))
+                      .replace("executor: events", "executor: fastest"))
     argv = [sys.executable, "-m", f"social_foraging.nodes.{node}", "--ros-args", "--params-file", str(params)]
     if node == "robot":
         argv[4:4] = ["-r", "__ns:=/robot_1"]

@@ -82,7 +82,7 @@ class RobotNode(LeanNode):
         self.lockstep = _declare(self, "lockstep", True, "wait for every pose of a tick before computing it")
         control_period = _declare(self, "control_period", 0.25, "sim s per tick (as world_sim's)")
         self.executor_kind = check_executor(source, _declare(
-            self, "executor", "single_threaded", f"rclpy executor that spins this node: {' or '.join(EXECUTORS)}"))
+            self, "executor", "events", f"rclpy executor that spins this node: {' or '.join(EXECUTORS)}"))
         self.summary_file = _declare(self, "summary_file", "", "JSON of per-trial tallies ('' = none)")
 
         scenario = load_team_scenario(scenario_file)

@@ -1,10 +1,12 @@
-"""How a team node is spun: rclpy's SingleThreadedExecutor (the default) or its EventsExecutor.
+"""How a team node is spun: rclpy's EventsExecutor (the default) or its SingleThreadedExecutor.
 
 The EventsExecutor (``rclpy.experimental``, in Jazzy's rclpy 7.1) dispatches from C++ and does not
 rebuild a wait set in Python on every wake-up, so a robot costs markedly less CPU per tick
-(``python scripts/bench_team.py --compare-executors``). It is experimental upstream, so it is an
-option (``executor: events``, ``run_team.py --executor events``), not the default; lockstep gives
-the same trials with either (``test/ros/test_executors.py``).
+(``python scripts/bench_team.py --compare-executors``). It is experimental upstream; it is the
+default because the whole suite passes with it (the recorder's no-message-lost test included: the
+recorder itself keeps the SingleThreadedExecutor), and ``executor: single_threaded`` /
+``run_team.py --executor single_threaded`` stays an option; lockstep gives the same trials with either
+(``test/ros/test_executors.py``).
 """
 
 from __future__ import annotations

@@ -91,7 +91,7 @@ class WorldSim(LeanNode):
         self.markers_period = _param(self, "markers_period", 1.0, "sim s between marker updates")
         self.max_angular_speed = _param(self, "max_angular_speed", math.pi, "rad/s yaw-rate limit of every robot")
         self.summary_file = _param(self, "summary_file", "", "JSON written after every trial ('' = none)")
-        self.executor_kind = _param(self, "executor", "single_threaded",
+        self.executor_kind = _param(self, "executor", "events",
                                     f"rclpy executor that spins this node: {' or '.join(EXECUTORS)}")
         self.recorder_topics = [t for t in _param(
             self, "recorder_topics", "", "comma-separated topics a node named 'recorder' must subscribe to "
