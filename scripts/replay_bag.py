@@ -16,7 +16,9 @@ mismatch is reported). Bad input: one line on stderr, exit code 2.
 from __future__ import annotations
 
 import argparse
+import os
 import sys
+import threading
 import time
 from pathlib import Path
 
@@ -61,6 +63,9 @@ def _play(plan: ReplayPlan, publishers: dict, progress) -> None:
         progress.update(1)
 
 
+TEARDOWN_LIMIT = 5.0   # s
+
+
 def main() -> int:
     """Parse the command line, build the replay plan, publish it (repeatedly with --loop)."""
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
@@ -97,8 +102,14 @@ def main() -> int:
     except KeyboardInterrupt:
         pass
     finally:
+        # Ctrl-C must end the replay even if DDS teardown blocks (seen once: a loop replay that never
+        # returned from it): the process exits 5 s after the teardown starts, whatever it is doing.
+        guard = threading.Timer(TEARDOWN_LIMIT, lambda: (sys.stderr.flush(), os._exit(0)))
+        guard.daemon = True
+        guard.start()
         node.destroy_node()
         rclpy.try_shutdown()
+        guard.cancel()
     print(f"replayed {len(plan.messages)} messages on {len(plan.topics)} topics")
     return 0
 
