@@ -45,7 +45,7 @@ def run_job(job: dict) -> dict:
     from social_foraging.core.abstract_state import state_encoding
     from social_foraging.core.policy_table import load_policy
     from social_foraging.nodes.team_setup import experiment_placement
-    from social_foraging.robot.local_team import agents_acting_on, observation
+    from social_foraging.robot.local_team import agents_acting_on, drive_team
     from social_foraging.scenario_file import load_scenario
     from social_foraging.team_run import CONDITIONS, train_policy
     from social_foraging.world.invariants import InvariantViolation
@@ -72,18 +72,10 @@ def run_job(job: dict) -> dict:
         return outcome
     tables = load_policy(policy, scenario_name=scenario.name, encoding=state_encoding(scenario))
     agents = agents_acting_on(scenario, tables, seed)
-    # The loop of robot.local_team.run_local_team, kept here so a failure can name its tick.
+    # The soak keeps the sequencer, so a failure can name its trial and tick.
     sequencer = WorldSequencer(scenario, experiment_placement(scenario, seed), job["trials"], check_invariants=True)
     try:
-        frame = sequencer.begin()
-        while frame is not None:
-            obs = observation(frame)
-            commands, requests = {}, {}
-            for rid in frame.active_ids:
-                out = agents[rid].step(obs)
-                commands[rid] = (out.linear, out.angular)
-                requests[rid] = out.gripper
-            frame = sequencer.advance(commands, requests)
+        drive_team(sequencer, agents)
     except InvariantViolation as exc:
         outcome["failure"] = {"trial": exc.trial_index, "tick": exc.tick, "sim_time": exc.sim_time,
                               "invariant": exc.invariant, "error": str(exc)}

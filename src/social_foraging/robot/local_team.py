@@ -42,11 +42,11 @@ def agents_acting_on(scenario: Scenario, tables: PolicyTables, seed: int) -> dic
     return agents
 
 
-def run_local_team(scenario: Scenario, placement: np.ndarray, agents: dict[int, RobotAgent], trials: int,
-                   control_period: float = 0.25, physics_dt: float = 0.05, trial_timeout: float = 3600.0,
-                   max_ticks: int | None = None) -> LocalRun:
-    """Run ``trials`` trials with the given agents (keyed by robot id) and return the records."""
-    sequencer = WorldSequencer(scenario, placement, trials, control_period, physics_dt, trial_timeout)
+def drive_team(sequencer: WorldSequencer, agents: dict[int, RobotAgent], max_ticks: int | None = None) -> int:
+    """Step the sequencer's trials with the agents, tick by tick, as the ROS lockstep run does; the ticks run.
+
+    The caller keeps the sequencer, so after an exception it can still say which trial and tick failed.
+    """
     frame = sequencer.begin()
     ticks = 0
     while frame is not None and (max_ticks is None or ticks < max_ticks):
@@ -58,4 +58,13 @@ def run_local_team(scenario: Scenario, placement: np.ndarray, agents: dict[int, 
             requests[rid] = out.gripper
         frame = sequencer.advance(commands, requests)
         ticks += 1
+    return ticks
+
+
+def run_local_team(scenario: Scenario, placement: np.ndarray, agents: dict[int, RobotAgent], trials: int,
+                   control_period: float = 0.25, physics_dt: float = 0.05, trial_timeout: float = 3600.0,
+                   max_ticks: int | None = None) -> LocalRun:
+    """Run ``trials`` trials with the given agents (keyed by robot id) and return the records."""
+    sequencer = WorldSequencer(scenario, placement, trials, control_period, physics_dt, trial_timeout)
+    ticks = drive_team(sequencer, agents, max_ticks)
     return LocalRun(sequencer.records, agents, ticks)
