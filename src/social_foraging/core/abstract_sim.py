@@ -23,14 +23,15 @@ import math
 import numpy as np
 
 from social_foraging.core.abstract_state import encode_state
-from social_foraging.core.actions import fill_masks, leader_reward_factor, select_target
-from social_foraging.core.intent_estimate import aligned_target_among, approach_candidates, update_candidate
+from social_foraging.core.actions import available_count, fill_masks, leader_reward_factor, select_target
+from social_foraging.core.intent_estimate import (aligned_target_among, alignment, approach_candidates, better_aligned,
+                                                  update_candidate)
 from social_foraging.core.path_learner import path_choice, path_update
 from social_foraging.core.q_table import CHOSEN, ETA, PATH_Q, ROLE_Q, ROW_WIDTH, row_for_choice, row_or_fresh
 from social_foraging.core.role_learner import boltzmann_choice, masked_max, q_update_standard
 
-KERNELS = ("robot_xy", "abort_action", "wake_yielding", "set_status", "count_active", "mark_filtered",
-           "refresh_candidates", "count_choice", "simulate_trial", "run_trials")
+KERNELS = ("segment_point", "robot_xy", "abort_action", "wake_yielding", "set_status", "count_active",
+           "filter_superiors", "refresh_candidates", "count_choice", "simulate_trial", "run_trials")
 
 # Robot parameter columns (float).
 P_SPEED, P_CARRY, P_SWEEP, P_GRIP, P_RELEASE, P_RADIUS, P_START_X, P_START_Y, P_LEADER_KIN = range(9)
@@ -66,20 +67,20 @@ FIRST_CLUSTER_ACTION = 3
 MAX_DECISIONS_PER_ENTITY = 1000
 
 
+def segment_point(x0, y0, t0, x1, y1, t1, t):
+    """(x, y) at time t on the motion segment (x0, y0, t0) -> (x1, y1, t1), held at its ends."""
+    if t >= t1 or t1 <= t0:
+        return x1, y1
+    if t <= t0:
+        return x0, y0
+    frac = (t - t0) / (t1 - t0)
+    return x0 + frac * (x1 - x0), y0 + frac * (y1 - y0)
+
+
 def robot_xy(rs_f, i, t, out):
     """Position of robot i at time t along its current motion segment, into out[0], out[1]."""
-    t0 = rs_f[i, F_T0]
-    t1 = rs_f[i, F_T1]
-    if t >= t1 or t1 <= t0:
-        out[0] = rs_f[i, F_X1]
-        out[1] = rs_f[i, F_Y1]
-    elif t <= t0:
-        out[0] = rs_f[i, F_X0]
-        out[1] = rs_f[i, F_Y0]
-    else:
-        frac = (t - t0) / (t1 - t0)
-        out[0] = rs_f[i, F_X0] + frac * (rs_f[i, F_X1] - rs_f[i, F_X0])
-        out[1] = rs_f[i, F_Y0] + frac * (rs_f[i, F_Y1] - rs_f[i, F_Y0])
+    out[0], out[1] = segment_point(rs_f[i, F_X0], rs_f[i, F_Y0], rs_f[i, F_T0], rs_f[i, F_X1], rs_f[i, F_Y1],
+                                   rs_f[i, F_T1], t)
 
 
 def abort_action(rs_f, rs_i, k, t, pos):
@@ -135,13 +136,57 @@ def count_active(rs_i, rp_i, capacity):
     return count
 
 
-def mark_filtered(filtered, filtered_list, count, e):
-    """Mark entity e filtered out (eq. 9) once, listing it so the marks can be cleared cheaply; the new count."""
-    if not filtered[e]:
-        filtered[e] = True
-        filtered_list[count] = e
-        count += 1
-    return count
+def filter_superiors(rs_f, rs_i, rp_f, rp_i, rank_order, j, t, ent, on_field, status, partner, entity_radius,
+                     cand, n_cand, filtering, filtered, filtered_list, n_listed):
+    """Eq. 9 for robot j deciding at t: the entity each approaching higher-ranked robot is estimated to
+    head to (``aligned_target_among``'s rule over its ``approach_candidates``) is marked in ``filtered``,
+    with a cluster's partner, and listed in ``filtered_list`` (the ``n_listed`` marks of the last call
+    cleared first).
+
+    Returns (a superior approaches, superiors with an estimated target, entities listed). The whole
+    scan is one call with scalar helpers inside: numba updates reference counts atomically for each
+    array argument of each call, and per superior that was a third of the simulator's time.
+    """
+    for k in range(n_listed):
+        filtered[filtered_list[k]] = False
+    n_listed = 0
+    approaching = False
+    n_filtered = 0
+    for r in range(rp_i[j, IP_RANK] - 1):     # the higher-ranked robots (ranks are 1..m)
+        k = rank_order[r]
+        if rs_i[k, I_PHASE] != APPROACH:
+            continue
+        approaching = True
+        if not filtering:
+            break
+        x, y = segment_point(rs_f[k, F_X0], rs_f[k, F_Y0], rs_f[k, F_T0], rs_f[k, F_X1], rs_f[k, F_Y1],
+                             rs_f[k, F_T1], t)
+        hx = rs_f[k, F_X1] - rs_f[k, F_X0]
+        hy = rs_f[k, F_Y1] - rs_f[k, F_Y0]
+        norm = math.sqrt(hx * hx + hy * hy)
+        if norm <= 0.0:
+            continue
+        hx = hx / norm
+        hy = hy / norm
+        max_cross = rp_f[k, P_RADIUS] + entity_radius
+        best = -1
+        best_cross = math.inf
+        best_along = math.inf
+        for c in range(n_cand[k]):
+            e = cand[k, c]
+            if on_field[e]:
+                cross, along = alignment(x, y, hx, hy, ent[e, 0], ent[e, 1], max_cross)
+                if better_aligned(cross, along, best_cross, best_along):
+                    best, best_cross, best_along = e, cross, along
+        if best < 0:
+            continue
+        n_filtered += 1
+        for e in (best, partner[best] if status[best] == CLUSTERED else -1):
+            if e >= 0 and not filtered[e]:
+                filtered[e] = True
+                filtered_list[n_listed] = e
+                n_listed += 1
+    return approaching, n_filtered, n_listed
 
 
 def refresh_candidates(rs_f, rs_i, rp_f, ent, entity_radius, cand, n_cand, e):
@@ -155,7 +200,7 @@ def refresh_candidates(rs_f, rs_i, rp_f, ent, entity_radius, cand, n_cand, e):
         norm = math.sqrt(hx * hx + hy * hy)
         if norm > 0.0:
             n_cand[k] = update_candidate(rs_f[k, F_X0], rs_f[k, F_Y0], hx / norm, hy / norm, ent,
-                                         rp_f[k, P_RADIUS] + entity_radius, cand[k], n_cand[k], e)
+                                         rp_f[k, P_RADIUS] + entity_radius, cand, k, n_cand[k], e)
 
 
 def count_choice(visited, counters, row, s, a):
@@ -222,8 +267,11 @@ def simulate_trial(entity_start, rp_f, rp_i, static_masks, role_pref, rank_order
     action_mask = np.zeros(n_actions, dtype=np.bool_)
     path_mask = np.zeros(n_actions, dtype=np.bool_)
     role_mask = np.zeros(2, dtype=np.bool_)
-    raw_mask = np.zeros(n_actions, dtype=np.bool_)
-    raw_roles = np.zeros(2, dtype=np.bool_)
+    static_bits = np.zeros(m, dtype=np.int64)     # static_masks as bits, for available_count
+    for i in range(m):
+        for a in range(n_actions):
+            if static_masks[i, a]:
+                static_bits[i] |= 1 << a
     ones2 = np.ones(2)
     targets = np.full(2, -1, dtype=np.int64)
     raw_targets = np.full(2, -1, dtype=np.int64)
@@ -375,39 +423,18 @@ def simulate_trial(entity_start, rp_f, rp_i, static_masks, role_pref, rank_order
                 raise RuntimeError("abstract simulator: too many decisions in one trial")
             singles = field_counts[0]
             clustered = field_counts[1]
-            if rs_i[j, I_PENDING] == 0 and fill_masks(static_masks[j], singles, clustered // 2, sweeping_useful,
-                                                      raw_mask, raw_roles) == 0:
+            if rs_i[j, I_PENDING] == 0 and available_count(static_bits[j], singles, clustered // 2,
+                                                           sweeping_useful) == 0:
                 # Woken with no episode to learn from and nothing it could do even unfiltered: the full
                 # decision below would end the same way (waiting, not yielding), at a fraction of the cost.
                 rs_i[j, I_YIELDING] = 0
                 rs_i[j, I_PHASE] = WAIT
                 rs_f[j, F_NEXT] = math.inf
                 continue
-            robot_xy(rs_f, j, t, pos)
-            for k in range(n_filtered_list):
-                filtered[filtered_list[k]] = False
-            n_filtered_list = 0
-            mu = 0
-            n_filtered = 0
-            for r in range(rp_i[j, IP_RANK] - 1):     # the higher-ranked robots (ranks are 1..m)
-                k = rank_order[r]
-                if rs_i[k, I_PHASE] != APPROACH:
-                    continue
-                if flags[FLAG_MU] != 0:
-                    mu = 1
-                if filtering:
-                    robot_xy(rs_f, k, t, other)
-                    hx = rs_f[k, F_X1] - rs_f[k, F_X0]
-                    hy = rs_f[k, F_Y1] - rs_f[k, F_Y0]
-                    norm = math.sqrt(hx * hx + hy * hy)
-                    if norm > 0.0:
-                        e = aligned_target_among(other[0], other[1], hx / norm, hy / norm, ent, on_field,
-                                                 rp_f[k, P_RADIUS] + entity_radius, cand[k], n_cand[k])
-                        if e >= 0:
-                            n_filtered += 1
-                            n_filtered_list = mark_filtered(filtered, filtered_list, n_filtered_list, e)
-                            if status[e] == CLUSTERED:
-                                n_filtered_list = mark_filtered(filtered, filtered_list, n_filtered_list, partner[e])
+            approaching, n_filtered, n_filtered_list = filter_superiors(
+                rs_f, rs_i, rp_f, rp_i, rank_order, j, t, ent, on_field, status, partner, entity_radius, cand, n_cand,
+                filtering, filtered, filtered_list, n_filtered_list)
+            mu = 1 if approaching and flags[FLAG_MU] != 0 else 0
             # Targets left after filtering: a filtered cluster has both members marked, its anchor counts it.
             n_single_ok = singles
             n_cluster_ok = clustered // 2
@@ -423,8 +450,8 @@ def simulate_trial(entity_start, rp_f, rp_i, static_masks, role_pref, rank_order
                 # The observed state, needed to learn or to choose (a robot waiting on does neither).
                 s = encode_state(singles, clustered // 2, count_active(rs_i, rp_i, 2), count_active(rs_i, rp_i, 1),
                                  mu, dims[0], dims[1], dims[2])
-            table = tables[j]
             if rs_i[j, I_PENDING] != 0:
+                table = tables[j]
                 reward = rs_f[j, F_REWARD]
                 prev = table[rs_i[j, I_STATE]]
                 nxt = row_or_fresh(table, s, fresh)
@@ -436,19 +463,20 @@ def simulate_trial(entity_start, rp_f, rp_i, static_masks, role_pref, rank_order
             if not role_mask[0] and not role_mask[1]:
                 # Yielding when something would be available without the filter (eq. 9).
                 yielding = 0
-                if n_filtered > 0 and fill_masks(static_masks[j], singles, clustered // 2, sweeping_useful,
-                                                 raw_mask, raw_roles) > 0:
+                if n_filtered > 0 and available_count(static_bits[j], singles, clustered // 2, sweeping_useful) > 0:
                     yielding = 1
                 rs_i[j, I_YIELDING] = yielding
                 rs_i[j, I_PHASE] = WAIT
                 rs_f[j, F_NEXT] = math.inf
                 continue
             rs_i[j, I_YIELDING] = 0
+            robot_xy(rs_f, j, t, pos)
             for e in range(n):
                 single_ok[e] = single_raw[e] and not filtered[e]
                 cluster_ok[e] = cluster_raw[e] and not filtered[e] and not filtered[partner[e]]
             if rs_i[j, I_S0] < 0:
                 rs_i[j, I_S0] = s
+            table = tables[j]
             rows_before = len(table)
             row = row_for_choice(table, s, fresh)
             counters[C_ROBOT_STATES] += len(table) - rows_before
@@ -505,10 +533,10 @@ def simulate_trial(entity_start, rp_f, rp_i, static_masks, role_pref, rank_order
             rs_i[j, I_PHASE] = APPROACH
             if filtering and dist > 0.0:
                 n_cand[j] = approach_candidates(pos[0], pos[1], dx / dist, dy / dist, ent,
-                                                rp_f[j, P_RADIUS] + entity_radius, cand[j])
+                                                rp_f[j, P_RADIUS] + entity_radius, cand, j)
                 # Abort rule: lower-ranked robots driving to what this robot now heads for give way.
                 e = aligned_target_among(pos[0], pos[1], dx / dist, dy / dist, ent, on_field,
-                                         rp_f[j, P_RADIUS] + entity_radius, cand[j], n_cand[j])
+                                         rp_f[j, P_RADIUS] + entity_radius, cand, j, n_cand[j])
                 if e >= 0:
                     e_partner = partner[e] if status[e] == CLUSTERED else -1
                     for k in range(m):

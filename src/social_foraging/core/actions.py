@@ -15,7 +15,7 @@ import numpy as np
 
 from social_foraging.core.social_structure import PICKER, SWEEPER
 
-KERNELS = ("fill_masks", "leader_reward_factor", "closest_entity", "two_closest", "select_target")
+KERNELS = ("action_available", "available_count", "fill_masks", "leader_reward_factor", "closest_entity", "two_closest", "select_target")
 
 PICK_SINGLE_HOME = 0
 PICK_SINGLE_ME = 1
@@ -50,28 +50,48 @@ def static_action_mask(capacity: int, can_sweep: bool, has_leader: bool, leader_
     return mask
 
 
-def fill_masks(static_row, n_singles, n_clusters, sweeping_useful, action_mask, role_mask):
-    """Fill the masks of actions and roles available now; returns the number of available actions.
+def action_available(a, static_ok, n_singles, n_clusters, sweeping_useful):
+    """Whether action a is available now, ``static_ok`` saying whether the robot can ever take it.
 
     Picks of a single need one single, picks of a cluster one cluster, sweeps two singles and a
-    teammate able to carry the cluster (``sweeping_useful``); ``static_row`` is what the robot can
-    ever do (``static_action_mask``). Counts are of the targets left after filtering.
+    teammate able to carry the cluster (``sweeping_useful``). Counts are of the targets left after filtering.
+    """
+    if not static_ok:
+        return False
+    if a < 3:
+        return n_singles >= 1
+    if a < 6:
+        return n_clusters >= 1
+    return n_singles >= 2 and sweeping_useful
+
+
+def fill_masks(static_row, n_singles, n_clusters, sweeping_useful, action_mask, role_mask):
+    """Fill the masks of actions and roles available now (``action_available``); returns their number.
+
+    ``static_row`` is what the robot can ever do (``static_action_mask``).
     """
     role_mask[0] = False
     role_mask[1] = False
     count = 0
     for a in range(static_row.shape[0]):
-        ok = static_row[a]
-        if a < 3:
-            ok = ok and n_singles >= 1
-        elif a < 6:
-            ok = ok and n_clusters >= 1
-        else:
-            ok = ok and n_singles >= 2 and sweeping_useful
+        ok = action_available(a, static_row[a], n_singles, n_clusters, sweeping_useful)
         action_mask[a] = ok
         if ok:
             count += 1
             role_mask[0 if a < 6 else 1] = True
+    return count
+
+
+def available_count(static_bits, n_singles, n_clusters, sweeping_useful):
+    """The number ``fill_masks`` returns, the static mask given as bits (bit a: action a).
+
+    No array arguments: in numba each costs two atomic reference-count updates per call, which
+    weighed on the simulator's many decisions that end in waiting.
+    """
+    count = 0
+    for a in range(N_ACTIONS):
+        if action_available(a, (static_bits >> a) & 1 == 1, n_singles, n_clusters, sweeping_useful):
+            count += 1
     return count
 
 

@@ -14,7 +14,7 @@ from collections import deque
 
 import numpy as np
 
-KERNELS = ("aligned_target", "aligned_target_among", "approach_candidates", "may_align", "update_candidate")
+KERNELS = ("alignment", "better_aligned", "aligned_target", "aligned_target_among", "approach_candidates", "may_align", "update_candidate")
 
 
 CANDIDATE_SLACK = 1e-6   # m; re-evaluating along one segment moves a cross-track distance by ~1e-15 m
@@ -27,35 +27,52 @@ def aligned_target(px, py, hx, hy, entity_xy, eligible, max_cross):
     distance is at most ``max_cross``; the smallest cross-track wins, then the nearest.
     """
     n = entity_xy.shape[0]
-    return aligned_target_among(px, py, hx, hy, entity_xy, eligible, max_cross, np.arange(n), n)
+    return aligned_target_among(px, py, hx, hy, entity_xy, eligible, max_cross, np.arange(n).reshape(1, n), 0, n)
 
 
-def aligned_target_among(px, py, hx, hy, entity_xy, eligible, max_cross, candidates, count):
-    """``aligned_target`` over ``candidates[:count]`` only (ascending entity indices), the same rule."""
+def aligned_target_among(px, py, hx, hy, entity_xy, eligible, max_cross, candidates, row, count):
+    """``aligned_target`` over ``candidates[row, :count]`` only (ascending entity indices), the same rule.
+
+    The 2-D table and a row index, not a row view: in numba a view costs atomic reference counting.
+    """
     best = -1
     best_cross = math.inf
     best_along = math.inf
     for k in range(count):
-        e = candidates[k]
+        e = candidates[row, k]
         if not eligible[e]:
             continue
-        dx = entity_xy[e, 0] - px
-        dy = entity_xy[e, 1] - py
-        along = dx * hx + dy * hy
-        if along <= 0.0:
-            continue
-        cross = abs(dx * hy - dy * hx)
-        if cross > max_cross:
-            continue
-        if cross < best_cross or (cross == best_cross and along < best_along):
+        cross, along = alignment(px, py, hx, hy, entity_xy[e, 0], entity_xy[e, 1], max_cross)
+        if better_aligned(cross, along, best_cross, best_along):
             best = e
             best_cross = cross
             best_along = along
     return best
 
 
-def approach_candidates(px, py, hx, hy, entity_xy, max_cross, out):
-    """Write into ``out`` the entities ``aligned_target`` can pick for a robot anywhere ahead on the straight
+def alignment(px, py, hx, hy, ex, ey, max_cross):
+    """(cross-track, along-track) distance of an entity at (ex, ey) for a robot at (px, py) with unit
+    heading (hx, hy); the cross-track distance is inf when the entity cannot be the target (not ahead,
+    or farther than ``max_cross`` from the line)."""
+    dx = ex - px
+    dy = ey - py
+    along = dx * hx + dy * hy
+    if along <= 0.0:
+        return math.inf, along
+    cross = abs(dx * hy - dy * hx)
+    if cross > max_cross:
+        return math.inf, along
+    return cross, along
+
+
+def better_aligned(cross, along, best_cross, best_along):
+    """Whether an entity at (cross, along) (``alignment``) beats the best so far: it qualifies, and it is
+    closer to the line, or as close and nearer."""
+    return cross != math.inf and (cross < best_cross or (cross == best_cross and along < best_along))
+
+
+def approach_candidates(px, py, hx, hy, entity_xy, max_cross, out, row):
+    """Write into ``out[row]`` the entities ``aligned_target`` can pick for a robot anywhere ahead on the straight
     segment from (px, py) along (hx, hy), ascending; returns their number.
 
     Along such a segment the cross-track distance of an entity does not change and its along-track
@@ -65,7 +82,7 @@ def approach_candidates(px, py, hx, hy, entity_xy, max_cross, out):
     count = 0
     for e in range(entity_xy.shape[0]):
         if may_align(px, py, hx, hy, entity_xy, max_cross, e):
-            out[count] = e
+            out[row, count] = e
             count += 1
     return count
 
@@ -77,20 +94,20 @@ def may_align(px, py, hx, hy, entity_xy, max_cross, e):
     return dx * hx + dy * hy > -CANDIDATE_SLACK and abs(dx * hy - dy * hx) <= max_cross + CANDIDATE_SLACK
 
 
-def update_candidate(px, py, hx, hy, entity_xy, max_cross, candidates, count, e):
-    """Entity e moved: drop it from the ascending ``candidates[:count]`` and put it back in order if it
+def update_candidate(px, py, hx, hy, entity_xy, max_cross, candidates, row, count, e):
+    """Entity e moved: drop it from the ascending ``candidates[row, :count]`` and put it back in order if it
     still ``may_align``; returns the new count."""
     kept = 0
     for k in range(count):
-        if candidates[k] != e:
-            candidates[kept] = candidates[k]
+        if candidates[row, k] != e:
+            candidates[row, kept] = candidates[row, k]
             kept += 1
     if may_align(px, py, hx, hy, entity_xy, max_cross, e):
         k = kept
-        while k > 0 and candidates[k - 1] > e:
-            candidates[k] = candidates[k - 1]
+        while k > 0 and candidates[row, k - 1] > e:
+            candidates[row, k] = candidates[row, k - 1]
             k -= 1
-        candidates[k] = e
+        candidates[row, k] = e
         kept += 1
     return kept
 
