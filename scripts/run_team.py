@@ -47,6 +47,9 @@ def main() -> int:
                         help="rclpy executor of world_sim and the robots; events (experimental upstream) is faster")
     parser.add_argument("--robots-per-process", type=int, default=1,
                         help="robot nodes per process, sharing one DDS participant (default 1: a process each)")
+    parser.add_argument("--pose-source", choices=("team_poses", "pose_topics"), default="team_poses",
+                        help="robots read poses from /world/team_poses (default: one message per tick) or from "
+                             "every /robot_<j>/pose")
     parser.add_argument("--domain-id", type=int, help="ROS_DOMAIN_ID to use (default: a free one in 40..99)")
     parser.add_argument("--run-dir", type=Path, help="directory for parameter files, logs and summaries")
     parser.add_argument("--no-progress", action="store_true", help="no progress bar")
@@ -56,7 +59,7 @@ def main() -> int:
                           record=not args.no_record, bag=args.bag, condition=args.condition,
                           train_trials=args.train_trials, control_period=args.control_period,
                           step_timeout=args.step_timeout, executor=args.executor, domain_id=args.domain_id,
-                          robots_per_process=args.robots_per_process,
+                          robots_per_process=args.robots_per_process, pose_source=args.pose_source,
                           run_dir=args.run_dir, progress=not args.no_progress)
     result = run_team(options)
     print(format_report(result, load_scenario(options.scenario)))

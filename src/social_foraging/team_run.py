@@ -78,6 +78,7 @@ class TeamOptions:
     physics_dt: float = 0.05
     executor: str = "events"               # rclpy executor of world_sim and the robots (nodes/spin.py)
     robots_per_process: int = 1            # robot nodes sharing one process (one context, one DDS participant)
+    pose_source: str = "team_poses"        # what the robots read poses from (nodes/robot.py POSE_SOURCES)
     step_timeout: float = 5.0
     trial_timeout: float = 3600.0
     domain_id: int | None = None
@@ -130,6 +131,8 @@ def validate(options: TeamOptions) -> Scenario:
               ("--condition", options.condition in CONDITIONS, "must be social or non_social"),
               ("--executor", options.executor in EXECUTORS, f"must be one of {', '.join(EXECUTORS)}"),
               ("--robots-per-process", options.robots_per_process >= 1, "must be >= 1"),
+              ("--pose-source", options.pose_source in ("team_poses", "pose_topics"),
+               "must be team_poses or pose_topics"),
               ("--domain-id", options.domain_id is None or 0 <= options.domain_id <= 101, "must be in 0..101"))
     for name, ok, problem in checks:
         if not ok:
@@ -213,7 +216,7 @@ def robot_parameters(scenario: Scenario, scenario_path: Path, robot_id: int, opt
         "save_policy_file": str(run_dir / f"policy_robot_{robot_id}.npz") if options.learn else "",
         "condition": options.condition, "seed": options.seed, "lockstep": options.lockstep,
         "control_period": options.control_period, "executor": options.executor,
-        "summary_file": str(run_dir / f"robot_{robot_id}.json"),
+        "pose_source": options.pose_source, "summary_file": str(run_dir / f"robot_{robot_id}.json"),
     }
 
 

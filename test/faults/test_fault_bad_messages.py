@@ -34,13 +34,12 @@ TRIALS = 6
 
 def _injector(probe: Probe):
     """Publishers of every bad message kind, and a function publishing one burst of them."""
-    from geometry_msgs.msg import PoseStamped, Twist
-    from social_foraging_interfaces.msg import Entity, EntityArray, GripperCommand, StepAck, WorldTick
+    from geometry_msgs.msg import Twist
+    from social_foraging_interfaces.msg import Entity, EntityArray, GripperCommand, StepAck, TeamPoses, WorldTick
     from social_foraging.nodes import qos
     node = probe.node
     pubs = {
-        "pose": node.create_publisher(PoseStamped, "/robot_2/pose", qos.POSE_STREAM),
-        "ghost_pose": node.create_publisher(PoseStamped, "/robot_9/pose", qos.POSE_STREAM),
+        "poses": node.create_publisher(TeamPoses, "/world/team_poses", qos.POSE_STREAM),
         "cmd": node.create_publisher(Twist, "/robot_1/cmd_vel", qos.COMMAND),
         "gripper": node.create_publisher(GripperCommand, "/robot_1/gripper", qos.COMMAND),
         "entities": node.create_publisher(EntityArray, "/world/entities", qos.LATEST_STATE),
@@ -66,22 +65,17 @@ def _injector(probe: Probe):
     def burst():
         k = count["bursts"]
         count["bursts"] += 1
-        pose = PoseStamped()
-        pose.header.stamp.sec = 10 ** 6                     # far in the future: must not matter either
-        pose.pose.position.x = math.nan if k % 2 else math.inf
-        pose.pose.orientation.w = 1.0
-        pubs["pose"].publish(pose)
-        ahead = PoseStamped()                               # finite, but stamped far ahead of the clock
+        poses = TeamPoses(robot_ids=[2], x=[math.nan if k % 2 else math.inf], y=[0.0], yaw=[0.0])
+        poses.header.stamp.sec = 10 ** 6                    # far in the future: must not matter either
+        pubs["poses"].publish(poses)
+        ahead = TeamPoses(robot_ids=[2], x=[2.0], y=[0.0], yaw=[0.0])   # finite, but stamped far ahead
         ahead.header.stamp.sec = 10 ** 6
-        ahead.pose.position.x, ahead.pose.orientation.w = 2.0, 1.0
-        pubs["pose"].publish(ahead)
+        pubs["poses"].publish(ahead)
         if seen["first"] is not None:
             future = EntityArray(entities=seen["first"].entities)   # the world's list, stamped far ahead
             future.header.stamp.sec = 10 ** 6
             pubs["entities"].publish(future)
-        ghost = PoseStamped()
-        ghost.pose.position.x, ghost.pose.orientation.w = 1.0, 1.0
-        pubs["ghost_pose"].publish(ghost)
+        pubs["poses"].publish(TeamPoses(robot_ids=[9], x=[1.0], y=[1.0], yaw=[0.0]))     # no such robot
         # Foreign, well-formed commands for robot 1: full speed ahead, a grip and a release.
         cmd = Twist()
         cmd.linear.x, cmd.angular.z = 0.5, 1.0
@@ -148,11 +142,11 @@ def test_injected_bad_messages_are_ignored_with_throttled_warnings_and_the_trial
         assert "Traceback" not in log, name
     # The nodes lived for at most ``duration`` s; a throttled warning repeats at most every 2 s.
     most = math.ceil(duration / WARN_PERIOD) + 1
-    expected = [("robot_1", "/robot_2/pose: non-finite or invalid pose ignored"),
-                ("robot_3", "/robot_2/pose: non-finite or invalid pose ignored"),
+    expected = [("robot_1", "/world/team_poses: snapshot with a non-finite number"),
+                ("robot_3", "/world/team_poses: snapshot with a non-finite number"),
                 ("robot_1", "/world/entities: list older than the last one ignored"),
                 ("robot_2", "/world/entities: list with unknown or missing entity ids ignored"),
-                ("robot_1", "/robot_2/pose: stamp ahead of the sim clock ignored"),
+                ("robot_1", "/world/team_poses: stamp ahead of the sim clock ignored"),
                 ("robot_3", "/world/entities: list stamped ahead of the sim clock ignored"),
                 ("world_sim", "/robot_1/step_ack: non-finite command ignored"),
                 ("world_sim", "/robot_1/step_ack: request with robot_id 7"),

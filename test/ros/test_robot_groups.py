@@ -21,9 +21,11 @@ pytestmark = [pytest.mark.ros, pytest.mark.slow]
 
 
 def test_two_robots_in_one_process_give_exactly_the_trials_of_the_in_process_team(tmp_path, domain):
+    """Also with the poses read from every /robot_<j>/pose instead of /world/team_poses: the same numbers."""
     policy = train_small_policy(tmp_path / "policy.npz")
     done = run_team_cli(["--scenario", str(SMALL_SCENARIO), "--trials", "2", "--policy", str(policy),
-                         "--no-record", "--robots-per-process", "2", "--run-dir", str(tmp_path / "run")], domain)
+                         "--no-record", "--robots-per-process", "2", "--pose-source", "pose_topics",
+                         "--run-dir", str(tmp_path / "run")], domain)
     assert done.returncode == 0, done.stdout + done.stderr
     assert all(row[1] == "yes" for row in table_rows(done.stdout))
     processes = json.loads((tmp_path / "run" / "processes.json").read_text())

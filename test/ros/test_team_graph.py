@@ -16,9 +16,8 @@ import pytest
 rclpy = pytest.importorskip("rclpy")
 pytest.importorskip("social_foraging_interfaces.msg")
 
-from geometry_msgs.msg import PoseStamped  # noqa: E402
 from rclpy.node import Node  # noqa: E402
-from social_foraging_interfaces.msg import Entity, EntityArray, RoleState, StepAck, WorldTick  # noqa: E402
+from social_foraging_interfaces.msg import Entity, EntityArray, RoleState, StepAck, TeamPoses, WorldTick  # noqa: E402
 
 from team_support import SMALL_SCENARIO, DomainClaim, TeamProcesses, train_small_policy  # noqa: E402
 
@@ -79,6 +78,7 @@ def test_topics_and_types(team):
         "/world/trial": "social_foraging_interfaces/msg/TrialEvent",
         "/world/markers": "visualization_msgs/msg/MarkerArray",
         "/world/tick": "social_foraging_interfaces/msg/WorldTick",
+        "/world/team_poses": "social_foraging_interfaces/msg/TeamPoses",
     }
     for rid in ROBOTS:
         expected.update({
@@ -109,7 +109,7 @@ def test_topics_and_types(team):
 def test_robots_communicate_only_through_observation(team):
     """No robot subscribes to another robot's role, action, command, gripper or ack (Sec. IV)."""
     _, node, executor, _ = team
-    allowed = {"/clock", "/world/entities", "/world/tick"} | {f"/robot_{j}/pose" for j in ROBOTS}
+    allowed = {"/clock", "/world/entities", "/world/tick", "/world/team_poses"}
     private = re.compile(r"^/robot_(\d+)/(role|action|cmd_vel|gripper|step_ack)$")
     for rid in ROBOTS:
         def subscriptions():
@@ -118,7 +118,7 @@ def test_robots_communicate_only_through_observation(team):
         subscribed = subscriptions()
         assert not [t for t in subscribed if private.match(t)], subscribed
         assert subscribed <= allowed, subscribed - allowed
-        assert {f"/robot_{j}/pose" for j in ROBOTS} | {"/world/entities"} <= subscribed
+        assert {"/world/team_poses", "/world/entities"} <= subscribed
 
 
 def test_roles_can_be_watched(team):
@@ -136,18 +136,16 @@ def test_roles_can_be_watched(team):
 
 def test_non_finite_messages_are_ignored_with_throttled_warnings(team):
     processes, node, executor, ticks = team
-    pose_pub = node.create_publisher(PoseStamped, "/robot_2/pose", 20)
     from social_foraging.nodes import qos
+    poses_pub = node.create_publisher(TeamPoses, "/world/team_poses", qos.POSE_STREAM)
     ack_pub = node.create_publisher(StepAck, "/robot_1/step_ack", qos.LOCKSTEP)
     entities_pub = node.create_publisher(EntityArray, "/world/entities", qos.LATEST_STATE)
     time.sleep(1.0)
     before = len(ticks)
     for k in range(60):
-        bad_pose = PoseStamped()
-        bad_pose.header.stamp.sec = 10 ** 6
-        bad_pose.pose.position.x = math.nan if k % 2 else math.inf
-        bad_pose.pose.orientation.w = 1.0
-        pose_pub.publish(bad_pose)
+        bad_poses = TeamPoses(robot_ids=[2], x=[math.nan if k % 2 else math.inf], y=[0.0], yaw=[0.0])
+        bad_poses.header.stamp.sec = 10 ** 6
+        poses_pub.publish(bad_poses)
         # In lockstep the ack carries the tick's command (a cmd_vel is not read): a NaN one is refused.
         ack_pub.publish(StepAck(robot_id=1, tick=10 ** 9, linear=math.inf if k % 2 else math.nan))
         bad_entities = EntityArray()
@@ -161,7 +159,7 @@ def test_non_finite_messages_are_ignored_with_throttled_warnings(team):
         assert child.poll() is None, f"{name} died"
     robot_log = processes.log("robot_1")
     world_log = processes.log("world_sim")
-    pose_warnings = robot_log.count("/robot_2/pose: non-finite or invalid pose ignored")
+    pose_warnings = robot_log.count("/world/team_poses: snapshot with a non-finite number")
     entity_warnings = robot_log.count("/world/entities: list with a non-finite position")
     cmd_warnings = world_log.count("/robot_1/step_ack: non-finite command ignored")
     # 60 bad messages of each kind within about two seconds: warned about, but throttled.

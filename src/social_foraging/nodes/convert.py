@@ -10,9 +10,9 @@ import math
 
 from builtin_interfaces.msg import Time
 from geometry_msgs.msg import PoseStamped, Twist
-from social_foraging_interfaces.msg import Entity, EntityArray
+from social_foraging_interfaces.msg import Entity, EntityArray, TeamPoses
 
-from social_foraging.robot.pose_math import quaternion_yaw, yaw_quaternion
+from social_foraging.robot.pose_math import as_received, quaternion_yaw, yaw_quaternion
 from social_foraging.world.entity_view import EntityView
 
 NS_PER_S = 1_000_000_000
@@ -50,6 +50,30 @@ def pose_from_msg(msg: PoseStamped) -> tuple[float, float, float] | None:
     if norm < 1e-6:
         return None
     return float(p.x), float(p.y), quaternion_yaw(q.x, q.y, q.z, q.w)
+
+
+def team_poses_msg(stamp: int, poses: dict[int, tuple[float, float, float]], robot_ids) -> TeamPoses:
+    """TeamPoses of ``robot_ids`` (in that order) at ``stamp``, each pose as its PoseStamped topic is received."""
+    msg = TeamPoses()
+    msg.header.stamp = time_msg(stamp)
+    msg.header.frame_id = "map"
+    received = [as_received(*poses[rid]) for rid in robot_ids]
+    msg.robot_ids = [int(rid) for rid in robot_ids]
+    msg.x = [p[0] for p in received]
+    msg.y = [p[1] for p in received]
+    msg.yaw = [p[2] for p in received]
+    return msg
+
+
+def team_poses_from_msg(msg: TeamPoses) -> dict[int, tuple[float, float, float]] | None:
+    """{robot id: (x, y, yaw)} of a TeamPoses, or None when the arrays differ in length, an id repeats
+    or a number is not finite."""
+    ids, xs, ys, yaws = msg.robot_ids, msg.x, msg.y, msg.yaw
+    if not len(ids) == len(xs) == len(ys) == len(yaws) or len(set(ids)) != len(ids):
+        return None
+    if not all(map(math.isfinite, xs)) or not all(map(math.isfinite, ys)) or not all(map(math.isfinite, yaws)):
+        return None
+    return {int(rid): (float(x), float(y), float(yaw)) for rid, x, y, yaw in zip(ids, xs, ys, yaws)}
 
 
 def twist_msg(linear: float, angular: float) -> Twist:

@@ -1,7 +1,9 @@
 """robot: one team member as a ROS 2 node (run one process per robot, namespace ``/robot_<id>``).
 
-Subscribes only to what a robot can observe: ``/clock`` (sim time), ``/world/entities``, every robot's
-``/robot_<j>/pose`` and the lockstep ``/world/tick``. It never subscribes to another robot's role,
+Subscribes only to what a robot can observe: ``/clock`` (sim time), ``/world/entities``, the robots'
+poses and the lockstep ``/world/tick``. The poses come from ``/world/team_poses`` (one TeamPoses per
+tick, parameter ``pose_source: team_poses``, the default) or from every robot's ``/robot_<j>/pose``
+(``pose_topics``, e.g. where each robot's pose comes from its own localisation or motion capture). It never subscribes to another robot's role,
 action, command or gripper topic (indirect communication, Sec. IV). Each tick it builds an
 :class:`~social_foraging.robot.agent.Observation`, calls the agent (the core's learners and
 rules, the same code as the trainer) and publishes, relative to its namespace: ``cmd_vel``
@@ -30,7 +32,7 @@ from geometry_msgs.msg import PoseStamped, Twist
 from rcl_interfaces.msg import ParameterDescriptor
 from rclpy.executors import ExternalShutdownException
 from social_foraging_interfaces.msg import (ActionState, EntityArray, GripperCommand, RoleState, StepAck,
-                                            WorldTick)
+                                            TeamPoses, WorldTick)
 
 from social_foraging.core.abstract_state import state_encoding
 from social_foraging.core.policy_table import PolicyTables, load_policy, save_policy
@@ -39,7 +41,8 @@ from social_foraging.core.scenario import ScheduleSpec
 from social_foraging.core.trainer import Condition
 from social_foraging.errors import EXIT_BAD_INPUT, InputError
 from social_foraging.nodes import qos
-from social_foraging.nodes.convert import entities_from_msg, pose_from_msg, stamp_ns, time_msg, twist_msg
+from social_foraging.nodes.convert import (entities_from_msg, pose_from_msg, stamp_ns, team_poses_from_msg, time_msg,
+                                           twist_msg)
 from social_foraging.nodes.lean_node import LeanNode
 from social_foraging.nodes.spin import make_executor, spin_until
 from social_foraging.robot.go_to_goal import ControllerGains
@@ -47,6 +50,7 @@ from social_foraging.robot.agent import Observation, RobotAgent, StepOutput
 from social_foraging.nodes.team_setup import EXECUTORS, EXIT_CRASH, check_executor, load_team_scenario
 
 CONDITIONS = {"social": Condition.social_default, "non_social": Condition.non_social}
+POSE_SOURCES = ("team_poses", "pose_topics")
 WARN_PERIOD = 2.0   # s between repeats of the same warning
 # A pose or entity list stamped further ahead of the latest sim time seen (clock or tick) is not
 # from this world: taken as the newest it would make every real message look old and stall the robot.
@@ -80,6 +84,8 @@ class RobotNode(LeanNode):
         condition_name = _declare(self, "condition", "social", "social or non_social")
         self.seed = _declare(self, "seed", 0, "experiment seed; the robot's generator is seeded (seed, robot_id)")
         self.lockstep = _declare(self, "lockstep", True, "wait for every pose of a tick before computing it")
+        pose_source = _declare(self, "pose_source", "team_poses",
+                               "team_poses (/world/team_poses, one message per tick) or pose_topics (/robot_<j>/pose)")
         control_period = _declare(self, "control_period", 0.25, "sim s per tick (as world_sim's)")
         self.executor_kind = check_executor(source, _declare(
             self, "executor", "events", f"rclpy executor that spins this node: {' or '.join(EXECUTORS)}"))
@@ -88,6 +94,8 @@ class RobotNode(LeanNode):
         scenario = load_team_scenario(scenario_file)
         if not 1 <= self.robot_id <= scenario.n_robots:
             raise InputError(source, "robot_id", f"must be in 1..{scenario.n_robots}, got {self.robot_id}")
+        if pose_source not in POSE_SOURCES:
+            raise InputError(source, "pose_source", f"must be {' or '.join(POSE_SOURCES)}, got {pose_source!r}")
         if condition_name not in CONDITIONS:
             raise InputError(source, "condition", f"must be social or non_social, got {condition_name!r}")
         spec = scenario.robots[self.robot_id - 1]
@@ -132,9 +140,12 @@ class RobotNode(LeanNode):
         self.ack_pub = self.create_publisher(StepAck, "step_ack", qos.LOCKSTEP)
         self.create_subscription(WorldTick, "/world/tick", self._on_tick, qos.LOCKSTEP)
         self.create_subscription(EntityArray, "/world/entities", self._on_entities, qos.LATEST_STATE)
-        for robot in scenario.robots:
-            self.create_subscription(PoseStamped, f"/robot_{robot.id}/pose",
-                                     lambda msg, rid=robot.id: self._on_pose(rid, msg), qos.POSE_STREAM)
+        if pose_source == "team_poses":
+            self.create_subscription(TeamPoses, "/world/team_poses", self._on_team_poses, qos.POSE_STREAM)
+        else:
+            for robot in scenario.robots:
+                self.create_subscription(PoseStamped, f"/robot_{robot.id}/pose",
+                                         lambda msg, rid=robot.id: self._on_pose(rid, msg), qos.POSE_STREAM)
 
         self.poses: dict[int, tuple[int, tuple[float, float, float]]] = {}
         self.entities: tuple = ()
@@ -159,18 +170,32 @@ class RobotNode(LeanNode):
             self.get_logger().warning(f"/robot_{robot_id}/pose: non-finite or invalid pose ignored",
                                       throttle_duration_sec=WARN_PERIOD)
             return
+        if self._pose_stamp_ok(f"/robot_{robot_id}/pose", stamp_ns(msg.header.stamp), (robot_id,)):
+            self.poses[robot_id] = (stamp_ns(msg.header.stamp), pose)
+            self._try_compute()
+
+    def _on_team_poses(self, msg: TeamPoses) -> None:
+        poses = team_poses_from_msg(msg)
+        if poses is None or not all(1 <= rid <= self.scenario.n_robots for rid in poses):
+            self.get_logger().warning("/world/team_poses: snapshot with a non-finite number, unknown or repeated "
+                                      "robot id, or arrays of unequal length ignored", throttle_duration_sec=WARN_PERIOD)
+            return
         stamp = stamp_ns(msg.header.stamp)
+        if self._pose_stamp_ok("/world/team_poses", stamp, poses):
+            for rid, pose in poses.items():
+                self.poses[rid] = (stamp, pose)
+            self._try_compute()
+
+    def _pose_stamp_ok(self, topic: str, stamp: int, robot_ids) -> bool:
+        """Whether poses of ``robot_ids`` stamped ``stamp`` are neither ahead of the sim clock nor older than
+        the last ones (else warned about, throttled)."""
         if self._ahead_of_time(stamp):
-            self.get_logger().warning(f"/robot_{robot_id}/pose: stamp ahead of the sim clock ignored",
-                                      throttle_duration_sec=WARN_PERIOD)
-            return
-        previous = self.poses.get(robot_id)
-        if previous is not None and stamp < previous[0]:
-            self.get_logger().warning(f"/robot_{robot_id}/pose: stamp older than the last one ignored",
-                                      throttle_duration_sec=WARN_PERIOD)
-            return
-        self.poses[robot_id] = (stamp, pose)
-        self._try_compute()
+            self.get_logger().warning(f"{topic}: stamp ahead of the sim clock ignored", throttle_duration_sec=WARN_PERIOD)
+            return False
+        if any(rid in self.poses and stamp < self.poses[rid][0] for rid in robot_ids):
+            self.get_logger().warning(f"{topic}: stamp older than the last one ignored", throttle_duration_sec=WARN_PERIOD)
+            return False
+        return True
 
     def _on_entities(self, msg: EntityArray) -> None:
         views = entities_from_msg(msg)

@@ -32,13 +32,13 @@ from rclpy.clock import Clock, ClockType
 from rclpy.executors import ExternalShutdownException
 from rclpy.task import Future
 from rosgraph_msgs.msg import Clock as ClockMsg
-from social_foraging_interfaces.msg import EntityArray, GripperCommand, StepAck, TrialEvent, WorldTick
+from social_foraging_interfaces.msg import EntityArray, GripperCommand, StepAck, TeamPoses, TrialEvent, WorldTick
 from std_msgs.msg import ColorRGBA
 from visualization_msgs.msg import Marker, MarkerArray
 
 from social_foraging.errors import EXIT_BAD_INPUT, InputError
 from social_foraging.nodes import qos
-from social_foraging.nodes.convert import entity_array_msg, pose_msg, time_msg, twist_from_msg
+from social_foraging.nodes.convert import entity_array_msg, pose_msg, team_poses_msg, time_msg, twist_from_msg
 from social_foraging.nodes.lean_node import LeanNode
 from social_foraging.nodes.spin import make_executor, spin_until
 from social_foraging.nodes.team_setup import (EXECUTORS, EXIT_CRASH, check_executor, experiment_placement,
@@ -107,6 +107,7 @@ class WorldSim(LeanNode):
 
         self.clock_pub = self.create_publisher(ClockMsg, "/clock", qos.CLOCK)
         self.entities_pub = self.create_publisher(EntityArray, "/world/entities", qos.LATEST_STATE)
+        self.team_poses_pub = self.create_publisher(TeamPoses, "/world/team_poses", qos.POSE_STREAM)
         self.trial_pub = self.create_publisher(TrialEvent, "/world/trial", qos.EVENT_LOG)
         self.markers_pub = self.create_publisher(MarkerArray, "/world/markers", qos.VISUALIZATION)
         self.tick_pub = self.create_publisher(WorldTick, "/world/tick", qos.LOCKSTEP)
@@ -294,6 +295,7 @@ class WorldSim(LeanNode):
             self.clock_pub.publish(ClockMsg(clock=time_msg(frame.stamp_ns)))
         for rid in frame.active_ids:
             self.links[rid].pose_pub.publish(pose_msg(frame.stamp_ns, *frame.poses[rid]))
+        self.team_poses_pub.publish(team_poses_msg(frame.stamp_ns, frame.poses, frame.active_ids))
         if frame.entities_changed or resend:
             self.entities_pub.publish(entity_array_msg(frame.entities_stamp_ns, frame.trial_index, list(frame.entities)))
         if not resend and (self.last_markers_ns is None
