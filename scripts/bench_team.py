@@ -126,6 +126,7 @@ def _plot(rows, path: Path) -> None:
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
+    from social_foraging.experiments.figures import save_png
     figure, axes = plt.subplots(1, 3, figsize=(13, 3.8))
     for record, style in ((False, "o-"), (True, "s--")):
         chosen = [r for r in rows if r[1] == record]
@@ -139,7 +140,7 @@ def _plot(rows, path: Path) -> None:
     axes[0].legend()
     figure.suptitle("The ROS team as it grows (lockstep, one trial, 2 cores)")
     figure.tight_layout()
-    figure.savefig(path, dpi=110)
+    save_png(figure, path)
     print(f"plot: {path}")
 
 

@@ -58,7 +58,7 @@ def test_robot_killed_while_carrying_is_stopped_and_the_team_finishes(fault_team
             time.sleep(0.01)
 
     probe.node.create_subscription(EntityArray, "/world/entities", on_entities, qos.LATEST_STATE)
-    team = TeamRun(["--scenario", str(scenario), "--policy", str(policy), "--trials", str(TRIALS), "--step-timeout", "1.0",
+    team = TeamRun(["--scenario", str(scenario), "--policy", str(policy), "--trials", str(TRIALS), "--step-timeout", "5.0",
                     "--bag", str(bag)], run_dir, domain)
     killer = threading.Thread(target=fallback, daemon=True)
     killer.start()

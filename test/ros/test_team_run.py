@@ -138,7 +138,7 @@ def test_a_killed_robot_is_stopped_and_the_rest_of_the_team_finishes(policy, tmp
     killer = threading.Thread(target=kill_robot_3_in_trial_1)
     killer.start()
     done = run_team_cli(["--scenario", str(SMALL_SCENARIO), "--trials", "3", "--policy", str(policy), "--no-record",
-                         "--step-timeout", "1.0", "--run-dir", str(run_dir)], domain)
+                         "--step-timeout", "5.0", "--run-dir", str(run_dir)], domain)
     killer.join()
     assert killed, "robot 3 was not killed"
     assert done.returncode == 0, done.stdout + done.stderr

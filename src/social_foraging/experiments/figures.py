@@ -19,7 +19,8 @@ COLORS = {SOCIAL: "tab:blue", NON_SOCIAL: "tab:orange"}
 LABELS = {SOCIAL: "socially augmented", NON_SOCIAL: "non-social"}
 
 
-def _save(figure, path: Path) -> None:
+def save_png(figure, path: Path) -> None:
+    """Write the figure as PNG atomically (no software stamp, so the same figure gives the same bytes) and close it."""
     buffer = io.BytesIO()
     figure.savefig(buffer, format="png", dpi=120, metadata={"Software": None})
     plt.close(figure)
@@ -72,7 +73,7 @@ def completion_time_figure(study: StudyResult, scenarios: list[str], robots_enti
     figure.suptitle(f"Team completion time, mean of {study.config.experiments} experiments "
                     f"({study.config.confidence:.0%} band){_reading_note(names)}", fontsize=11)
     figure.tight_layout()
-    _save(figure, path)
+    save_png(figure, path)
 
 
 def _reading_note(names: dict) -> str:
@@ -110,7 +111,7 @@ def min_value_figure(study: StudyResult, scenarios: list[str], robots_entities: 
     figure.suptitle(f"min_V convergence; red diamond: {config.convergence_fraction:.0%} convergence point"
                     f"{_reading_note(names)}", fontsize=11)
     figure.tight_layout()
-    _save(figure, path)
+    save_png(figure, path)
 
 
 def distinct_states_figure(study: StudyResult, scenarios: list[str], robots_entities: dict, path: Path,
@@ -129,7 +130,7 @@ def distinct_states_figure(study: StudyResult, scenarios: list[str], robots_enti
             axis.set_ylabel(label, fontsize=9)
     figure.suptitle(f"Distinct states visited (cumulative){_reading_note(names)}", fontsize=11)
     figure.tight_layout()
-    _save(figure, path)
+    save_png(figure, path)
 
 
 def ablation_figure(study: StudyResult, scenario: str, conditions: list[str], path: Path) -> None:
@@ -152,7 +153,7 @@ def ablation_figure(study: StudyResult, scenario: str, conditions: list[str], pa
     figure.suptitle(f"Ablation on {scenario}: each social component switched off in turn "
                     f"({study.config.experiments} experiments, {study.config.confidence:.0%} CI)", fontsize=11)
     figure.tight_layout()
-    _save(figure, path)
+    save_png(figure, path)
 
 
 def beyond_paper_figure(points, path: Path) -> None:
@@ -182,4 +183,4 @@ def beyond_paper_figure(points, path: Path) -> None:
     axes[2].legend(fontsize=7)
     figure.suptitle("Beyond the paper: social vs non-social as the team grows (95% CI)", fontsize=11)
     figure.tight_layout()
-    _save(figure, path)
+    save_png(figure, path)

@@ -261,7 +261,10 @@ class RobotNode(LeanNode):
 
     def _publish(self, tick: WorldTick, out: StepOutput) -> list[GripperCommand]:
         """Publish the tick's command, requests and records; return the requests (the ack carries them)."""
-        self.cmd_pub.publish(twist_msg(out.linear, out.angular))
+        # cmd_vel and gripper are volatile copies of what the ack carries, for the bag and for people: with no
+        # subscriber (lockstep, recorder off) they are not built at all, which a large team notices.
+        if self.cmd_pub.get_subscription_count() > 0:
+            self.cmd_pub.publish(twist_msg(out.linear, out.angular))
         gripper = []
         for command, entity_ids in out.gripper:
             msg = GripperCommand()
@@ -269,7 +272,8 @@ class RobotNode(LeanNode):
             msg.robot_id = self.robot_id
             msg.command = command
             msg.entity_ids = [int(e) for e in entity_ids]
-            self.gripper_pub.publish(msg)
+            if self.gripper_pub.get_subscription_count() > 0:
+                self.gripper_pub.publish(msg)
             gripper.append(msg)
         for record in out.roles:
             msg = RoleState()

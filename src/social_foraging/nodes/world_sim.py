@@ -294,7 +294,9 @@ class WorldSim(LeanNode):
         if not resend:
             self.clock_pub.publish(ClockMsg(clock=time_msg(frame.stamp_ns)))
         for rid in frame.active_ids:
-            self.links[rid].pose_pub.publish(pose_msg(frame.stamp_ns, *frame.poses[rid]))
+            # Read by the recorder and tools (the robots read /world/team_poses): not built for no one.
+            if self.links[rid].pose_pub.get_subscription_count() > 0:
+                self.links[rid].pose_pub.publish(pose_msg(frame.stamp_ns, *frame.poses[rid]))
         self.team_poses_pub.publish(team_poses_msg(frame.stamp_ns, frame.poses, frame.active_ids))
         if frame.entities_changed or resend:
             self.entities_pub.publish(entity_array_msg(frame.entities_stamp_ns, frame.trial_index, list(frame.entities)))

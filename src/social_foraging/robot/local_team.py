@@ -42,21 +42,22 @@ def agents_acting_on(scenario: Scenario, tables: PolicyTables, seed: int) -> dic
     return agents
 
 
-def drive_team(sequencer: WorldSequencer, agents: dict[int, RobotAgent], max_ticks: int | None = None) -> int:
+def drive_team(sequencer: WorldSequencer, agents: dict[int, RobotAgent], max_ticks: int | None = None,
+               observer=None) -> int:
     """Step the sequencer's trials with the agents, tick by tick, as the ROS lockstep run does; the ticks run.
 
     The caller keeps the sequencer, so after an exception it can still say which trial and tick failed.
+    ``observer(frame, outputs)``, if given, sees every frame with the agents' ``StepOutput`` per robot id.
     """
     frame = sequencer.begin()
     ticks = 0
     while frame is not None and (max_ticks is None or ticks < max_ticks):
         obs = observation(frame)
-        commands, requests = {}, {}
-        for rid in frame.active_ids:
-            out = agents[rid].step(obs)
-            commands[rid] = (out.linear, out.angular)
-            requests[rid] = out.gripper
-        frame = sequencer.advance(commands, requests)
+        outputs = {rid: agents[rid].step(obs) for rid in frame.active_ids}
+        if observer is not None:
+            observer(frame, outputs)
+        frame = sequencer.advance({rid: (out.linear, out.angular) for rid, out in outputs.items()},
+                                  {rid: out.gripper for rid, out in outputs.items()})
         ticks += 1
     return ticks
 
