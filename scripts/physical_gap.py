@@ -3,6 +3,7 @@
 
     python scripts/physical_gap.py                              # teams of 5, 10, 20: 3 trials each, social
     python scripts/physical_gap.py --robots 10 --condition non_social --trials 5 --plot docs/physical_gap.png
+    python scripts/physical_gap.py --scenarios my_team.yaml --condition both
 
 For each team (``config/scenarios/team_<m>.yaml``), the in-process team (the same world, agents and
 tick rule as the ROS lockstep run) runs on the tables run_team trains and caches. Each trial's
@@ -84,8 +85,8 @@ class TickClasses:
                          for rid, out in outputs.items()}
 
 
-def measure(m: int, condition: str, trials: int, seed: int) -> dict:
-    """One team: per-trial physical and abstract times, robot-tick classes."""
+def measure(path: Path, condition: str, trials: int, seed: int) -> dict:
+    """One team (a scenario file): per-trial physical and abstract times, robot-tick classes."""
     from social_foraging.core.abstract_state import state_encoding
     from social_foraging.core.policy_table import load_policy
     from social_foraging.nodes.team_setup import experiment_placement
@@ -93,9 +94,6 @@ def measure(m: int, condition: str, trials: int, seed: int) -> dict:
     from social_foraging.scenario_file import load_scenario
     from social_foraging.team_run import CONDITIONS, TeamOptions, ensure_policy, predict_completion
     from social_foraging.world.sequencer import WorldSequencer
-    path = ROOT / "config" / "scenarios" / f"team_{m}.yaml"
-    if not path.is_file():
-        raise InputError("--robots", str(m), f"no scenario file {path.relative_to(ROOT)}")
     scenario = load_scenario(path)
     options = TeamOptions(scenario=path, seed=seed, condition=condition)
     policy_path, _ = ensure_policy(scenario, options, say=lambda *_: None)
@@ -108,7 +106,7 @@ def measure(m: int, condition: str, trials: int, seed: int) -> dict:
     physical = [r.completion_time for r in sequencer.records]
     abstract = [predict_completion(scenario, CONDITIONS[condition](), placement, tables,
                                    tables.next_trial_index + r.trial_index, False, seed) for r in sequencer.records]
-    return {"m": m, "condition": condition, "physical": physical, "abstract": abstract,
+    return {"m": scenario.n_robots, "condition": condition, "physical": physical, "abstract": abstract,
             "counts": classes.counts, "near_home": classes.near_home}
 
 
@@ -156,6 +154,7 @@ def plot(rows: list[dict], path: Path) -> None:
 def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--robots", default="5,10,20", help="team sizes (config/scenarios/team_<m>.yaml)")
+    parser.add_argument("--scenarios", help="comma-separated scenario files instead of --robots")
     parser.add_argument("--condition", choices=("social", "non_social", "both"), default="social")
     parser.add_argument("--trials", type=int, default=3, help="trials per team (default 3)")
     parser.add_argument("--seed", type=int, default=0)
@@ -168,7 +167,12 @@ def main() -> int:
     if args.trials < 1:
         raise InputError("command line", "--trials", "must be >= 1")
     conditions = ("social", "non_social") if args.condition == "both" else (args.condition,)
-    runs = [(m, c) for m in sizes for c in conditions]
+    paths = ([Path(p) for p in args.scenarios.split(",") if p] if args.scenarios else
+             [ROOT / "config" / "scenarios" / f"team_{m}.yaml" for m in sizes])
+    for path in paths:
+        if not path.is_file():
+            raise InputError("command line", "--scenarios" if args.scenarios else "--robots", f"no scenario file {path}")
+    runs = [(path, c) for path in paths for c in conditions]
     rows = [measure(m, c, args.trials, args.seed) for m, c in tqdm(runs, desc="physical_gap", unit="team",
                                                                    file=sys.stderr)]
     print(report(rows))
