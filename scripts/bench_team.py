@@ -161,11 +161,12 @@ def main() -> int:
     parser.add_argument("--rounds", type=int, default=3, help="rounds of a comparison (default 3)")
     parser.add_argument("--robots", type=lambda text: [int(v) for v in text.split(",")],
                         help="sweep over team sizes, e.g. 5,10,20,50")
-    parser.add_argument("--robots-per-process", type=int, default=1, help="robot nodes per process (sweep)")
+    parser.add_argument("--robots-per-process", type=int, default=1, help="robot nodes per process (default 1)")
     parser.add_argument("--plot", type=Path, help="PNG of the sweep")
     args = parser.parse_args()
     options = TeamOptions(scenario=args.scenario, trials=args.trials, seed=args.seed, record=args.record,
-                          control_period=args.control_period, executor=args.executor, progress=False)
+                          control_period=args.control_period, executor=args.executor,
+                          robots_per_process=args.robots_per_process, progress=False)
     print(f"scenario: {args.scenario.name}, lockstep, tick {args.control_period:g} s, {args.trials} trials, "
           f"recorder {'on' if args.record else 'off'}", flush=True)
     if args.robots:
