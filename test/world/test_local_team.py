@@ -82,3 +82,20 @@ def test_team_finishes_without_a_robot_lost_mid_trial(scenario_2):
     assert all(r.active_robot_ids == [2, 3, 4, 5] for r in sequencer.records)
     assert sequencer.faults[0].robot_id == 1
     assert all(e.state == DELIVERED for e in sequencer.world.entity_views())
+
+
+@pytest.mark.parametrize("name", ["scenario_2", "team_10", "team_20", "team_50"])
+def test_parking_slots_leave_room_for_a_carrier_to_reach_home(name):
+    """Idle robots park on a ring around home, one slot each; neighbouring slots leave at least two of the
+    widest robot's diameters free. At 50 robots a ring 1 m outside the disc left a quarter diameter: the
+    idle team fenced home in and the last carriers turned in place until the trial timed out."""
+    scenario = load_scenario(SCENARIOS / f"{name}.yaml")
+    widest = 2.0 * max(kind.radius for kind in scenario.robot_types.values())
+    agents = [RobotAgent(scenario, robot.id, np.random.default_rng(0), CONDITION, learn=False)
+              for robot in scenario.robots]
+    radius = agents[0].park_radius
+    assert all(agent.park_radius == radius for agent in agents)
+    field = scenario.field
+    assert field.home_radius + 1.0 <= radius <= min(field.width, field.height) / 2.0 - widest
+    gap = 2.0 * radius * np.sin(np.pi / scenario.n_robots) - widest       # chord between neighbours, minus a robot
+    assert scenario.n_robots == 1 or gap >= 2.0 * widest * 0.99, (name, radius, gap)

@@ -34,6 +34,10 @@ from social_foraging.world.entity_view import CLUSTERED, DELIVERED, GRIP_MARGIN,
 
 GRIP, RELEASE, PUSH_START, PUSH_END = 0, 1, 2, 3     # GripperCommand constants
 STRAIGHT_TOLERANCE = 0.3                              # rad between displacement and yaw for "driving straight"
+# Parking slots on a ring around home, one per robot, at least this many widest-robot diameters apart:
+# a gap of two diameters lets a carrier through. Closer slots fence home in once most robots are idle
+# (at 50 robots on a ring 1 m outside the disc the gaps were a quarter of a diameter: carriers never got in).
+PARK_SPACING_DIAMETERS = 3.0
 STARTED, COMPLETED, ABORTED = 0, 1, 2                 # ActionState status constants
 
 
@@ -158,6 +162,11 @@ class RobotAgent:
         self.robot_id = int(robot_id)
         self.index = self.robot_id - 1
         self.kind = scenario.robot_types[scenario.robots[self.index].type]
+        widest = 2.0 * max(kind.radius for kind in scenario.robot_types.values())
+        field = scenario.field
+        self.park_radius = min(max(field.home_radius + 1.0,
+                                   scenario.n_robots * PARK_SPACING_DIAMETERS * widest / (2.0 * math.pi)),
+                               max(field.home_radius + 1.0, min(field.width, field.height) / 2.0 - widest))
         self.rng = rng
         self.condition = condition or Condition.social_default()
         self.learn = bool(learn)
@@ -512,11 +521,12 @@ class RobotAgent:
                                                  [], self.gains)
 
     def _park(self, obs: Observation, out: StepOutput) -> None:
-        """Nothing to do: wait on a ring just outside home, out of the way of deliveries."""
+        """Nothing to do: wait in this robot's slot on a ring outside home (``park_radius``), out of the way
+        of deliveries."""
         x, y, yaw = obs.poses[self.robot_id]
         f = self.scenario.field
         angle = 2.0 * math.pi * self.index / self.scenario.n_robots
-        ring = f.home_radius + 1.0
+        ring = self.park_radius
         others = self._neighbours(obs)
         out.linear, out.angular = go_to_goal(x, y, yaw, self.kind.radius, f.home_x + ring * math.cos(angle),
                                              f.home_y + ring * math.sin(angle), 0.1, self.kind.speed, others,
