@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import hashlib
 import os
+import sys
 import types
 from typing import Callable
 
@@ -75,7 +76,9 @@ def compile_kernels(functions: dict[str, Callable]) -> dict[str, Callable]:
                                           f.__defaults__, f.__closure__)
         copies[name].__qualname__ = f.__qualname__
         copies[name].__module__ = f.__module__
-    compiled = {name: njit(cache=True)(copy) for name, copy in copies.items()}
+    inline = {name for name, f in functions.items() if name in getattr(sys.modules[f.__module__], "INLINE", ())}
+    compiled = {name: njit(cache=True, inline="always" if name in inline else "never")(copy)
+                for name, copy in copies.items()}
     for table in global_dicts.values():
         for key, value in list(table.items()):
             if id(value) in plain_by_id:

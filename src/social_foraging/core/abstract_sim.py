@@ -32,6 +32,9 @@ from social_foraging.core.role_learner import boltzmann_choice, masked_max, q_up
 
 KERNELS = ("segment_point", "robot_xy", "abort_action", "wake_yielding", "set_status", "count_active",
            "filter_superiors", "refresh_candidates", "count_choice", "simulate_trial", "run_trials")
+# Compiled into their callers: the per-decision calls with many array arguments cost more than their work
+# in small teams (numba updates each array argument's reference count atomically).
+INLINE = ("filter_superiors",)
 
 # Robot parameter columns (float).
 P_SPEED, P_CARRY, P_SWEEP, P_GRIP, P_RELEASE, P_RADIUS, P_START_X, P_START_Y, P_LEADER_KIN = range(9)
