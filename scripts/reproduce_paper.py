@@ -6,6 +6,7 @@ report.md, CSV tables and run.json in --out.
     python scripts/reproduce_paper.py --quick --out /tmp/q # a tiny run
     python scripts/reproduce_paper.py --scenario scenario_2 --experiments 20 --trials 2000
     python scripts/reproduce_paper.py --beyond-the-paper   # also teams of 2-50 robots ("Beyond the paper")
+    python scripts/reproduce_paper.py --scheduler tcp://10.0.0.5:8786   # the experiments on a Dask cluster
 """
 
 from __future__ import annotations
@@ -34,6 +35,8 @@ def parse_config(argv: list[str]) -> StudyConfig:
                         help=f"Monte Carlo experiments per scenario ({defaults.experiments})")
     parser.add_argument("--trials", type=int, help=f"learning trials per experiment ({defaults.trials})")
     parser.add_argument("--workers", type=int, help=f"worker processes (os.cpu_count() = {defaults.workers})")
+    parser.add_argument("--scheduler", metavar="tcp://HOST:PORT",
+                        help="run the experiments on this Dask scheduler's workers (default: local processes)")
     parser.add_argument("--seed", type=int, help=f"root seed ({defaults.seed})")
     parser.add_argument("--out", help=f"output directory ({defaults.out})")
     parser.add_argument("--final-window", type=int,
@@ -59,7 +62,7 @@ def parse_config(argv: list[str]) -> StudyConfig:
     values: dict = dict(QUICK_OVERRIDES) if args.quick else {}
     scenarios = args.scenario or ["all"]
     values["scenarios"] = PAPER_SCENARIOS if "all" in scenarios else tuple(scenarios)
-    for name in ("experiments", "trials", "workers", "seed", "out", "final_window"):
+    for name in ("experiments", "trials", "workers", "scheduler", "seed", "out", "final_window"):
         if getattr(args, name) is not None:
             values[name] = getattr(args, name)
     for name in ("beyond_experiments", "beyond_trials", "exploration", "state_count"):

@@ -2,8 +2,9 @@
 
 from __future__ import annotations
 
+import contextlib
 from pathlib import Path
-from typing import Callable
+from typing import Callable, Iterator
 
 from social_foraging.experiments.complexity import paper_numbers, scenario_bounds
 from social_foraging.experiments.paper_claims import Claim
@@ -24,15 +25,31 @@ def scenario_teams(config: StudyConfig) -> dict[str, tuple[int, int]]:
     return teams
 
 
+@contextlib.contextmanager
+def _study_client(scheduler: str | None) -> Iterator:
+    """The Dask client of ``scheduler`` for the study's length, or None (local worker processes)."""
+    if scheduler is None:
+        yield None
+        return
+    from social_foraging.experiments.cluster import connect
+    client = connect(scheduler)
+    try:
+        yield client
+    finally:
+        client.close()
+
+
 def reproduce(config: StudyConfig, *, argv: list[str] | None = None, progress: bool = True,
               job_runner: Callable[[Job], JobOutcome] = run_job) -> list[Claim]:
     """Validate ``config`` and the scenario files, run the study, write ``config.out``; return the claims.
 
-    Every input is checked before anything is written, so bad input changes no file.
+    Every input is checked before anything is written, so bad input changes no file; with
+    ``config.scheduler`` the scheduler is reached first too.
     """
     validate(config)
     teams = scenario_teams(config)
-    out = check_output_dir(Path(config.out))
-    study = run_study(config, progress=progress, job_runner=job_runner)
+    with _study_client(config.scheduler) as client:
+        out = check_output_dir(Path(config.out))
+        study = run_study(config, progress=progress, job_runner=job_runner, client=client)
     bounds = {label: scenario_bounds(*team) for label, team in teams.items()}
     return write_outputs(study, out, bounds, paper_numbers(), teams, argv)

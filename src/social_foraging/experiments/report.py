@@ -444,7 +444,8 @@ def run_facts(study: StudyResult, argv: list[str]) -> dict:
         "finished_utc": datetime.now(timezone.utc).strftime("%Y-%m-%dT%H:%M:%SZ"),
         "wall_time_s": round(study.wall_time_s, 3),
         "jobs": study.jobs,
-        "workers": study.config.workers,
+        "workers": study.workers,
+        "scheduler": study.config.scheduler,
         "versions": {
             "python": platform.python_version(), "numpy": np.__version__, "numba": numba.__version__,
             "matplotlib": matplotlib.__version__, "social_foraging": social_foraging.__version__,

@@ -1,4 +1,4 @@
-"""The paper's Monte Carlo study (Sec. IV) over a process pool.
+"""The paper's Monte Carlo study (Sec. IV) over a process pool or a Dask cluster (``experiments.cluster``).
 
 A *job* is one experiment (one random placement, fresh learners, ``trials`` learning trials) of one
 condition on one scenario. Experiment e of scenario s draws everything from
@@ -287,16 +287,23 @@ class StudyResult:
     conditions: dict[tuple[str, str], ConditionResult]
     wall_time_s: float
     jobs: int
+    workers: int  # local worker processes, or the cluster's workers when the study started
 
 
-def _outcomes(jobs: list[Job], job_runner: Callable[[Job], JobOutcome], workers: int) -> Iterator[JobOutcome]:
-    if workers <= 1:
-        yield from map(job_runner, jobs)
-        return
-    # spawn: workers start clean (no inherited threads or locks); imap keeps plan order.
-    # An InputError raised in a worker is re-raised here, intact (it pickles).
-    with multiprocessing.get_context("spawn").Pool(workers) as pool:
-        yield from pool.imap(job_runner, jobs, chunksize=1)
+def _local_outcomes(jobs: list[Job], job_runner: Callable[[Job], JobOutcome], workers: int,
+                    on_done: Callable[[JobOutcome], None]) -> Iterator[JobOutcome]:
+    def pooled() -> Iterator[JobOutcome]:
+        if workers <= 1:
+            yield from map(job_runner, jobs)
+            return
+        # spawn: workers start clean (no inherited threads or locks); imap keeps plan order.
+        # An InputError raised in a worker is re-raised here, intact (it pickles).
+        with multiprocessing.get_context("spawn").Pool(workers) as pool:
+            yield from pool.imap(job_runner, jobs, chunksize=1)
+
+    for outcome in pooled():
+        on_done(outcome)
+        yield outcome
 
 
 def reduce_outcomes(config: StudyConfig, outcomes: Iterable[JobOutcome]) -> dict[tuple[str, str], ConditionResult]:
@@ -308,18 +315,23 @@ def reduce_outcomes(config: StudyConfig, outcomes: Iterable[JobOutcome]) -> dict
 
 
 def run_study(config: StudyConfig, *, progress: bool = True,
-              job_runner: Callable[[Job], JobOutcome] = run_job) -> StudyResult:
-    """Run every job of ``config`` (``job_runner`` must be a picklable top-level function)."""
+              job_runner: Callable[[Job], JobOutcome] = run_job, client=None) -> StudyResult:
+    """Run every job of ``config`` (``job_runner`` must be a picklable top-level function) on local worker
+    processes, or on the Dask cluster of ``client`` (``experiments.cluster.connect``) when given."""
     jobs = plan_jobs(config)
     workers = max(1, min(config.workers, len(jobs)))
     started = time.perf_counter()
     bar = tqdm(total=len(jobs), unit="exp", desc="study", disable=not progress, dynamic_ncols=True)
     with bar:
-        def tracked() -> Iterator[JobOutcome]:
-            for outcome in _outcomes(jobs, job_runner, workers):
-                bar.set_postfix_str(f"{outcome.scenario} {outcome.condition}", refresh=False)
-                bar.update(1)
-                yield outcome
+        def done(outcome: JobOutcome) -> None:
+            bar.set_postfix_str(f"{outcome.scenario} {outcome.condition}", refresh=False)
+            bar.update(1)
 
-        conditions = reduce_outcomes(config, tracked())
-    return StudyResult(config, conditions, time.perf_counter() - started, len(jobs))
+        if client is None:
+            outcomes = _local_outcomes(jobs, job_runner, workers, done)
+        else:
+            from social_foraging.experiments.cluster import cluster_outcomes, cluster_workers
+            workers = cluster_workers(client)
+            outcomes = cluster_outcomes(client, jobs, job_runner, done)
+        conditions = reduce_outcomes(config, outcomes)
+    return StudyResult(config, conditions, time.perf_counter() - started, len(jobs), workers)

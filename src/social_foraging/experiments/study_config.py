@@ -43,6 +43,9 @@ class StudyConfig:
     """Root seed; experiment e of scenario s draws from SeedSequence(seed, spawn_key=(key(s), e))."""
     workers: int = field(default_factory=lambda: os.cpu_count() or 1)
     """Worker processes; results do not depend on it."""
+    scheduler: str | None = None
+    """Address of a Dask scheduler (``tcp://HOST:PORT``) to run the experiments on instead of local worker
+    processes (then ``workers`` is unused); results do not depend on it."""
     out: str = "results/paper"
     """Output directory for figures, CSVs, report.md and run.json."""
     ablation: bool = True
@@ -127,6 +130,9 @@ def validate(config: StudyConfig) -> StudyConfig:
         value = getattr(config, name)
         if not 0.0 < value < 1.0:
             raise InputError(name, "", f"must be in (0, 1), got {value!r}")
+    if config.scheduler is not None:
+        from social_foraging.experiments.cluster import check_address
+        check_address(config.scheduler)
     if not config.scenarios:
         raise InputError("--scenario", "", "no scenario given")
     labels = [scenario_label(s) for s in config.scenarios]

@@ -1,0 +1,124 @@
+"""The study's experiments on a Dask cluster (``reproduce_paper.py --scheduler tcp://HOST:PORT``).
+
+Each job becomes one Dask task, submitted at once with its plan index as priority; outcomes are
+reduced in plan order as they arrive, so the data are the local run's, byte for byte, whatever the
+cluster's size. A worker that dies takes its running and queued tasks with it; the scheduler runs
+them again on the others (a job is a pure function of its seed, so the rerun gives the same outcome).
+Outcomes travel over Dask's own wire serialization only; nothing the study writes is a pickle.
+
+Every worker must run the same social_foraging code as the client: each task checks a fingerprint
+of the package's sources and refuses to run under other code, which would give other numbers.
+"""
+
+from __future__ import annotations
+
+import functools
+import hashlib
+import logging
+import re
+import socket
+import uuid
+from pathlib import Path
+from typing import Callable, Iterator
+
+from social_foraging.errors import InputError
+
+CONNECT_TIMEOUT_S = 10.0      # a reachable scheduler answers in milliseconds
+ADDRESS = re.compile(r"^(tcp)://(\[[0-9A-Fa-f:.]+\]|[A-Za-z0-9_.-]+):(\d{1,5})$")
+PACKAGE = Path(__file__).resolve().parents[1]
+
+
+@functools.lru_cache(maxsize=1)
+def code_fingerprint() -> str:
+    """sha256 over the package's Python sources (relative path and bytes, in path order)."""
+    digest = hashlib.sha256()
+    for path in sorted(PACKAGE.rglob("*.py")):
+        digest.update(str(path.relative_to(PACKAGE)).encode("utf-8") + b"\0" + path.read_bytes() + b"\0")
+    return digest.hexdigest()[:16]
+
+
+class CodeMismatch(RuntimeError):
+    """A worker runs social_foraging sources other than the client's."""
+
+
+def run_checked(job_runner: Callable, fingerprint: str, job):
+    """On a worker: run ``job`` with ``job_runner`` if this worker's sources are the client's."""
+    here = code_fingerprint()
+    if here != fingerprint:
+        raise CodeMismatch(f"sources {here} differ from the client's {fingerprint}")
+    return job_runner(job)
+
+
+def check_address(address: str) -> str:
+    """``address`` if it reads ``tcp://HOST:PORT``; InputError naming --scheduler if not."""
+    match = ADDRESS.match(address)
+    if match is None or not 0 < int(match.group(3)) < 65536:
+        raise InputError("--scheduler", "", f"{address!r} is not a scheduler address like tcp://HOST:PORT")
+    return address
+
+
+def _probe(address: str) -> None:
+    """Open and close a TCP connection to the scheduler: a refused port or an unknown host fails here at
+    once, where Dask's client would retry until its timeout."""
+    _, host, port = ADDRESS.match(address).groups()
+    try:
+        socket.create_connection((host.strip("[]"), int(port)), timeout=CONNECT_TIMEOUT_S).close()
+    except OSError as exc:
+        raise InputError("--scheduler", "", f"cannot reach the Dask scheduler at {address}: "
+                                            f"{exc.strerror or exc}") from None
+
+
+def connect(address: str):
+    """A Dask client of the scheduler at ``address``; InputError (one line, exit 2) if it cannot connect."""
+    from distributed import Client
+
+    check_address(address)
+    _probe(address)
+    # The client's own log lines about a failed connection would repeat the one line we print.
+    logging.getLogger("distributed").setLevel(logging.CRITICAL)
+    try:
+        return Client(address, timeout=CONNECT_TIMEOUT_S, set_as_default=False)
+    except (OSError, TimeoutError) as exc:
+        reason = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
+        raise InputError("--scheduler", "", f"cannot reach the Dask scheduler at {address}: {reason}") from None
+
+
+def cluster_workers(client) -> int:
+    """Workers the scheduler has now."""
+    return len(client.scheduler_info()["workers"])
+
+
+def cluster_outcomes(client, jobs: list, job_runner: Callable, on_done: Callable) -> Iterator:
+    """Run ``jobs`` on the cluster; yield their outcomes in plan order, calling ``on_done`` as each arrives.
+
+    Keys are unique to this run, so two studies on one scheduler never share a result. An outcome
+    that arrives early waits in memory only until those before it are in.
+    """
+    from distributed import as_completed
+
+    run = uuid.uuid4().hex[:12]
+    fingerprint = code_fingerprint()
+    futures = [client.submit(run_checked, job_runner, fingerprint, job, key=f"study-{run}-{index}",
+                             priority=-index, pure=False)
+               for index, job in enumerate(jobs)]
+    index_of = {future.key: index for index, future in enumerate(futures)}
+    arrived: dict[int, object] = {}
+    finished: set[int] = set()
+    following = 0
+    try:
+        for future in as_completed(futures, loop=client.loop):
+            try:
+                outcome = future.result()
+            except CodeMismatch as exc:
+                raise InputError("--scheduler", "", f"a worker runs other social_foraging code: {exc}; "
+                                                    "install the same version on every worker") from None
+            index = index_of[future.key]
+            arrived[index] = outcome
+            finished.add(index)
+            future.release()
+            on_done(outcome)
+            while following in arrived:
+                yield arrived.pop(following)
+                following += 1
+    finally:
+        client.cancel([f for index, f in enumerate(futures) if index not in finished])
