@@ -27,6 +27,7 @@ import tempfile
 import time
 from dataclasses import dataclass, field, replace
 from pathlib import Path
+from typing import Protocol
 
 import numpy as np
 import yaml
@@ -268,9 +269,10 @@ def claim_domain(requested: int | None):
 class ProcessGroup:
     """Children in one process group of their own, so one signal reaches all and Ctrl-C reaches none."""
 
-    def __init__(self, env: dict, log_dir: Path) -> None:
+    def __init__(self, env: dict, log_dir: Path, launcher: "Launcher | None" = None) -> None:
         self.env = env
         self.log_dir = log_dir
+        self.launcher = launcher
         self.children: dict[str, subprocess.Popen] = {}
         self.pgid: int | None = None
         self.logs = []
@@ -287,6 +289,8 @@ class ProcessGroup:
         """Start a child with stdout/stderr to ``<log_dir>/<name>.log``."""
         log = open(self.log_dir / f"{name}.log", "w", encoding="utf-8")
         self.logs.append(log)
+        if self.launcher is not None:
+            argv = self.launcher.command(name, argv)
         child = subprocess.Popen(argv, env=self.env, stdout=log, stderr=subprocess.STDOUT, stdin=subprocess.DEVNULL,
                                  process_group=0 if self.pgid is None else self.pgid, preexec_fn=_end_with_parent)
         if self.pgid is None:
@@ -390,11 +394,13 @@ def remove_stale_shm_segments(directory: Path = SHM_DIR, min_age: float = 60.0) 
     return removed
 
 
-def _child_env(domain: int) -> dict:
+def _child_env(domain: int, launcher: "Launcher | None" = None) -> dict:
     env = dict(os.environ)
     env["ROS_DOMAIN_ID"] = str(domain)
     env["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
     env.pop("ROS_LOCALHOST_ONLY", None)
+    if launcher is not None:
+        env.update(launcher.env)
     src = str(REPO / "src")
     env["PYTHONPATH"] = src + (os.pathsep + env["PYTHONPATH"] if env.get("PYTHONPATH") else "")
     env["PYTHONUNBUFFERED"] = "1"
@@ -402,8 +408,20 @@ def _child_env(domain: int) -> dict:
 
 
 # -- the run ---------------------------------------------------------------------------------
-def run_team(options: TeamOptions, say=print) -> TeamResult:
-    """Validate, train if needed, run the team's processes, collect what they report."""
+class Launcher(Protocol):
+    """Where the team's processes run when not all on this host's network (``hosts.SimulatedHosts``)."""
+
+    env: dict[str, str]
+    """Environment every child gets on top of run_team's (discovery beyond localhost, transports)."""
+
+    def command(self, name: str, argv: list[str]) -> list[str]:
+        """The command that runs ``argv`` of the process ``name`` (world_sim, recorder, robot_N) where it belongs."""
+
+
+def run_team(options: TeamOptions, say=print, launcher: Launcher | None = None) -> TeamResult:
+    """Validate, train if needed, run the team's processes, collect what they report.
+
+    ``launcher`` places each process (default: all on this host, discovery limited to it)."""
     scenario = validate(options)
     placement = experiment_placement(scenario, options.seed)
     policy_path, trained = ensure_policy(scenario, options, say)
@@ -423,7 +441,7 @@ def run_team(options: TeamOptions, say=print) -> TeamResult:
     stale = remove_stale_shm_segments()
     if stale:
         say(f"removed {stale} shared-memory segments of dead DDS processes from {SHM_DIR}")
-    group = ProcessGroup(_child_env(domain), run_dir)
+    group = ProcessGroup(_child_env(domain, launcher), run_dir, launcher)
     python = sys.executable
     interrupted = {"signal": None}
 

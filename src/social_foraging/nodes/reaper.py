@@ -4,7 +4,8 @@ run_team starts this script first, in a session of its own, with the read end of
 and keeps the write end; it writes ``group <pgid>`` once the children's process group exists and
 ``done`` after it has stopped them itself. When the pipe reaches end of file without ``done`` (the
 kernel closes run_team's end when it dies: SIGKILL, the OOM killer, a crash) the reaper sends
-SIGTERM to every group, and SIGKILL after ``grace`` seconds to whatever is left. Unlike the
+SIGTERM to every group, and SIGKILL after ``grace`` seconds to whatever is left; then it deletes
+every network namespace named in a ``netns <name>`` line (``hosts.SimulatedHosts``). Unlike the
 children's own SIGTERM handlers this needs nothing of theirs: a child busy in a C call that holds
 its GIL, or loading a large policy, is ended all the same.
 
@@ -15,6 +16,7 @@ from __future__ import annotations
 
 import os
 import signal
+import subprocess
 import sys
 import time
 
@@ -46,17 +48,22 @@ def main(argv: list[str]) -> int:
     signal.signal(signal.SIGINT, signal.SIG_IGN)
     signal.signal(signal.SIGHUP, signal.SIG_IGN)
     groups: list[int] = []
+    namespaces: list[str] = []
     for line in sys.stdin:
         words = line.split()
         if words[:1] == ["done"]:
             return 0
         if len(words) == 2 and words[0] == "group":
             groups.append(int(words[1]))
+        if len(words) == 2 and words[0] == "netns":
+            namespaces.append(words[1])
     _signal(groups, signal.SIGTERM)
     deadline = time.monotonic() + grace
     while time.monotonic() < deadline and any(_alive(g) for g in groups):
         time.sleep(POLL)
     _signal(groups, signal.SIGKILL)
+    for name in reversed(namespaces):
+        subprocess.run(["ip", "netns", "del", name], stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
     return 0
 
 
