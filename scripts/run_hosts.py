@@ -70,10 +70,11 @@ def main() -> int:
         stamp = time.strftime("%Y%m%d-%H%M%S")
         options.run_dir = RUNS_DIR / f"{scenario.name}_seed{options.seed}_{stamp}_hosts{args.hosts}"
     Path(options.run_dir).mkdir(parents=True, exist_ok=True)
+    processes = {"world_sim": [], **({"recorder": []} if options.record else {}),
+                 **robot_process_groups(robots, options.robots_per_process)}
     signal.signal(signal.SIGTERM, _stop_on_sigterm)
     try:
-        with SimulatedHosts(args.hosts, robot_process_groups(robots, options.robots_per_process), args.loss,
-                            args.rate) as network:
+        with SimulatedHosts(args.hosts, processes, args.loss, args.rate) as network:
             description = network.describe()
             write_text_atomic(Path(options.run_dir) / "hosts.json", json.dumps(description, indent=1))
             result = run_team(options, launcher=network)

@@ -117,4 +117,12 @@ if [ "$(cat "$IF_STAMP" 2>/dev/null)" != "$IF_HASH" ] || ! "$VPY" -c 'import soc
     || die "the interfaces were built but do not import (full log: $LOG)"
   echo "$IF_HASH" > "$IF_STAMP"
 fi
+# --- nftables for the simulated-hosts tests (scripts/run_hosts.py --loss), where this set-up may install it --
+# Only as root with apt; elsewhere those tests skip, naming what is missing.
+if [ "$(id -u)" = 0 ] && ! command -v nft >/dev/null 2>&1 && command -v apt-get >/dev/null 2>&1; then
+  say "installing Debian's nftables (the simulated-hosts tests drop packets with it)"
+  apt_install() { DEBIAN_FRONTEND=noninteractive apt-get install -y -q nftables >/dev/null 2>&1; }
+  apt_install || { apt-get update -q >/dev/null 2>&1 && apt_install; } \
+    || say "could not install nftables; the simulated-hosts tests with packet loss will be skipped"
+fi
 say "ready: source .venv/bin/activate"

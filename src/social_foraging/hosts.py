@@ -91,8 +91,10 @@ class SimulatedHosts:
     A context manager: entering builds the network, leaving removes it (whatever happened inside).
     """
 
-    def __init__(self, hosts: int, process_robots: dict[str, list[int]], loss: int = 0, rate: str | None = None,
+    def __init__(self, hosts: int, processes: dict[str, list[int]], loss: int = 0, rate: str | None = None,
                  run_id: str | None = None) -> None:
+        """``processes``: each process of the team and the robot ids it runs (none: world_sim, the recorder,
+        which go on host 0; a robot process goes on the host of its first robot)."""
         self.run_id = run_id or f"sf{secrets.token_hex(3)}"   # unique names: parallel runs never collide
         self.loss = loss
         self.rate = rate
@@ -100,9 +102,8 @@ class SimulatedHosts:
         self.hosts = [Host(k, f"{self.run_id}-host{k}", f"{self.run_id}h{k}", f"{SUBNET}.{k + 1}")
                       for k in range(hosts)]
         self.env = dict(ACROSS_HOSTS_ENV)
-        robot_host = host_of_robots(sorted(r for ids in process_robots.values() for r in ids), hosts)
-        self.host_of = {"world_sim": WORLD_HOST, "recorder": WORLD_HOST}
-        self.host_of.update({name: robot_host[ids[0]] for name, ids in process_robots.items()})
+        robot_host = host_of_robots(sorted(r for ids in processes.values() for r in ids), hosts)
+        self.host_of = {name: robot_host[ids[0]] if ids else WORLD_HOST for name, ids in processes.items()}
         for name, host in self.host_of.items():
             self.hosts[host].processes.append(name)
         self._namespaces: list[str] = []

@@ -10,8 +10,6 @@ from pathlib import Path
 import matplotlib.image
 import pytest
 
-from dask_processes import dask_cluster
-
 REPO = Path(__file__).resolve().parents[2]
 SCRIPT = REPO / "scripts" / "reproduce_paper.py"
 EXPECTED_FILES = {
@@ -81,17 +79,6 @@ def test_same_seed_gives_the_same_bytes_whatever_the_workers(quick_runs):
     assert one == two
     assert one["summary.csv"] != other["summary.csv"]
     assert one["curves_scenario_2.csv"] != other["curves_scenario_2.csv"]
-
-
-@pytest.mark.slow
-def test_quick_study_on_a_scheduler_and_two_worker_processes_writes_the_local_files(quick_runs, tmp_path):
-    with dask_cluster(tmp_path, workers=2) as cluster:
-        completed = run_script("--quick", "--out", str(tmp_path / "out"), "--scheduler", cluster.address)
-    assert completed.returncode == 0, completed.stderr[-3000:]
-    assert result_data(tmp_path / "out") == result_data(quick_runs["w2"][0])
-    assert "study: 100%" in completed.stderr and "54/54" in completed.stderr  # the progress bar
-    run = json.loads((tmp_path / "out" / "run.json").read_text())
-    assert run["workers"] == 2 and run["scheduler"] == cluster.address
 
 
 def _refused_address():

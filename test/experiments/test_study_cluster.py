@@ -2,8 +2,11 @@
 is killed mid-study; every run writes the local run's result files byte for byte."""
 
 import dataclasses
+import json
 import os
 import signal
+import subprocess
+import sys
 import threading
 
 import pytest
@@ -11,11 +14,13 @@ import pytest
 from social_foraging.experiments.pipeline import reproduce
 from social_foraging.experiments.study_config import StudyConfig
 
-from dask_processes import GATE_ENV, dask_cluster, gated_run_job, markers, wait_for
+from dask_processes import GATE_ENV, REPO, dask_cluster, gated_run_job, markers, wait_for
 
 # Six jobs with the real core: scenario 2, both conditions, the default reading only.
 CONFIG = StudyConfig(scenarios=("scenario_2",), experiments=3, trials=40, final_window=10, ablation=False,
                      readings=("paper_table_1",), workers=1, seed=5)
+CONFIG_ARGS = ["--scenario", "scenario_2", "--experiments", "3", "--trials", "40", "--final-window", "10",
+               "--no-ablation", "--readings", "paper_table_1", "--seed", "5"]
 
 
 def result_files(out):
@@ -41,6 +46,19 @@ def test_local_cluster_writes_the_local_files(tmp_path, local_files):
     files = result_files(tmp_path / "out")
     assert set(files) >= {"summary.csv", "curves_scenario_2.csv", "claims.json", "report.md"}
     assert files == local_files
+
+
+@pytest.mark.slow
+def test_the_script_on_a_scheduler_and_two_worker_processes_writes_the_local_files(tmp_path, local_files):
+    with dask_cluster(tmp_path, workers=2) as cluster:
+        completed = subprocess.run([sys.executable, str(REPO / "scripts" / "reproduce_paper.py"), *CONFIG_ARGS,
+                                    "--out", str(tmp_path / "out"), "--scheduler", cluster.address],
+                                   capture_output=True, text=True, cwd=REPO, timeout=300)
+    assert completed.returncode == 0, completed.stderr[-3000:]
+    assert result_files(tmp_path / "out") == local_files
+    assert "study: 100%" in completed.stderr and "6/6" in completed.stderr  # the progress bar
+    run = json.loads((tmp_path / "out" / "run.json").read_text())
+    assert run["workers"] == 2 and run["scheduler"] == cluster.address
 
 
 @pytest.mark.slow
