@@ -3,6 +3,7 @@
 
     python scripts/run_team.py [--scenario FILE] [--trials N] [--seed S] [--policy FILE] [--learn]
                                [--lockstep | --rtf X] [--no-record] [--bag PATH]
+    python scripts/run_team.py --params-only --run-dir DIR [options]   # DIR/team_params.yaml, nothing started
 
 Prints one row per trial (physical and abstract-simulator completion time, roles chosen per robot,
 conflicts avoided, aborted actions, distance travelled) and last ``real-time factor: <x>``.
@@ -20,15 +21,21 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "src"))
 from social_foraging.errors import run_cli  # noqa: E402
 from social_foraging.scenario_file import load_scenario  # noqa: E402
 from social_foraging.team_cli import add_team_arguments, team_options  # noqa: E402
-from social_foraging.team_run import format_report, run_team  # noqa: E402
+from social_foraging.team_run import format_report, prepare_team, run_team  # noqa: E402
 
 
 def main() -> int:
     """Parse the command line, run the team, print the table."""
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     add_team_arguments(parser)
+    parser.add_argument("--params-only", action="store_true",
+                        help="write the run directory's team_params.yaml (training the policy if needed) and "
+                             "start nothing: every node of a team on several hosts starts from it")
     args = parser.parse_args()
     options = team_options(args)
+    if args.params_only:
+        print(f"wrote {prepare_team(options).team_params}")
+        return 0
     result = run_team(options)
     print(format_report(result, load_scenario(options.scenario)))
     if options.learn:

@@ -408,6 +408,41 @@ def _child_env(domain: int, launcher: "Launcher | None" = None) -> dict:
 
 
 # -- the run ---------------------------------------------------------------------------------
+@dataclass
+class TeamPlan:
+    """What a run starts from: the checked scenario, its placement and policy, and the team's parameter file."""
+
+    scenario: Scenario
+    placement: np.ndarray
+    policy_path: Path
+    trained: bool
+    policy: PolicyTables
+    run_dir: Path
+    stamp: str
+    record: bool
+    team_params: Path
+
+
+def prepare_team(options: TeamOptions, say=print) -> TeamPlan:
+    """Validate, train (or reuse) the policy, and write the run directory's ``team_params.yaml``: the one
+    parameter file every node of the team starts from, on this host or any other."""
+    scenario = validate(options)
+    placement = experiment_placement(scenario, options.seed)
+    policy_path, trained = ensure_policy(scenario, options, say)
+    policy = load_policy(policy_path, scenario_name=scenario.name, encoding=state_encoding(scenario))
+    stamp = time.strftime("%Y%m%d-%H%M%S")
+    run_dir = Path(options.run_dir) if options.run_dir else RUNS_DIR / f"{scenario.name}_seed{options.seed}_{stamp}"
+    run_dir.mkdir(parents=True, exist_ok=True)
+    scenario_path = Path(options.scenario)
+    record = options.record and importlib.util.find_spec("social_foraging.nodes.recorder") is not None
+    team_params = run_dir / "team_params.yaml"
+    team_params.write_text(yaml.safe_dump(team_parameter_document(
+        world_parameters(scenario_path, options, run_dir, recorded_topics(scenario) if record else ()),
+        {r.id: robot_parameters(scenario, scenario_path, r.id, options, policy_path, run_dir)
+         for r in scenario.robots}), sort_keys=False), encoding="utf-8")
+    return TeamPlan(scenario, placement, policy_path, trained, policy, run_dir, stamp, record, team_params)
+
+
 class Launcher(Protocol):
     """Where the team's processes run when not all on this host's network (``hosts.SimulatedHosts``)."""
 
@@ -422,22 +457,12 @@ def run_team(options: TeamOptions, say=print, launcher: Launcher | None = None) 
     """Validate, train if needed, run the team's processes, collect what they report.
 
     ``launcher`` places each process (default: all on this host, discovery limited to it)."""
-    scenario = validate(options)
-    placement = experiment_placement(scenario, options.seed)
-    policy_path, trained = ensure_policy(scenario, options, say)
-    policy = load_policy(policy_path, scenario_name=scenario.name, encoding=state_encoding(scenario))
-    stamp = time.strftime("%Y%m%d-%H%M%S")
-    run_dir = Path(options.run_dir) if options.run_dir else RUNS_DIR / f"{scenario.name}_seed{options.seed}_{stamp}"
-    run_dir.mkdir(parents=True, exist_ok=True)
+    plan = prepare_team(options, say)
+    scenario, placement, policy, run_dir, team_params = (plan.scenario, plan.placement, plan.policy, plan.run_dir,
+                                                         plan.team_params)
+    stamp, record, scenario_path = plan.stamp, plan.record, Path(options.scenario)
     domain, domain_lock = claim_domain(options.domain_id)
-    result = TeamResult(domain_id=domain, run_dir=run_dir, policy_path=policy_path, trained=trained)
-    scenario_path = Path(options.scenario)
-    record = options.record and importlib.util.find_spec("social_foraging.nodes.recorder") is not None
-    team_params = run_dir / "team_params.yaml"
-    team_params.write_text(yaml.safe_dump(team_parameter_document(
-        world_parameters(scenario_path, options, run_dir, recorded_topics(scenario) if record else ()),
-        {r.id: robot_parameters(scenario, scenario_path, r.id, options, policy_path, run_dir)
-         for r in scenario.robots}), sort_keys=False), encoding="utf-8")
+    result = TeamResult(domain_id=domain, run_dir=run_dir, policy_path=plan.policy_path, trained=plan.trained)
     stale = remove_stale_shm_segments()
     if stale:
         say(f"removed {stale} shared-memory segments of dead DDS processes from {SHM_DIR}")

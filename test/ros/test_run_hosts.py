@@ -15,6 +15,7 @@ import sys
 import time
 from pathlib import Path
 
+import psutil
 import pytest
 
 pytest.importorskip("rclpy")
@@ -114,10 +115,9 @@ def namespaces() -> set[str]:
 
 def alive(pid: int) -> bool:
     try:
-        state = Path(f"/proc/{pid}/stat").read_text()
-    except OSError:
+        return psutil.Process(pid).status() != psutil.STATUS_ZOMBIE
+    except psutil.NoSuchProcess:
         return False
-    return state[state.rindex(")") + 2] != "Z"
 
 
 def assert_all_removed(run: HostsRun) -> None:
@@ -241,3 +241,17 @@ def test_a_missing_tool_is_named_in_one_line_with_exit_2(tmp_path, policy):
     assert done.returncode == 2 and len(lines) == 1, done.stderr
     assert "root" in lines[0] if os.geteuid() != 0 else "ip not found: install iproute2" in lines[0]
     assert not (tmp_path / "run").exists()
+
+
+def test_params_only_writes_the_one_team_parameter_file_and_starts_nothing(tmp_path, policy):
+    import yaml
+    done = subprocess.run([sys.executable, str(REPO / "scripts" / "run_team.py"), "--params-only", "--scenario",
+                           str(SMALL_SCENARIO), "--policy", str(policy), "--run-dir", str(tmp_path / "run")],
+                          capture_output=True, text=True, cwd=REPO, timeout=60)
+    assert done.returncode == 0, done.stderr
+    params = tmp_path / "run" / "team_params.yaml"
+    assert done.stdout.strip() == f"wrote {params}"
+    document = yaml.safe_load(params.read_text())
+    assert set(document) == {"/**", "/robot_1/robot", "/robot_2/robot", "/robot_3/robot", "/world_sim"}
+    assert document["/**"]["ros__parameters"]["policy_file"] == str(policy.resolve())
+    assert sorted(p.name for p in (tmp_path / "run").iterdir()) == ["team_params.yaml"]   # no node ran
