@@ -24,7 +24,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "src"))
 
 from social_foraging.errors import InputError, fail, run_cli  # noqa: E402
 from social_foraging.experiments.atomic_write import write_text_atomic  # noqa: E402
-from social_foraging.hosts import SimulatedHosts, check_rate, missing_tools  # noqa: E402
+from social_foraging.hosts import NetworkError, SimulatedHosts, check_rate, missing_tools  # noqa: E402
 from social_foraging.team_cli import add_team_arguments, team_options  # noqa: E402
 from social_foraging.team_run import RUNS_DIR, format_report, robot_process_groups, run_team, validate  # noqa: E402
 
@@ -83,6 +83,8 @@ def main() -> int:
     except KeyboardInterrupt:
         print("problem: interrupted while building the network (removed)")
         return 1
+    except NetworkError as exc:
+        fail(f"cannot build the simulated hosts: {exc}")
     for host in description["hosts"]:
         traffic = description["traffic"][host["index"]]
         print(f"host {host['index']} ({host['address']}, {', '.join(host['processes'])}): sent "

@@ -62,16 +62,20 @@ def host_of_robots(robot_ids: list[int], hosts: int) -> dict[int, int]:
     return placement
 
 
+class NetworkError(OSError):
+    """A command that builds or changes the simulated network failed (the kernel lacks a feature, say)."""
+
+
 def _ip(*args: str) -> None:
     completed = subprocess.run(["ip", *args], capture_output=True, text=True)
     if completed.returncode != 0:
-        raise OSError(f"ip {' '.join(args)}: {completed.stderr.strip()}")
+        raise NetworkError(f"ip {' '.join(args)}: {completed.stderr.strip()}")
 
 
 def _in(namespace: str, argv: list[str], stdin: str | None = None) -> None:
     completed = subprocess.run(["ip", "netns", "exec", namespace, *argv], input=stdin, capture_output=True, text=True)
     if completed.returncode != 0:
-        raise OSError(f"{' '.join(argv)} in {namespace}: {completed.stderr.strip()}")
+        raise NetworkError(f"{' '.join(argv)} in {namespace}: {completed.stderr.strip()}")
 
 
 @dataclass

@@ -4,7 +4,8 @@
 ``InputError`` line and exit 2 before any node starts), trains a policy with the fast trainer when
 none is given or cached, derives each node's ``ros__parameters`` file from the one scenario file,
 spawns the processes in their own process group on an isolated DDS domain (a free
-``ROS_DOMAIN_ID`` claimed with a lock file, discovery limited to this host), waits for the trials,
+``ROS_DOMAIN_ID`` claimed with a lock file, discovery limited to this host, or placed on other hosts
+by a ``Launcher``), waits for the trials,
 shuts every child down (SIGINT, then SIGTERM, then SIGKILL), and prints the per-trial table with the
 abstract simulator's prediction for the same placement and policy beside the physical time. A child
 that crashed is named with its error; if run_team itself dies, the reaper (``nodes/reaper.py``) ends

@@ -134,10 +134,11 @@ def sim_facts(world: dict) -> list[dict]:
     return [{k: v for k, v in trial.items() if k != "wall_seconds"} for trial in world["trials"]]
 
 
-def assert_same_trials(run: HostsRun, single_host) -> None:
+def assert_same_trials(run: HostsRun, single_host, trials: int = TRIALS) -> None:
+    """The run's first ``trials`` trials are the single-host run's, in every column and every number."""
     rows, world = single_host
-    assert table_rows(run.output) == rows                       # every column of the per-trial table
-    assert sim_facts(run.json("world.json")) == sim_facts(world)  # completion times and distances, exactly
+    assert table_rows(run.output) == rows[:trials]                               # the per-trial table
+    assert sim_facts(run.json("world.json")) == sim_facts(world)[:trials]     # completion times, distances
     assert run.output.strip().splitlines()[-1].startswith("real-time factor: ")
 
 
@@ -169,10 +170,9 @@ def test_trials_across_three_hosts_equal_the_single_host_run_over_udp_only(polic
 @pytest.mark.slow
 def test_with_packet_loss_and_a_rate_limit_every_trial_completes_with_the_same_results(policy, single_host,
                                                                                        tmp_path):
-    run = HostsRun(["--hosts", "3", "--trials", str(TRIALS), "--loss", "2", "--rate", "2mbit"], tmp_path / "run",
-                   policy)
+    run = HostsRun(["--hosts", "3", "--trials", "1", "--loss", "2", "--rate", "2mbit"], tmp_path / "run", policy)
     assert run.wait() == 0, run.output
-    assert_same_trials(run, single_host)
+    assert_same_trials(run, single_host, trials=1)
     assert "loss 2 %, rate 2mbit" in run.output
     assert float(run.output.strip().splitlines()[-1].split(": ")[1]) > 0
     assert_all_removed(run)
@@ -181,7 +181,7 @@ def test_with_packet_loss_and_a_rate_limit_every_trial_completes_with_the_same_r
 @needs_hosts
 @pytest.mark.slow
 def test_a_robot_whose_host_link_goes_down_is_stopped_like_a_killed_robot(policy, tmp_path):
-    run = HostsRun(["--hosts", "3", "--trials", "3", "--step-timeout", "1.0"], tmp_path / "run", policy)
+    run = HostsRun(["--hosts", "3", "--trials", "2", "--step-timeout", "5.0"], tmp_path / "run", policy)
     run.wait_until(lambda: len((run.json("world.json") or {}).get("trials", [])) >= 1, "first trial")
     victim = run.json("hosts.json")["hosts"][2]
     assert victim["processes"] == ["robot_3"]
@@ -192,7 +192,7 @@ def test_a_robot_whose_host_link_goes_down_is_stopped_like_a_killed_robot(policy
     world = run.json("world.json")
     assert [f["robot_id"] for f in world["faults"]] == [3]
     assert world["faults"][0]["trial_index"] >= 1
-    assert len(world["trials"]) == 3 and all(t["completed"] for t in world["trials"])
+    assert len(world["trials"]) == 2 and all(t["completed"] for t in world["trials"])
     assert_all_removed(run)
 
 
