@@ -4,7 +4,8 @@
 ``InputError`` line and exit 2 before any node starts), trains a policy with the fast trainer when
 none is given or cached, derives each node's ``ros__parameters`` file from the one scenario file,
 spawns the processes in their own process group on an isolated DDS domain (a free
-``ROS_DOMAIN_ID`` claimed with a lock file, discovery limited to this host), waits for the trials,
+``ROS_DOMAIN_ID`` claimed with a lock file, discovery limited to this host, or placed on other hosts
+by a ``Launcher``), waits for the trials,
 shuts every child down (SIGINT, then SIGTERM, then SIGKILL), and prints the per-trial table with the
 abstract simulator's prediction for the same placement and policy beside the physical time. A child
 that crashed is named with its error; if run_team itself dies, the reaper (``nodes/reaper.py``) ends
@@ -27,6 +28,7 @@ import tempfile
 import time
 from dataclasses import dataclass, field, replace
 from pathlib import Path
+from typing import Protocol
 
 import numpy as np
 import yaml
@@ -271,9 +273,10 @@ def claim_domain(requested: int | None):
 class ProcessGroup:
     """Children in one process group of their own, so one signal reaches all and Ctrl-C reaches none."""
 
-    def __init__(self, env: dict, log_dir: Path) -> None:
+    def __init__(self, env: dict, log_dir: Path, launcher: "Launcher | None" = None) -> None:
         self.env = env
         self.log_dir = log_dir
+        self.launcher = launcher
         self.children: dict[str, subprocess.Popen] = {}
         self.pgid: int | None = None
         self.logs = []
@@ -290,6 +293,8 @@ class ProcessGroup:
         """Start a child with stdout/stderr to ``<log_dir>/<name>.log``."""
         log = open(self.log_dir / f"{name}.log", "w", encoding="utf-8")
         self.logs.append(log)
+        if self.launcher is not None:
+            argv = self.launcher.command(name, argv)
         child = subprocess.Popen(argv, env=self.env, stdout=log, stderr=subprocess.STDOUT, stdin=subprocess.DEVNULL,
                                  process_group=0 if self.pgid is None else self.pgid, preexec_fn=_end_with_parent)
         if self.pgid is None:
@@ -393,11 +398,13 @@ def remove_stale_shm_segments(directory: Path = SHM_DIR, min_age: float = 60.0) 
     return removed
 
 
-def _child_env(domain: int) -> dict:
+def _child_env(domain: int, launcher: "Launcher | None" = None) -> dict:
     env = dict(os.environ)
     env["ROS_DOMAIN_ID"] = str(domain)
     env["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
     env.pop("ROS_LOCALHOST_ONLY", None)
+    if launcher is not None:
+        env.update(launcher.env)
     src = str(REPO / "src")
     env["PYTHONPATH"] = src + (os.pathsep + env["PYTHONPATH"] if env.get("PYTHONPATH") else "")
     env["PYTHONUNBUFFERED"] = "1"
@@ -405,8 +412,24 @@ def _child_env(domain: int) -> dict:
 
 
 # -- the run ---------------------------------------------------------------------------------
-def run_team(options: TeamOptions, say=print) -> TeamResult:
-    """Validate, train if needed, run the team's processes, collect what they report."""
+@dataclass
+class TeamPlan:
+    """What a run starts from: the checked scenario, its placement and policy, and the team's parameter file."""
+
+    scenario: Scenario
+    placement: np.ndarray
+    policy_path: Path
+    trained: bool
+    policy: PolicyTables
+    run_dir: Path
+    stamp: str
+    record: bool
+    team_params: Path
+
+
+def prepare_team(options: TeamOptions, say=print) -> TeamPlan:
+    """Validate, train (or reuse) the policy, and write the run directory's ``team_params.yaml``: the one
+    parameter file every node of the team starts from, on this host or any other."""
     scenario = validate(options)
     placement = experiment_placement(scenario, options.seed)
     policy_path, trained = ensure_policy(scenario, options, say)
@@ -414,8 +437,6 @@ def run_team(options: TeamOptions, say=print) -> TeamResult:
     stamp = time.strftime("%Y%m%d-%H%M%S")
     run_dir = Path(options.run_dir) if options.run_dir else RUNS_DIR / f"{scenario.name}_seed{options.seed}_{stamp}"
     run_dir.mkdir(parents=True, exist_ok=True)
-    domain, domain_lock = claim_domain(options.domain_id)
-    result = TeamResult(domain_id=domain, run_dir=run_dir, policy_path=policy_path, trained=trained)
     scenario_path = Path(options.scenario)
     record = options.record and importlib.util.find_spec("social_foraging.nodes.recorder") is not None
     team_params = run_dir / "team_params.yaml"
@@ -423,10 +444,33 @@ def run_team(options: TeamOptions, say=print) -> TeamResult:
         world_parameters(scenario_path, options, run_dir, recorded_topics(scenario) if record else ()),
         {r.id: robot_parameters(scenario, scenario_path, r.id, options, policy_path, run_dir)
          for r in scenario.robots}), sort_keys=False), encoding="utf-8")
+    return TeamPlan(scenario, placement, policy_path, trained, policy, run_dir, stamp, record, team_params)
+
+
+class Launcher(Protocol):
+    """Where the team's processes run when not all on this host's network (``hosts.SimulatedHosts``)."""
+
+    env: dict[str, str]
+    """Environment every child gets on top of run_team's (discovery beyond localhost, transports)."""
+
+    def command(self, name: str, argv: list[str]) -> list[str]:
+        """The command that runs ``argv`` of the process ``name`` (world_sim, recorder, robot_N) where it belongs."""
+
+
+def run_team(options: TeamOptions, say=print, launcher: Launcher | None = None) -> TeamResult:
+    """Validate, train if needed, run the team's processes, collect what they report.
+
+    ``launcher`` places each process (default: all on this host, discovery limited to it)."""
+    plan = prepare_team(options, say)
+    scenario, placement, policy, run_dir, team_params = (plan.scenario, plan.placement, plan.policy, plan.run_dir,
+                                                         plan.team_params)
+    stamp, record, scenario_path = plan.stamp, plan.record, Path(options.scenario)
+    domain, domain_lock = claim_domain(options.domain_id)
+    result = TeamResult(domain_id=domain, run_dir=run_dir, policy_path=plan.policy_path, trained=plan.trained)
     stale = remove_stale_shm_segments()
     if stale:
         say(f"removed {stale} shared-memory segments of dead DDS processes from {SHM_DIR}")
-    group = ProcessGroup(_child_env(domain), run_dir)
+    group = ProcessGroup(_child_env(domain, launcher), run_dir, launcher)
     python = sys.executable
     interrupted = {"signal": None}
 

@@ -2,6 +2,7 @@
 
 import json
 import os
+import socket
 import subprocess
 import sys
 from pathlib import Path
@@ -80,7 +81,16 @@ def test_same_seed_gives_the_same_bytes_whatever_the_workers(quick_runs):
     assert one["curves_scenario_2.csv"] != other["curves_scenario_2.csv"]
 
 
+def _refused_address():
+    # A port that was free a moment ago; nothing listens on it.
+    with socket.socket() as probe:
+        probe.bind(("127.0.0.1", 0))
+        return f"tcp://127.0.0.1:{probe.getsockname()[1]}"
+
+
 @pytest.mark.parametrize("args, needle", [
+    (["--scheduler", "127.0.0.1:8786"], "--scheduler"),
+    (["--scheduler", _refused_address()], "cannot reach the Dask scheduler"),
     (["--experiments", "-1"], "--experiments"),
     (["--trials", "0"], "--trials"),
     (["--workers", "two"], "--workers"),
