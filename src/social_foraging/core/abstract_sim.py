@@ -25,12 +25,14 @@ import numpy as np
 from social_foraging.core.abstract_state import encode_state
 from social_foraging.core.actions import fill_masks, leader_reward_factor, select_target
 from social_foraging.core.intent_estimate import aligned_target_among, approach_candidates, update_candidate
-from social_foraging.core.path_learner import path_choice, path_update
-from social_foraging.core.q_table import CHOSEN, ETA, PATH_Q, ROLE_Q, ROW_WIDTH, row_for_choice, row_or_fresh
-from social_foraging.core.role_learner import boltzmann_choice, masked_max, q_update_standard
+from social_foraging.core.decision import (C_ROBOT_STATE_ACTIONS, C_ROBOT_STATES, C_STATE_ACTIONS, C_STATES,
+                                           N_COUNTERS, choose_action, learn_episode)
+from social_foraging.core.q_table import ETA, PATH_Q
+from social_foraging.core.role_learner import masked_max
 
 KERNELS = ("robot_xy", "abort_action", "wake_yielding", "set_status", "count_active", "mark_filtered",
-           "refresh_candidates", "count_choice", "simulate_trial", "run_trials")
+           "refresh_candidates", "start_trial", "place_robots", "save_tally", "run_events", "finish_trial",
+           "simulate_trial", "run_trials")
 
 # Robot parameter columns (float).
 P_SPEED, P_CARRY, P_SWEEP, P_GRIP, P_RELEASE, P_RADIUS, P_START_X, P_START_Y, P_LEADER_KIN = range(9)
@@ -58,9 +60,26 @@ N_LEARN = 5
 (R_COMPLETION, R_STATES, R_STATE_ACTIONS, R_MIN_VALUE, R_CONFLICTS_AVOIDED, R_ABORTS, R_DECISIONS, R_ROBOT_STATES,
  R_ROBOT_STATE_ACTIONS) = range(9)
 N_RESULTS = 9
-# Counters accumulated over an experiment's trials.
-C_STATES, C_STATE_ACTIONS, C_ROBOT_STATES, C_ROBOT_STATE_ACTIONS = range(4)
-N_COUNTERS = 4
+# The trial state of ``start_trial``: entity rows (int, bool), mask rows, role-mask rows, target pairs, points.
+E_STATUS, E_PARTNER, E_FILTERED_LIST = range(3)
+N_EI = 3
+B_ON_FIELD, B_SINGLE_RAW, B_CLUSTER_RAW, B_FILTERED, B_SINGLE_OK, B_CLUSTER_OK = range(6)
+N_EB = 6
+M_ACTION, M_PATH, M_RAW = range(3)
+N_M = 3
+RM_ROLE, RM_RAW = range(2)
+N_RM = 2
+TG_CHOSEN, TG_RAW = range(2)
+N_TG = 2
+PT_POS, PT_OTHER, PT_LEADER = range(3)
+N_PT = 3
+# The event loop's running counts (int) and times (float), and a decision handed to the caller.
+(T_DELIVERED, T_CONFLICTS_AVOIDED, T_ABORTS, T_DECISIONS, T_N_FILTERED_LIST, T_CHOOSER, T_STATE, T_N_FILTERED,
+ T_CHOICE) = range(9)
+N_T = 9
+TF_LAST_DELIVERY, TF_NOW = range(2)
+N_TF = 2
+WAIT_ACTION = 8          # the choice of a robot with nothing available: wait until something changes
 FIRST_SWEEP_ACTION = 6
 FIRST_CLUSTER_ACTION = 3
 MAX_DECISIONS_PER_ENTITY = 1000
@@ -158,46 +177,43 @@ def refresh_candidates(rs_f, rs_i, rp_f, ent, entity_radius, cand, n_cand, e):
                                          rp_f[k, P_RADIUS] + entity_radius, cand[k], n_cand[k], e)
 
 
-def count_choice(visited, counters, row, s, a):
-    """Count a choice of action a in state s: in the team's union (``visited``: state -> bit mask of
-    actions chosen) and in the chooser's own row (its ``CHOSEN`` bit mask)."""
-    bit = 1 << a
-    if s in visited:
-        seen = visited[s]
-    else:
-        seen = 0
-        counters[C_STATES] += 1
-    if seen & bit == 0:
-        visited[s] = seen | bit
-        counters[C_STATE_ACTIONS] += 1
-    own = int(row[CHOSEN])
-    if own & bit == 0:
-        row[CHOSEN] = own | bit
-        counters[C_ROBOT_STATE_ACTIONS] += 1
+def start_trial(entity_start, n_robots, n_actions, deliveries):
+    """The state of a new trial on ``entity_start``: every entity a single, every robot about to decide.
 
-
-def simulate_trial(entity_start, rp_f, rp_i, static_masks, role_pref, rank_order, home, entity_radius,
-                   cluster_gap, flags, learn, dims, sweeping_useful, tables, fresh, visited, counters, tau, epsilon,
-                   trial_index, rng, role_counts, action_counts, result, deliveries):
-    """Run one trial, learning online; write its outputs into ``result`` (see R_* columns).
-
-    ``deliveries`` (n, 3) is overwritten with, per entity, the number of times it was delivered,
-    the delivery time and the delivering robot's index (a record of the trial for checks).
-
-    ``tables`` (one ``q_table`` dict per robot) learn in place; a state gets its row when the robot
-    first decides in it, ``fresh`` being what it reads before. ``visited`` (state -> bit mask of the
-    path actions any robot chose there) and ``counters`` (``C_*``) accumulate over trials;
-    ``role_counts`` (m, 2) and ``action_counts`` (m, 8) receive this trial's role and path choices.
+    Returns the arrays ``run_events`` and ``finish_trial`` work on (the ``E_*``, ``B_*``, ``M_*``,
+    ``RM_*``, ``TG_*``, ``PT_*``, ``T_*`` and ``TF_*`` rows and columns name their parts); robots are
+    placed by ``place_robots``. ``deliveries`` is cleared.
     """
     n = entity_start.shape[0]
-    m = rp_f.shape[0]
-    n_actions = static_masks.shape[1]
     ent = entity_start.copy()
-    status = np.zeros(n, dtype=np.int64)
-    partner = np.full(n, -1, dtype=np.int64)
-    rs_f = np.zeros((m, N_RF))
-    rs_i = np.zeros((m, N_RI), dtype=np.int64)
-    for i in range(m):
+    ent_i = np.zeros((N_EI, n), dtype=np.int64)
+    ent_i[E_PARTNER, :] = -1
+    ent_b = np.zeros((N_EB, n), dtype=np.bool_)
+    ent_b[B_ON_FIELD, :] = True
+    ent_b[B_SINGLE_RAW, :] = True
+    field_counts = np.array([n, 0], dtype=np.int64)     # singles, clustered entities
+    # Per approaching robot, the entities its heading can point at (eq. 9 filtering scans only these).
+    cand = np.zeros((n_robots, n), dtype=np.int64)
+    n_cand = np.zeros(n_robots, dtype=np.int64)
+    rs_f = np.zeros((n_robots, N_RF))
+    rs_i = np.zeros((n_robots, N_RI), dtype=np.int64)
+    masks = np.zeros((N_M, n_actions), dtype=np.bool_)
+    roles = np.zeros((N_RM, 2), dtype=np.bool_)
+    pair = np.full((N_TG, 2), -1, dtype=np.int64)
+    points = np.zeros((N_PT, 2))
+    tally_i = np.zeros(N_T, dtype=np.int64)
+    tally_i[T_CHOOSER] = -1
+    tally_f = np.zeros(N_TF)
+    for e in range(n):
+        deliveries[e, 0] = 0.0
+        deliveries[e, 1] = -1.0
+        deliveries[e, 2] = -1.0
+    return ent, ent_i, ent_b, field_counts, cand, n_cand, rs_f, rs_i, masks, roles, pair, points, tally_i, tally_f
+
+
+def place_robots(rp_f, rs_f, rs_i):
+    """Every robot at its start position, about to decide."""
+    for i in range(rp_f.shape[0]):
         rs_f[i, F_X0] = rp_f[i, P_START_X]
         rs_f[i, F_Y0] = rp_f[i, P_START_Y]
         rs_f[i, F_X1] = rp_f[i, P_START_X]
@@ -206,45 +222,68 @@ def simulate_trial(entity_start, rp_f, rp_i, static_masks, role_pref, rank_order
         rs_i[i, I_S0] = -1
         rs_i[i, I_T1] = -1
         rs_i[i, I_T2] = -1
-    # The field as the decisions read it, kept in step by set_status.
-    on_field = np.ones(n, dtype=np.bool_)
-    single_raw = np.ones(n, dtype=np.bool_)
-    cluster_raw = np.zeros(n, dtype=np.bool_)
-    field_counts = np.array([n, 0], dtype=np.int64)     # singles, clustered entities
-    filtered_list = np.zeros(n, dtype=np.int64)
-    n_filtered_list = 0
-    # Per approaching robot, the entities its heading can point at (eq. 9 filtering scans only these).
-    cand = np.zeros((m, n), dtype=np.int64)
-    n_cand = np.zeros(m, dtype=np.int64)
-    filtered = np.zeros(n, dtype=np.bool_)
-    single_ok = np.zeros(n, dtype=np.bool_)
-    cluster_ok = np.zeros(n, dtype=np.bool_)
-    action_mask = np.zeros(n_actions, dtype=np.bool_)
-    path_mask = np.zeros(n_actions, dtype=np.bool_)
-    role_mask = np.zeros(2, dtype=np.bool_)
-    raw_mask = np.zeros(n_actions, dtype=np.bool_)
-    raw_roles = np.zeros(2, dtype=np.bool_)
+
+
+def save_tally(tally_i, tally_f, delivered, conflicts_avoided, aborts, decisions, n_filtered_list, last_delivery, now):
+    """Keep the event loop's running counts in the trial state, so a later call resumes them."""
+    tally_i[T_DELIVERED] = delivered
+    tally_i[T_CONFLICTS_AVOIDED] = conflicts_avoided
+    tally_i[T_ABORTS] = aborts
+    tally_i[T_DECISIONS] = decisions
+    tally_i[T_N_FILTERED_LIST] = n_filtered_list
+    tally_f[TF_LAST_DELIVERY] = last_delivery
+    tally_f[TF_NOW] = now
+
+
+def run_events(rp_f, rp_i, static_masks, role_pref, rank_order, home, entity_radius, cluster_gap, flags, learn, dims,
+               sweeping_useful, tables, fresh, visited, counters, tau, epsilon, trial_index, rng, role_counts,
+               action_counts, deliveries, ent, ent_i, ent_b, field_counts, cand, n_cand, rs_f, rs_i, masks, roles,
+               pair, points, tally_i, tally_f, external, t_end):
+    """Process a trial's events in time order (rank order breaks ties), from the state ``start_trial`` made.
+
+    Returns -1 when every entity is home and -2 when the next event lies beyond ``t_end`` (the state
+    then stays at that event). With ``external`` False each decision learns and chooses here
+    (``decision.learn_episode``, ``decision.choose_action``); with it True a decision that has an
+    episode to learn from or something to choose returns the robot's index instead, its state in
+    ``tally_i[T_STATE]``, its masks in ``masks[M_ACTION]`` / ``roles[RM_ROLE]``, its reward in
+    ``rs_f[j, F_REWARD]`` (when ``rs_i[j, I_PENDING]``), and the next call, with the chosen path
+    action in ``tally_i[T_CHOICE]`` (``WAIT_ACTION`` when nothing is available), carries it out.
+    """
+    n = ent.shape[0]
+    m = rp_f.shape[0]
+    n_actions = static_masks.shape[1]
+    status = ent_i[E_STATUS]
+    partner = ent_i[E_PARTNER]
+    filtered_list = ent_i[E_FILTERED_LIST]
+    on_field = ent_b[B_ON_FIELD]
+    single_raw = ent_b[B_SINGLE_RAW]
+    cluster_raw = ent_b[B_CLUSTER_RAW]
+    filtered = ent_b[B_FILTERED]
+    single_ok = ent_b[B_SINGLE_OK]
+    cluster_ok = ent_b[B_CLUSTER_OK]
+    action_mask = masks[M_ACTION]
+    path_mask = masks[M_PATH]
+    raw_mask = masks[M_RAW]
+    role_mask = roles[RM_ROLE]
+    raw_roles = roles[RM_RAW]
+    targets = pair[TG_CHOSEN]
+    raw_targets = pair[TG_RAW]
+    pos = points[PT_POS]
+    other = points[PT_OTHER]
+    leader_pos = points[PT_LEADER]
     ones2 = np.ones(2)
-    targets = np.full(2, -1, dtype=np.int64)
-    raw_targets = np.full(2, -1, dtype=np.int64)
-    pos = np.zeros(2)
-    other = np.zeros(2)
-    leader_pos = np.zeros(2)
     alpha = learn[L_ALPHA]
     gamma = learn[L_GAMMA]
     w = learn[L_W]
     optimistic = flags[FLAG_OPTIMISTIC] != 0
     temporal = flags[FLAG_TEMPORAL] != 0
     filtering = flags[FLAG_FILTERING] != 0
-    delivered = 0
-    last_delivery = 0.0
-    conflicts_avoided = 0
-    aborts = 0
-    decisions = 0
-    for e in range(n):
-        deliveries[e, 0] = 0.0
-        deliveries[e, 1] = -1.0
-        deliveries[e, 2] = -1.0
+    delivered = tally_i[T_DELIVERED]
+    conflicts_avoided = tally_i[T_CONFLICTS_AVOIDED]
+    aborts = tally_i[T_ABORTS]
+    decisions = tally_i[T_DECISIONS]
+    n_filtered_list = tally_i[T_N_FILTERED_LIST]
+    last_delivery = tally_f[TF_LAST_DELIVERY]
     while delivered < n:
         j = -1
         t = math.inf
@@ -255,6 +294,10 @@ def simulate_trial(entity_start, rp_f, rp_i, static_masks, role_pref, rank_order
                 j = i
         if j < 0:
             raise RuntimeError("abstract simulator deadlock: entities left but no robot can act")
+        if t > t_end:
+            save_tally(tally_i, tally_f, delivered, conflicts_avoided, aborts, decisions, n_filtered_list,
+                       last_delivery, t_end)
+            return -2
         phase = rs_i[j, I_PHASE]
         wake = False
         if phase == APPROACH:
@@ -370,69 +413,83 @@ def simulate_trial(entity_start, rp_f, rp_i, static_masks, role_pref, rank_order
             rs_f[j, F_NEXT] = t
             wake = True
         else:
-            decisions += 1
-            if decisions > MAX_DECISIONS_PER_ENTITY * n:
-                raise RuntimeError("abstract simulator: too many decisions in one trial")
-            singles = field_counts[0]
-            clustered = field_counts[1]
-            if rs_i[j, I_PENDING] == 0 and fill_masks(static_masks[j], singles, clustered // 2, sweeping_useful,
-                                                      raw_mask, raw_roles) == 0:
-                # Woken with no episode to learn from and nothing it could do even unfiltered: the full
-                # decision below would end the same way (waiting, not yielding), at a fraction of the cost.
-                rs_i[j, I_YIELDING] = 0
-                rs_i[j, I_PHASE] = WAIT
-                rs_f[j, F_NEXT] = math.inf
-                continue
-            robot_xy(rs_f, j, t, pos)
-            for k in range(n_filtered_list):
-                filtered[filtered_list[k]] = False
-            n_filtered_list = 0
-            mu = 0
-            n_filtered = 0
-            for r in range(rp_i[j, IP_RANK] - 1):     # the higher-ranked robots (ranks are 1..m)
-                k = rank_order[r]
-                if rs_i[k, I_PHASE] != APPROACH:
-                    continue
-                if flags[FLAG_MU] != 0:
-                    mu = 1
-                if filtering:
-                    robot_xy(rs_f, k, t, other)
-                    hx = rs_f[k, F_X1] - rs_f[k, F_X0]
-                    hy = rs_f[k, F_Y1] - rs_f[k, F_Y0]
-                    norm = math.sqrt(hx * hx + hy * hy)
-                    if norm > 0.0:
-                        e = aligned_target_among(other[0], other[1], hx / norm, hy / norm, ent, on_field,
-                                                 rp_f[k, P_RADIUS] + entity_radius, cand[k], n_cand[k])
-                        if e >= 0:
-                            n_filtered += 1
-                            n_filtered_list = mark_filtered(filtered, filtered_list, n_filtered_list, e)
-                            if status[e] == CLUSTERED:
-                                n_filtered_list = mark_filtered(filtered, filtered_list, n_filtered_list, partner[e])
-            # Targets left after filtering: a filtered cluster has both members marked, its anchor counts it.
-            n_single_ok = singles
-            n_cluster_ok = clustered // 2
-            for k in range(n_filtered_list):
-                e = filtered_list[k]
-                if single_raw[e]:
-                    n_single_ok -= 1
-                elif cluster_raw[e]:
-                    n_cluster_ok -= 1
-            fill_masks(static_masks[j], n_single_ok, n_cluster_ok, sweeping_useful, action_mask, role_mask)
-            s = -1
-            if rs_i[j, I_PENDING] != 0 or role_mask[0] or role_mask[1]:
-                # The observed state, needed to learn or to choose (a robot waiting on does neither).
-                s = encode_state(singles, clustered // 2, count_active(rs_i, rp_i, 2), count_active(rs_i, rp_i, 1),
-                                 mu, dims[0], dims[1], dims[2])
-            table = tables[j]
-            if rs_i[j, I_PENDING] != 0:
-                reward = rs_f[j, F_REWARD]
-                prev = table[rs_i[j, I_STATE]]
-                nxt = row_or_fresh(table, s, fresh)
-                q_update_standard(prev[ROLE_Q:PATH_Q], rs_i[j, I_ROLE], reward, nxt[ROLE_Q:PATH_Q], False,
-                                  role_mask, alpha, gamma)
-                path_update(prev[PATH_Q:ETA], prev[ETA:CHOSEN], rs_i[j, I_ACTION], reward, nxt[PATH_Q:ETA], False,
-                            action_mask, alpha, gamma, optimistic, trial_index)
+            choice = WAIT_ACTION
+            if tally_i[T_CHOOSER] == j:
+                # The decision handed to the caller, resumed with its choice on the same observation.
+                choice = tally_i[T_CHOICE]
+                s = tally_i[T_STATE]
+                n_filtered = tally_i[T_N_FILTERED]
+                tally_i[T_CHOOSER] = -1
                 rs_i[j, I_PENDING] = 0
+                singles = field_counts[0]
+                clustered = field_counts[1]
+            else:
+                decisions += 1
+                if decisions > MAX_DECISIONS_PER_ENTITY * n:
+                    raise RuntimeError("abstract simulator: too many decisions in one trial")
+                singles = field_counts[0]
+                clustered = field_counts[1]
+                if rs_i[j, I_PENDING] == 0 and fill_masks(static_masks[j], singles, clustered // 2, sweeping_useful,
+                                                          raw_mask, raw_roles) == 0:
+                    # Woken with no episode to learn from and nothing it could do even unfiltered: the full
+                    # decision below would end the same way (waiting, not yielding), at a fraction of the cost.
+                    rs_i[j, I_YIELDING] = 0
+                    rs_i[j, I_PHASE] = WAIT
+                    rs_f[j, F_NEXT] = math.inf
+                    continue
+                robot_xy(rs_f, j, t, pos)
+                for k in range(n_filtered_list):
+                    filtered[filtered_list[k]] = False
+                n_filtered_list = 0
+                mu = 0
+                n_filtered = 0
+                for r in range(rp_i[j, IP_RANK] - 1):     # the higher-ranked robots (ranks are 1..m)
+                    k = rank_order[r]
+                    if rs_i[k, I_PHASE] != APPROACH:
+                        continue
+                    if flags[FLAG_MU] != 0:
+                        mu = 1
+                    if filtering:
+                        robot_xy(rs_f, k, t, other)
+                        hx = rs_f[k, F_X1] - rs_f[k, F_X0]
+                        hy = rs_f[k, F_Y1] - rs_f[k, F_Y0]
+                        norm = math.sqrt(hx * hx + hy * hy)
+                        if norm > 0.0:
+                            e = aligned_target_among(other[0], other[1], hx / norm, hy / norm, ent, on_field,
+                                                     rp_f[k, P_RADIUS] + entity_radius, cand[k], n_cand[k])
+                            if e >= 0:
+                                n_filtered += 1
+                                n_filtered_list = mark_filtered(filtered, filtered_list, n_filtered_list, e)
+                                if status[e] == CLUSTERED:
+                                    n_filtered_list = mark_filtered(filtered, filtered_list, n_filtered_list, partner[e])
+                # Targets left after filtering: a filtered cluster has both members marked, its anchor counts it.
+                n_single_ok = singles
+                n_cluster_ok = clustered // 2
+                for k in range(n_filtered_list):
+                    e = filtered_list[k]
+                    if single_raw[e]:
+                        n_single_ok -= 1
+                    elif cluster_raw[e]:
+                        n_cluster_ok -= 1
+                fill_masks(static_masks[j], n_single_ok, n_cluster_ok, sweeping_useful, action_mask, role_mask)
+                s = -1
+                if rs_i[j, I_PENDING] != 0 or role_mask[0] or role_mask[1]:
+                    # The observed state, needed to learn or to choose (a robot waiting on does neither).
+                    s = encode_state(singles, clustered // 2, count_active(rs_i, rp_i, 2), count_active(rs_i, rp_i, 1),
+                                     mu, dims[0], dims[1], dims[2])
+                if external:
+                    if rs_i[j, I_PENDING] != 0 or role_mask[0] or role_mask[1]:
+                        tally_i[T_CHOOSER] = j
+                        tally_i[T_STATE] = s
+                        tally_i[T_N_FILTERED] = n_filtered
+                        save_tally(tally_i, tally_f, delivered, conflicts_avoided, aborts, decisions, n_filtered_list,
+                                   last_delivery, t)
+                        return j
+                elif rs_i[j, I_PENDING] != 0:
+                    learn_episode(tables[j], fresh, rs_i[j, I_STATE], rs_i[j, I_ROLE], rs_i[j, I_ACTION],
+                                  rs_f[j, F_REWARD], s, False, role_mask, action_mask, alpha, gamma, optimistic,
+                                  trial_index)
+                    rs_i[j, I_PENDING] = 0
             if not role_mask[0] and not role_mask[1]:
                 # Yielding when something would be available without the filter (eq. 9).
                 yielding = 0
@@ -449,19 +506,15 @@ def simulate_trial(entity_start, rp_f, rp_i, static_masks, role_pref, rank_order
                 cluster_ok[e] = cluster_raw[e] and not filtered[e] and not filtered[partner[e]]
             if rs_i[j, I_S0] < 0:
                 rs_i[j, I_S0] = s
-            rows_before = len(table)
-            row = row_for_choice(table, s, fresh)
-            counters[C_ROBOT_STATES] += len(table) - rows_before
-            if role_mask[0] and role_mask[1]:
-                if flags[FLAG_ROLE_PREFERENCE] != 0:
-                    role = boltzmann_choice(row[ROLE_Q:PATH_Q], role_pref[j], role_mask, tau, rng)
-                else:
-                    role = boltzmann_choice(row[ROLE_Q:PATH_Q], ones2, role_mask, tau, rng)
+            if external:
+                a = choice
+            elif flags[FLAG_ROLE_PREFERENCE] != 0:
+                a = choose_action(tables[j], fresh, s, role_mask, action_mask, path_mask, role_pref[j], tau, epsilon,
+                                  w, temporal, rng, visited, counters)
             else:
-                role = 0 if role_mask[0] else 1
-            for a in range(n_actions):
-                path_mask[a] = action_mask[a] and ((a < FIRST_SWEEP_ACTION) == (role == 0))
-            a = path_choice(row[PATH_Q:ETA], row[ETA:CHOSEN], path_mask, w, temporal, epsilon, rng)
+                a = choose_action(tables[j], fresh, s, role_mask, action_mask, path_mask, ones2, tau, epsilon, w,
+                                  temporal, rng, visited, counters)
+            role = 1 if a >= FIRST_SWEEP_ACTION else 0
             leader = rp_i[j, IP_LEADER]
             if leader >= 0:
                 robot_xy(rs_f, leader, t, leader_pos)
@@ -477,7 +530,6 @@ def simulate_trial(entity_start, rp_f, rp_i, static_masks, role_pref, rank_order
                               leader_pos[0], leader_pos[1], raw_targets)
                 if raw_targets[0] != targets[0] or raw_targets[1] != targets[1]:
                     conflicts_avoided += 1
-            count_choice(visited, counters, row, s, a)
             role_counts[j, role] += 1
             action_counts[j, a] += 1
             goal_x = ent[targets[0], 0]
@@ -525,29 +577,60 @@ def simulate_trial(entity_start, rp_f, rp_i, static_masks, role_pref, rank_order
                 if rs_i[k, I_PHASE] == WAIT:
                     rs_i[k, I_PHASE] = DECIDE
                     rs_f[k, F_NEXT] = t
+    save_tally(tally_i, tally_f, delivered, conflicts_avoided, aborts, decisions, n_filtered_list, last_delivery,
+               last_delivery)
+    return -1
+
+
+def finish_trial(static_masks, flags, learn, tables, fresh, counters, trial_index, rs_f, rs_i, masks, roles, tally_i,
+                 tally_f, result):
+    """Close a finished trial: every robot's last episode learns as terminal; the trial's outputs into
+    ``result`` (``R_*`` columns)."""
     min_value = math.inf
-    for i in range(m):
+    for i in range(rs_i.shape[0]):
         if rs_i[i, I_PENDING] != 0:
-            reward = rs_f[i, F_REWARD]
-            prev = tables[i][rs_i[i, I_STATE]]
-            q_update_standard(prev[ROLE_Q:PATH_Q], rs_i[i, I_ROLE], reward, prev[ROLE_Q:PATH_Q], True, role_mask,
-                              alpha, gamma)
-            path_update(prev[PATH_Q:ETA], prev[ETA:CHOSEN], rs_i[i, I_ACTION], reward, prev[PATH_Q:ETA], True,
-                        action_mask, alpha, gamma, optimistic, trial_index)
+            learn_episode(tables[i], fresh, rs_i[i, I_STATE], rs_i[i, I_ROLE], rs_i[i, I_ACTION], rs_f[i, F_REWARD],
+                          rs_i[i, I_STATE], True, roles[RM_ROLE], masks[M_ACTION], learn[L_ALPHA], learn[L_GAMMA],
+                          flags[FLAG_OPTIMISTIC] != 0, trial_index)
             rs_i[i, I_PENDING] = 0
         if rs_i[i, I_S0] >= 0:
             value = masked_max(tables[i][rs_i[i, I_S0]][PATH_Q:ETA], static_masks[i])
             if value < min_value:
                 min_value = value
-    result[R_COMPLETION] = last_delivery
+    result[R_COMPLETION] = tally_f[TF_LAST_DELIVERY]
     result[R_STATES] = counters[C_STATES]
     result[R_STATE_ACTIONS] = counters[C_STATE_ACTIONS]
     result[R_ROBOT_STATES] = counters[C_ROBOT_STATES]
     result[R_ROBOT_STATE_ACTIONS] = counters[C_ROBOT_STATE_ACTIONS]
     result[R_MIN_VALUE] = min_value
-    result[R_CONFLICTS_AVOIDED] = conflicts_avoided
-    result[R_ABORTS] = aborts
-    result[R_DECISIONS] = decisions
+    result[R_CONFLICTS_AVOIDED] = tally_i[T_CONFLICTS_AVOIDED]
+    result[R_ABORTS] = tally_i[T_ABORTS]
+    result[R_DECISIONS] = tally_i[T_DECISIONS]
+
+
+def simulate_trial(entity_start, rp_f, rp_i, static_masks, role_pref, rank_order, home, entity_radius,
+                   cluster_gap, flags, learn, dims, sweeping_useful, tables, fresh, visited, counters, tau, epsilon,
+                   trial_index, rng, role_counts, action_counts, result, deliveries):
+    """Run one trial, learning online; write its outputs into ``result`` (see R_* columns).
+
+    ``deliveries`` (n, 3) is overwritten with, per entity, the number of times it was delivered,
+    the delivery time and the delivering robot's index (a record of the trial for checks).
+
+    ``tables`` (one ``q_table`` dict per robot) learn in place; a state gets its row when the robot
+    first decides in it, ``fresh`` being what it reads before. ``visited`` (state -> bit mask of the
+    path actions any robot chose there) and ``counters`` (``C_*``) accumulate over trials;
+    ``role_counts`` (m, 2) and ``action_counts`` (m, 8) receive this trial's role and path choices.
+    """
+    (ent, ent_i, ent_b, field_counts, cand, n_cand, rs_f, rs_i, masks, roles, pair, points, tally_i,
+     tally_f) = start_trial(entity_start, rp_f.shape[0], static_masks.shape[1], deliveries)
+    place_robots(rp_f, rs_f, rs_i)
+    run_events(rp_f, rp_i, static_masks, role_pref, rank_order, home, entity_radius, cluster_gap, flags, learn, dims,
+               sweeping_useful, tables, fresh, visited, counters, tau, epsilon, trial_index, rng, role_counts,
+               action_counts, deliveries, ent, ent_i, ent_b, field_counts, cand, n_cand, rs_f, rs_i, masks, roles,
+               pair, points, tally_i, tally_f, False, math.inf)
+    finish_trial(static_masks, flags, learn, tables, fresh, counters, trial_index, rs_f, rs_i, masks, roles, tally_i,
+                 tally_f, result)
+
 
 
 def run_trials(entity_start, rp_f, rp_i, static_masks, role_pref, rank_order, home, entity_radius,
