@@ -238,13 +238,15 @@ def save_tally(tally_i, tally_f, delivered, conflicts_avoided, aborts, decisions
 def run_events(rp_f, rp_i, static_masks, role_pref, rank_order, home, entity_radius, cluster_gap, flags, learn, dims,
                sweeping_useful, tables, fresh, visited, counters, tau, epsilon, trial_index, rng, role_counts,
                action_counts, deliveries, ent, ent_i, ent_b, field_counts, cand, n_cand, rs_f, rs_i, masks, roles,
-               pair, points, tally_i, tally_f, external, t_end):
+               pair, points, tally_i, tally_f, t_end):
     """Process a trial's events in time order (rank order breaks ties), from the state ``start_trial`` made.
 
     Returns -1 when every entity is home and -2 when the next event lies beyond ``t_end`` (the state
-    then stays at that event). With ``external`` False each decision learns and chooses here
-    (``decision.learn_episode``, ``decision.choose_action``); with it True a decision that has an
-    episode to learn from or something to choose returns the robot's index instead, its state in
+    then stays at that event). With a generator ``rng`` each decision learns and chooses here
+    (``decision.learn_episode``, ``decision.choose_action``). With ``rng`` None (external mode;
+    ``tables`` and ``visited`` may be None too, and numba compiles that variant without the learning
+    branches, so the caller passes only arrays) a decision that has an episode to learn from or
+    something to choose returns the robot's index instead, its state in
     ``tally_i[T_STATE]``, its masks in ``masks[M_ACTION]`` / ``roles[RM_ROLE]``, its reward in
     ``rs_f[j, F_REWARD]`` (when ``rs_i[j, I_PENDING]``), and the next call, with the chosen path
     action in ``tally_i[T_CHOICE]`` (``WAIT_ACTION`` when nothing is available), carries it out.
@@ -477,7 +479,7 @@ def run_events(rp_f, rp_i, static_masks, role_pref, rank_order, home, entity_rad
                     # The observed state, needed to learn or to choose (a robot waiting on does neither).
                     s = encode_state(singles, clustered // 2, count_active(rs_i, rp_i, 2), count_active(rs_i, rp_i, 1),
                                      mu, dims[0], dims[1], dims[2])
-                if external:
+                if rng is None:
                     if rs_i[j, I_PENDING] != 0 or role_mask[0] or role_mask[1]:
                         tally_i[T_CHOOSER] = j
                         tally_i[T_STATE] = s
@@ -506,7 +508,7 @@ def run_events(rp_f, rp_i, static_masks, role_pref, rank_order, home, entity_rad
                 cluster_ok[e] = cluster_raw[e] and not filtered[e] and not filtered[partner[e]]
             if rs_i[j, I_S0] < 0:
                 rs_i[j, I_S0] = s
-            if external:
+            if rng is None:
                 a = choice
             elif flags[FLAG_ROLE_PREFERENCE] != 0:
                 a = choose_action(tables[j], fresh, s, role_mask, action_mask, path_mask, role_pref[j], tau, epsilon,
@@ -627,7 +629,7 @@ def simulate_trial(entity_start, rp_f, rp_i, static_masks, role_pref, rank_order
     run_events(rp_f, rp_i, static_masks, role_pref, rank_order, home, entity_radius, cluster_gap, flags, learn, dims,
                sweeping_useful, tables, fresh, visited, counters, tau, epsilon, trial_index, rng, role_counts,
                action_counts, deliveries, ent, ent_i, ent_b, field_counts, cand, n_cand, rs_f, rs_i, masks, roles,
-               pair, points, tally_i, tally_f, False, math.inf)
+               pair, points, tally_i, tally_f, math.inf)
     finish_trial(static_masks, flags, learn, tables, fresh, counters, trial_index, rs_f, rs_i, masks, roles, tally_i,
                  tally_f, result)
 
