@@ -185,6 +185,7 @@ class RobotAgent:
         self.trial_closed = False
         self.current: _Action | None = None
         self.pending: _Episode | None = None
+        self.closed_episode: _Episode | None = None     # the last trial's final episode, for an outside learner
         self.episode_index = 0
         self.last_reward = 0.0
         self.tally = TrialTally()
@@ -263,8 +264,9 @@ class RobotAgent:
         return int(kernels.fast().aligned_target(x, y, hx, hy, view.xy, on_field,
                                                  self._radius_of(rid) + self.scenario.entities.radius))
 
-    def _decision_inputs(self, obs: Observation, view: _View):
-        """State index, masks and filtered target sets of the trainer's DECIDE step."""
+    def decision_inputs(self, obs: Observation, view: _View):
+        """State index, masks and filtered target sets of the trainer's DECIDE step: (state index, action mask,
+        role mask, single_raw, cluster_raw, single_ok, cluster_ok, any filtered, (g, c, n_p2, n_s_p1, mu))."""
         single_raw = view.state == SINGLE
         cluster_raw = (view.state == CLUSTERED) & (np.arange(len(view.ids)) < view.partner_index)
         on_field = single_raw | (view.state == CLUSTERED)
@@ -294,6 +296,17 @@ class RobotAgent:
     def step(self, obs: Observation) -> StepOutput:
         """One control tick: learn from what ended, choose what to do next, and steer."""
         out = StepOutput()
+        view = self.begin_tick(obs, out)
+        if view is not None:
+            if self.current is None:
+                self._choose(obs, view, out)
+            self.end_tick(obs, view, out)
+        return out
+
+    def begin_tick(self, obs: Observation, out: StepOutput) -> _View | None:
+        """A tick's first part: trial bookkeeping, the others' poses into the intent estimate, the running
+        action's progress. Returns the entity view when the robot acts this tick (then a decision, if
+        ``current`` is None, and ``end_tick``), else None (not active, or the trial is over)."""
         if obs.trial_index != self.trial_index:
             if not self.trial_closed and self.trial_index >= 0:
                 self._close_trial(obs, out)
@@ -309,28 +322,30 @@ class RobotAgent:
             if rid != self.robot_id:
                 self.intent.observe(rid, obs.now, x, y, yaw)
         if self.robot_id not in obs.poses:
-            return out
+            return None
         if not obs.trial_running:
             if not self.trial_closed:
                 if self.current is not None:
                     self._progress(obs, self._view(obs), out)
                 self._close_trial(obs, out)
-            return out
+            return None
         view = self._view(obs)
         if self.current is not None:
             self._progress(obs, view, out)
-        if self.current is None:
-            self._choose(obs, view, out)
+        return view
+
+    def end_tick(self, obs: Observation, view: _View, out: StepOutput) -> None:
+        """A tick's last part: the command of the running action, or parking when there is none."""
         if self.current is not None:
             self._steer(obs, view, out)
         else:
             self._park(obs, out)
-        return out
 
     def _close_trial(self, obs: Observation, out: StepOutput) -> None:
         """The trial is over: an action still running ends with it; the last episode is terminal."""
         if self.current is not None:
             self._end(obs, out, ABORTED)
+        self.closed_episode = self.pending
         if self.pending is not None and self.learn:
             episode = self.pending
             no_roles = np.zeros(act.N_ROLES, dtype=np.bool_)
@@ -343,8 +358,8 @@ class RobotAgent:
 
     # -- choosing ----------------------------------------------------------------------------
     def _choose(self, obs: Observation, view: _View, out: StepOutput) -> None:
-        (state_index, mask, roles, single_raw, cluster_raw, single_ok, cluster_ok, any_filtered,
-         counts) = self._decision_inputs(obs, view)
+        inputs = self.decision_inputs(obs, view)
+        state_index, mask, roles = inputs[0], inputs[1], inputs[2]
         if self.pending is not None:
             if self.learn:
                 episode = self.pending
@@ -358,7 +373,7 @@ class RobotAgent:
         tau = self.scenario.learning.temperature.at(trial)
         role = self.role_learner.choose(state_index, roles, self.rng, tau)
         probabilities = self.role_learner.probabilities(state_index, roles, tau)
-        singles, clusters, p2, s_p1, mu = counts
+        singles, clusters, p2, s_p1, mu = inputs[8]
         out.roles.append(RoleRecord(obs.now, ROLE_NAMES[role], tuple(float(q) for q in self.role_learner.values(state_index)),
                                     tuple(float(p) for p in probabilities), float(tau), singles, clusters, p2, s_p1,
                                     bool(mu), state_index))
@@ -368,6 +383,13 @@ class RobotAgent:
         action = self.path_learner.choose(state_index, path_mask, self.rng, epsilon)
         if self.learn:
             self.table.mark_chosen(state_index, action)
+        self.start_action(obs, view, inputs, role, action, out)
+
+    def start_action(self, obs: Observation, view: _View, inputs, role: int, action: int, out: StepOutput) -> None:
+        """Start path ``action`` (of ``role``) chosen on ``inputs`` (``decision_inputs`` of this tick): its
+        targets by the trainer's rule on the filtered sets, its leader-follower reward factor."""
+        state_index, single_raw, cluster_raw, single_ok, cluster_ok, any_filtered = (
+            inputs[0], inputs[3], inputs[4], inputs[5], inputs[6], inputs[7])
         me = obs.poses[self.robot_id]
         leader = obs.poses.get(self.leader_id, me) if self.leader_id else me
         targets = self._select(action, view, single_ok, cluster_ok, me, leader)
