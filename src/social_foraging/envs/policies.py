@@ -42,10 +42,15 @@ class RandomPolicy(TeamPolicy):
 
     def __init__(self, rng: np.random.Generator) -> None:
         self.rng = rng
+        self._available: dict[bytes, tuple[int, ...]] = {}
 
     def act(self, i, obs, reward, info):
-        available = np.flatnonzero(obs["action_mask"])
-        return int(available[int(self.rng.integers(len(available)))])
+        mask = obs["action_mask"]
+        key = mask.tobytes()
+        available = self._available.get(key)
+        if available is None:
+            available = self._available[key] = tuple(int(a) for a in np.flatnonzero(mask))
+        return available[int(self.rng.integers(len(available)))]
 
 
 class GreedyClosestPolicy(TeamPolicy):

@@ -56,12 +56,20 @@ def action_space() -> spaces.Discrete:
     return spaces.Discrete(N_CHOICES)
 
 
+def _all_choice_masks() -> dict[bytes, np.ndarray]:
+    masks = {}
+    for bits in range(1 << N_ACTIONS):
+        actions = np.array([(bits >> a) & 1 for a in range(N_ACTIONS)], dtype=np.bool_)
+        masks[actions.tobytes()] = np.append(actions, not actions.any()).astype(np.int8)
+    return masks
+
+
+_CHOICE_MASKS = _all_choice_masks()     # every one of the 256 path-action masks, looked up instead of built
+
+
 def choice_mask(action_mask: np.ndarray) -> np.ndarray:
-    """The int8 mask over the 9 choices from the 8 path actions' mask: wait only when nothing else is."""
-    out = np.zeros(N_CHOICES, dtype=np.int8)
-    out[:N_ACTIONS] = action_mask
-    out[WAIT] = not action_mask.any()
-    return out
+    """A new int8 mask over the 9 choices from the 8 path actions' bool mask: wait only when nothing else is."""
+    return _CHOICE_MASKS[action_mask.tobytes()].copy()
 
 
 def check_action(env_name: str, agent: str, action, mask: np.ndarray) -> int:

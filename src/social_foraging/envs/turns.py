@@ -82,12 +82,14 @@ class DecisionAECEnv(AECEnv):
         self._rewarded = self.agents[0]
         outcome = self.task.reset(placement)
         start = self._observation(np.array([self.task.n, 0, self.scenario.count_of_type("P2"),
-                                            self.scenario.count_of_type("S_P1"), 0], dtype=np.int64), sp.WAIT_ONLY)
+                                            self.scenario.count_of_type("S_P1"), 0], dtype=np.int64),
+                                  sp.WAIT_ONLY.copy())
         self._observations = dict.fromkeys(self.agents, start)
         self._after(outcome)
 
     def _observation(self, state: np.ndarray, mask: np.ndarray) -> dict:
-        obs = {"observation": state, "action_mask": mask.copy()}
+        """An observation dict that owns ``mask``."""
+        obs = {"observation": state, "action_mask": mask}
         if self.positions:
             obs["robots"], obs["entities"] = self.task.positions()
         return obs

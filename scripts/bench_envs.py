@@ -1,0 +1,115 @@
+#!/usr/bin/env python3
+"""Benchmark the environments on one core: foraging_v0 agent-steps/s and physical_v0 ticks/s.
+
+An agent-step is one agent's action taken by the environment (an AEC ``step``; in the Parallel API
+every live agent's action of a step counts). The agents choose uniformly among the available actions
+(``policies.RandomPolicy``), so the figures include a cheap policy, as a user's random baseline would.
+physical_v0's tick is 0.25 s of simulated time (5 pymunk substeps and every robot's controller);
+its agents are greedy (``GreedyClosestPolicy``), which keeps a trial to a few hundred ticks.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT / "src"))
+
+from social_foraging.envs import foraging_v0, physical_v0  # noqa: E402
+from social_foraging.envs.policies import GreedyClosestPolicy, RandomPolicy  # noqa: E402
+from social_foraging.errors import InputError, run_cli  # noqa: E402
+
+
+def aec_rate(env, policy, seconds: float) -> tuple[float, int]:
+    """Agent-steps per second over whole trials (one placement, as an experiment of the paper) lasting at
+    least ``seconds``; the trials run."""
+    steps = trials = 0
+    start = time.perf_counter()
+    while time.perf_counter() - start < seconds:
+        env.reset(seed=0 if trials == 0 else None)
+        for agent in env.agent_iter():
+            obs, reward, terminated, truncated, info = env.last()
+            if terminated or truncated:
+                env.step(None)
+                continue
+            env.step(policy.act(0, obs, reward, info))
+            steps += 1
+        trials += 1
+    return steps / (time.perf_counter() - start), trials
+
+
+def parallel_rate(env, policy, seconds: float) -> tuple[float, float]:
+    """(parallel steps per second, agent-steps per second) over whole trials."""
+    steps = agent_steps = 0
+    start = time.perf_counter()
+    while time.perf_counter() - start < seconds:
+        obs, infos = env.reset(seed=0 if steps == 0 else None)
+        while env.agents:
+            actions = {agent: policy.act(0, obs[agent], 0.0, infos[agent]) for agent in env.agents}
+            agent_steps += len(actions)
+            obs, rewards, terminations, truncations, infos = env.step(actions)
+            steps += 1
+    elapsed = time.perf_counter() - start
+    return steps / elapsed, agent_steps / elapsed
+
+
+def physical_rate(scenario: str, seconds: float) -> tuple[float, float, int]:
+    """(ticks per second, decisions per second, trials) of physical_v0 with greedy agents."""
+    env = physical_v0.raw_env(scenario=scenario)
+    policy = GreedyClosestPolicy()
+    decisions = trials = 0
+    start = time.perf_counter()
+    ticks_before = env.task.ticks
+    while time.perf_counter() - start < seconds:
+        env.reset(seed=trials)
+        for agent in env.agent_iter():
+            obs, reward, terminated, truncated, info = env.last()
+            if terminated or truncated:
+                env.step(None)
+                continue
+            env.step(policy.act(0, obs, reward, info))
+            decisions += 1
+        trials += 1
+    elapsed = time.perf_counter() - start
+    return (env.task.ticks - ticks_before) / elapsed, decisions / elapsed, trials
+
+
+def main() -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--scenario", default="scenario_2", help="scenario name or YAML path (default scenario_2)")
+    parser.add_argument("--seconds", type=float, default=5.0, help="measuring time per figure (default 5)")
+    args = parser.parse_args()
+    if not args.seconds > 0:
+        raise InputError("--seconds", "", f"must be > 0, got {args.seconds}")
+    if hasattr(os, "sched_setaffinity"):
+        os.sched_setaffinity(0, {sorted(os.sched_getaffinity(0))[0]})     # one core
+    try:
+        warm = foraging_v0.raw_env(scenario=args.scenario)
+    except InputError as exc:
+        raise InputError("--scenario", "", str(exc)) from None
+    aec_rate(warm, RandomPolicy(np.random.default_rng(0)), 0.5)                # numba compile or cache load
+    physical_rate(args.scenario, 0.5)
+
+    raw, trials = aec_rate(foraging_v0.raw_env(scenario=args.scenario), RandomPolicy(np.random.default_rng(1)),
+                           args.seconds)
+    print(f"foraging_v0 {args.scenario} AEC raw_env(): {raw:,.0f} agent-steps/s ({trials} trials)")
+    wrapped, trials = aec_rate(foraging_v0.env(scenario=args.scenario), RandomPolicy(np.random.default_rng(1)),
+                               args.seconds)
+    print(f"foraging_v0 {args.scenario} AEC env() (PettingZoo's order checks): {wrapped:,.0f} agent-steps/s "
+          f"({trials} trials)")
+    steps, agent_steps = parallel_rate(foraging_v0.parallel_env(scenario=args.scenario),
+                                       RandomPolicy(np.random.default_rng(1)), args.seconds)
+    print(f"foraging_v0 {args.scenario} parallel_env(): {steps:,.0f} steps/s = {agent_steps:,.0f} agent-steps/s")
+    ticks, decisions, trials = physical_rate(args.scenario, args.seconds)
+    print(f"physical_v0 {args.scenario}: {ticks:,.0f} ticks/s ({decisions:,.0f} decisions/s, {trials} trials)")
+    return 0
+
+
+if __name__ == "__main__":
+    run_cli(main)
