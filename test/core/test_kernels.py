@@ -24,8 +24,8 @@ def test_cache_stamp_covers_every_kernel_module():
 
 
 def test_compiled_kernel_calls_compiled_kernels():
-    # The compiled run_events resolves choose_action etc. to dispatchers, the plain one to functions.
+    # The compiled run_events resolves boltzmann_choice etc. to dispatchers, the plain one to functions.
     fast_globals = kernels.fast().run_events.py_func.__globals__
-    assert hasattr(fast_globals["choose_action"], "py_func")
-    assert not hasattr(kernels.plain().run_events.__globals__["choose_action"], "py_func")
+    assert hasattr(fast_globals["boltzmann_choice"], "py_func")
+    assert not hasattr(kernels.plain().run_events.__globals__["boltzmann_choice"], "py_func")
     assert kernels.fast().masked_max(np.array([1.0, 5.0]), np.array([True, False])) == 1.0

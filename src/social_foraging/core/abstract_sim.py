@@ -26,9 +26,10 @@ from social_foraging.core.abstract_state import encode_state
 from social_foraging.core.actions import fill_masks, leader_reward_factor, select_target
 from social_foraging.core.intent_estimate import aligned_target_among, approach_candidates, update_candidate
 from social_foraging.core.decision import (C_ROBOT_STATE_ACTIONS, C_ROBOT_STATES, C_STATE_ACTIONS, C_STATES,
-                                           N_COUNTERS, choose_action, learn_episode)
-from social_foraging.core.q_table import ETA, PATH_Q
-from social_foraging.core.role_learner import masked_max
+                                           N_COUNTERS, count_choice, learn_episode)
+from social_foraging.core.path_learner import path_choice, path_update
+from social_foraging.core.q_table import CHOSEN, ETA, PATH_Q, ROLE_Q, row_for_choice, row_or_fresh
+from social_foraging.core.role_learner import boltzmann_choice, masked_max, q_update_standard
 
 KERNELS = ("robot_xy", "abort_action", "wake_yielding", "set_status", "count_active", "mark_filtered",
            "refresh_candidates", "start_trial", "place_robots", "save_tally", "run_events", "finish_trial",
@@ -488,9 +489,15 @@ def run_events(rp_f, rp_i, static_masks, role_pref, rank_order, home, entity_rad
                                    last_delivery, t)
                         return j
                 elif rs_i[j, I_PENDING] != 0:
-                    learn_episode(tables[j], fresh, rs_i[j, I_STATE], rs_i[j, I_ROLE], rs_i[j, I_ACTION],
-                                  rs_f[j, F_REWARD], s, False, role_mask, action_mask, alpha, gamma, optimistic,
-                                  trial_index)
+                    # decision.learn_episode, written out: a call per decision costs the trainer 15-30 %.
+                    table = tables[j]
+                    reward = rs_f[j, F_REWARD]
+                    prev = table[rs_i[j, I_STATE]]
+                    nxt = row_or_fresh(table, s, fresh)
+                    q_update_standard(prev[ROLE_Q:PATH_Q], rs_i[j, I_ROLE], reward, nxt[ROLE_Q:PATH_Q], False,
+                                      role_mask, alpha, gamma)
+                    path_update(prev[PATH_Q:ETA], prev[ETA:CHOSEN], rs_i[j, I_ACTION], reward, nxt[PATH_Q:ETA], False,
+                                action_mask, alpha, gamma, optimistic, trial_index)
                     rs_i[j, I_PENDING] = 0
             if not role_mask[0] and not role_mask[1]:
                 # Yielding when something would be available without the filter (eq. 9).
@@ -510,12 +517,23 @@ def run_events(rp_f, rp_i, static_masks, role_pref, rank_order, home, entity_rad
                 rs_i[j, I_S0] = s
             if rng is None:
                 a = choice
-            elif flags[FLAG_ROLE_PREFERENCE] != 0:
-                a = choose_action(tables[j], fresh, s, role_mask, action_mask, path_mask, role_pref[j], tau, epsilon,
-                                  w, temporal, rng, visited, counters)
             else:
-                a = choose_action(tables[j], fresh, s, role_mask, action_mask, path_mask, ones2, tau, epsilon, w,
-                                  temporal, rng, visited, counters)
+                # decision.choose_action, written out for the same reason.
+                table = tables[j]
+                rows_before = len(table)
+                row = row_for_choice(table, s, fresh)
+                counters[C_ROBOT_STATES] += len(table) - rows_before
+                if role_mask[0] and role_mask[1]:
+                    if flags[FLAG_ROLE_PREFERENCE] != 0:
+                        role = boltzmann_choice(row[ROLE_Q:PATH_Q], role_pref[j], role_mask, tau, rng)
+                    else:
+                        role = boltzmann_choice(row[ROLE_Q:PATH_Q], ones2, role_mask, tau, rng)
+                else:
+                    role = 0 if role_mask[0] else 1
+                for a in range(n_actions):
+                    path_mask[a] = action_mask[a] and ((a < FIRST_SWEEP_ACTION) == (role == 0))
+                a = path_choice(row[PATH_Q:ETA], row[ETA:CHOSEN], path_mask, w, temporal, epsilon, rng)
+                count_choice(visited, counters, row, s, a)
             role = 1 if a >= FIRST_SWEEP_ACTION else 0
             leader = rp_i[j, IP_LEADER]
             if leader >= 0:

@@ -2,9 +2,11 @@
 
 ``learn_episode`` applies an ended episode's updates (eq. 4 at the role level, eq. 7 or eq. 4 at
 the path level, with eta); ``choose_action`` draws a role (Boltzmann) and a path action (eq. 8 or
-argmax, epsilon-greedy) and counts the choice. The batch trainer's event loop
-(``abstract_sim.run_events``) calls them at every decision, and so does the paper's learner driven
-through the ``foraging_v0`` environment, so both learn by the same code, draw for draw.
+argmax, epsilon-greedy) and counts the choice. The paper's learners driven through the ``foraging_v0``
+environment call them; the batch trainer's event loop (``abstract_sim.run_events``) runs the same
+kernel calls written out in its loop (a call per decision, even inlined by numba, made the trainer
+15-30 % slower) and calls ``learn_episode`` for each trial's terminal episodes. A test checks that
+both give the same trials and tables, draw for draw.
 """
 
 from __future__ import annotations
