@@ -22,7 +22,7 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT / "src"))
 
 from social_foraging.envs import foraging_v0, physical_v0  # noqa: E402
-from social_foraging.envs.policies import GreedyClosestPolicy, RandomPolicy  # noqa: E402
+from social_foraging.envs.policies import GreedyClosestPolicy, RandomPolicy, run_trial  # noqa: E402
 from social_foraging.errors import InputError, run_cli  # noqa: E402
 
 
@@ -32,14 +32,7 @@ def aec_rate(env, policy, seconds: float) -> tuple[float, int]:
     steps = trials = 0
     start = time.perf_counter()
     while time.perf_counter() - start < seconds:
-        env.reset(seed=0 if trials == 0 else None)
-        for agent in env.agent_iter():
-            obs, reward, terminated, truncated, info = env.last()
-            if terminated or truncated:
-                env.step(None)
-                continue
-            env.step(policy.act(0, obs, reward, info))
-            steps += 1
+        steps += run_trial(env, policy, seed=0 if trials == 0 else None).decisions
         trials += 1
     return steps / (time.perf_counter() - start), trials
 
@@ -60,21 +53,13 @@ def parallel_rate(env, policy, seconds: float) -> tuple[float, float]:
 
 
 def physical_rate(scenario: str, seconds: float) -> tuple[float, float, int]:
-    """(ticks per second, decisions per second, trials) of physical_v0 with greedy agents."""
+    """(ticks per second, decisions per second, trials) of physical_v0 with greedy agents, a new placement a trial."""
     env = physical_v0.raw_env(scenario=scenario)
-    policy = GreedyClosestPolicy()
     decisions = trials = 0
     start = time.perf_counter()
     ticks_before = env.task.ticks
     while time.perf_counter() - start < seconds:
-        env.reset(seed=trials)
-        for agent in env.agent_iter():
-            obs, reward, terminated, truncated, info = env.last()
-            if terminated or truncated:
-                env.step(None)
-                continue
-            env.step(policy.act(0, obs, reward, info))
-            decisions += 1
+        decisions += run_trial(env, GreedyClosestPolicy(), seed=trials).decisions
         trials += 1
     elapsed = time.perf_counter() - start
     return (env.task.ticks - ticks_before) / elapsed, decisions / elapsed, trials

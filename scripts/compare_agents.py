@@ -70,7 +70,7 @@ def run_entry(scenario: str, entry: int, experiments: int, trials: int, seed: in
         placement = place_entities(env.scenario, np.random.default_rng([seed, e]))
         policy = make_policy(name, env, condition, np.random.default_rng([seed, e, entry]))
         for k in range(trials):
-            times[e, k], _ = run_trial(env, policy, options={"placement": placement})
+            times[e, k] = run_trial(env, policy, options={"placement": placement}).time
         progress.update(trials)
     return times
 

@@ -1,10 +1,10 @@
-"""foraging_v0: PettingZoo's API and seed tests, the trainer's trials through the environment, bad input."""
+"""foraging_v0: the trainer's trials through the environment, its episodes, placement, rendering, bad input."""
 
 from __future__ import annotations
 
 import numpy as np
 import pytest
-from pettingzoo.test import api_test, parallel_api_test, seed_test
+from pettingzoo.test import api_test
 
 from social_foraging.core.q_table import tables_equal
 from social_foraging.core.scenario import place_entities
@@ -16,18 +16,6 @@ from social_foraging.envs.spaces import WAIT
 
 # PettingZoo suggests Box or Discrete observations; ours is the Dict its own masked environments use.
 pytestmark = pytest.mark.filterwarnings("ignore:Observation")
-
-
-def test_aec_api():
-    api_test(foraging_v0.env(seed=3), num_cycles=1000)
-
-
-def test_parallel_api():
-    parallel_api_test(foraging_v0.parallel_env(seed=3), num_cycles=1000)
-
-
-def test_seed_determinism():
-    seed_test(lambda: foraging_v0.env(seed=2), num_cycles=500)
 
 
 def test_api_with_positions_and_non_social():
@@ -43,9 +31,9 @@ def test_paper_learners_through_the_env_give_the_trainers_trials(scenario, condi
     trials = 60
     trained = run_experiment(env.scenario, core_condition, placement, trials, np.random.default_rng(5))
     learners = PaperLearners(env.scenario, core_condition, np.random.default_rng(5))
-    times = [run_trial(env, learners, options={"placement": placement}) for _ in range(trials)]
-    assert all(completed for _, completed in times)
-    np.testing.assert_array_equal([t for t, _ in times], trained.completion_time)
+    outcomes = [run_trial(env, learners, options={"placement": placement}) for _ in range(trials)]
+    assert all(outcome.completed for outcome in outcomes)
+    np.testing.assert_array_equal([outcome.time for outcome in outcomes], trained.completion_time)
     assert tables_equal(learners.tables, trained.tables)
     assert learners.counters[0] == trained.distinct_states[-1]
 
@@ -72,28 +60,29 @@ def test_an_agent_acts_when_its_episode_ends_and_is_rewarded_by_its_duration():
 
 
 def test_terminated_at_the_trials_end_and_truncated_at_the_timeout():
-    complete = foraging_v0.raw_env(seed=1)
-    time, completed = run_trial(complete, RandomPolicy(np.random.default_rng(0)))
-    assert completed
-    short = foraging_v0.raw_env(seed=1, timeout=20.0)
-    cut, finished = run_trial(short, RandomPolicy(np.random.default_rng(0)))
-    assert not finished and cut == 20.0 < time
+    complete = run_trial(foraging_v0.raw_env(seed=1), RandomPolicy(np.random.default_rng(0)))
+    assert complete.completed
+    cut = run_trial(foraging_v0.raw_env(seed=1, timeout=20.0), RandomPolicy(np.random.default_rng(0)))
+    assert not cut.completed and cut.time == 20.0 < complete.time
+
+
+class WaitCounter(GreedyClosestPolicy):
+    """Greedy, counting the decisions where only ``wait`` is available while singles lie on the field."""
+
+    waits = 0
+
+    def act(self, i, obs, reward, info):
+        self.waits += int(obs["action_mask"][WAIT] and obs["observation"][0] > 0)
+        return super().act(i, obs, reward, info)
 
 
 def test_eq9_filtering_shows_in_the_mask_only_in_the_social_condition():
     def filtered_choices(condition):
-        env = foraging_v0.raw_env(condition=condition, seed=0)
-        waits = 0
+        env = foraging_v0.raw_env(condition=condition)
+        policy = WaitCounter()
         for seed in range(5):
-            env.reset(seed=seed)
-            for agent in env.agent_iter():
-                obs, reward, terminated, truncated, info = env.last()
-                if terminated or truncated:
-                    env.step(None)
-                    continue
-                waits += int(obs["action_mask"][WAIT] and obs["observation"][0] > 0)
-                env.step(GreedyClosestPolicy().act(0, obs, reward, info))
-        return waits
+            run_trial(env, policy, seed=seed)
+        return policy.waits
     # Every robot can pick a single: waiting while singles lie on the field means eq. 9 filtered them all out.
     assert filtered_choices("social") > 0
     assert filtered_choices("non_social") == 0

@@ -1,10 +1,9 @@
-"""physical_v0: PettingZoo's API and seed tests on the pymunk world, its episodes and its bad input."""
+"""physical_v0: the same spaces as foraging_v0, its episodes on the pymunk world, timeout, rendering, bad input."""
 
 from __future__ import annotations
 
 import numpy as np
 import pytest
-from pettingzoo.test import api_test, parallel_api_test, seed_test
 
 from social_foraging.envs import foraging_v0, physical_v0
 from social_foraging.envs.arguments import EnvArgumentError
@@ -12,18 +11,6 @@ from social_foraging.envs.policies import GreedyClosestPolicy, run_trial
 from social_foraging.envs.spaces import WAIT
 
 pytestmark = pytest.mark.filterwarnings("ignore:Observation")
-
-
-def test_aec_api():
-    api_test(physical_v0.env(seed=3), num_cycles=1000)
-
-
-def test_parallel_api():
-    parallel_api_test(physical_v0.parallel_env(seed=3), num_cycles=1000)
-
-
-def test_seed_determinism():
-    seed_test(lambda: physical_v0.env(seed=2, scenario="scenario_1"), num_cycles=300)
 
 
 def test_same_agents_and_spaces_as_the_abstract_task():
@@ -58,9 +45,8 @@ def test_a_greedy_team_completes_a_trial_and_each_reward_is_a_duration():
 
 
 def test_truncated_at_the_timeout():
-    env = physical_v0.raw_env(scenario="scenario_1", seed=5, timeout=30.0)
-    time, completed = run_trial(env, GreedyClosestPolicy())
-    assert not completed and time == pytest.approx(30.0, abs=0.25)
+    outcome = run_trial(physical_v0.raw_env(scenario="scenario_1", seed=5, timeout=30.0), GreedyClosestPolicy())
+    assert not outcome.completed and outcome.time == pytest.approx(30.0, abs=0.25)
 
 
 def test_render_draws_the_field():

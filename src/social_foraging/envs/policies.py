@@ -8,6 +8,8 @@ terminated)`` when the trial ends for it, ``policy.end_trial()`` once at the end
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 import numpy as np
 
 from social_foraging.core import kernels
@@ -189,12 +191,23 @@ class IndependentQLearners(TeamPolicy):
         self.trial += 1
 
 
-def run_trial(aec_env, policy: TeamPolicy, seed: int | None = None, options: dict | None = None) -> tuple[float, bool]:
-    """One trial of an AEC environment driven by ``policy``: (completion time or time at the timeout, completed)."""
+@dataclass(frozen=True)
+class TrialOutcome:
+    """What ``run_trial`` reports: the completion time (or the time at the timeout), whether the trial
+    completed, and the decisions taken (agent-steps)."""
+
+    time: float
+    completed: bool
+    decisions: int
+
+
+def run_trial(aec_env, policy: TeamPolicy, seed: int | None = None, options: dict | None = None) -> TrialOutcome:
+    """One trial of an AEC environment driven by ``policy``."""
     aec_env.reset(seed=seed, options=options)
     index = {agent: k for k, agent in enumerate(aec_env.possible_agents)}
     completed = False
     time = 0.0
+    decisions = 0
     for agent in aec_env.agent_iter():
         obs, reward, terminated, truncated, info = aec_env.last()
         if terminated or truncated:
@@ -204,5 +217,6 @@ def run_trial(aec_env, policy: TeamPolicy, seed: int | None = None, options: dic
             aec_env.step(None)
         else:
             aec_env.step(policy.act(index[agent], obs, reward, info))
+            decisions += 1
     policy.end_trial()
-    return time, completed
+    return TrialOutcome(time, completed, decisions)

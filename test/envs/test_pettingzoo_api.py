@@ -1,0 +1,27 @@
+"""Both environments pass PettingZoo's AEC API test, Parallel API test and seed test."""
+
+from __future__ import annotations
+
+import pytest
+from pettingzoo.test import api_test, parallel_api_test, seed_test
+
+from social_foraging.envs import foraging_v0, physical_v0
+
+# PettingZoo suggests Box or Discrete observations; ours is the Dict its own masked environments use.
+pytestmark = pytest.mark.filterwarnings("ignore:Observation")
+ENVIRONMENTS = pytest.mark.parametrize("module", [foraging_v0, physical_v0], ids=["foraging_v0", "physical_v0"])
+
+
+@ENVIRONMENTS
+def test_aec_api(module):
+    api_test(module.env(seed=3), num_cycles=1000)
+
+
+@ENVIRONMENTS
+def test_parallel_api(module):
+    parallel_api_test(module.parallel_env(seed=3), num_cycles=1000)
+
+
+@ENVIRONMENTS
+def test_seed_determinism(module):
+    seed_test(lambda: module.env(seed=2, scenario="scenario_1"), num_cycles=500)
