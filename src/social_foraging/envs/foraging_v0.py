@@ -61,13 +61,14 @@ class AbstractTask:
                        None, fresh_row(team.q_floor), None, np.zeros(sim.N_COUNTERS, dtype=np.int64), 0.0, 0.0, 0,
                        None, np.zeros((self.m, N_ROLES), dtype=np.int64), np.zeros((self.m, N_ACTIONS), dtype=np.int64))
         self.deliveries = np.zeros((self.n, 3))
-        self._dims = tuple(int(d) for d in team.dims)
         self.state: tuple = ()
+        self._args: tuple = ()
 
     def reset(self, placement: np.ndarray) -> int:
         """Start a trial on ``placement``; the first decider's index (or ``TRIAL_OVER`` / ``TIMED_OUT``)."""
         self.state = self.kernels.start_trial(placement, self.m, N_ACTIONS, self.deliveries)
         self.kernels.place_robots(self.team.rp_f, self.rs_f, self.rs_i)
+        self._args = (*self._fixed, self.deliveries, *self.state, self.timeout)
         return self._run()
 
     def choose(self, choice: int) -> int:
@@ -76,19 +77,22 @@ class AbstractTask:
         return self._run()
 
     def _run(self) -> int:
-        return int(self.kernels.run_events(*self._fixed, self.deliveries, *self.state, self.timeout))
+        return int(self.kernels.run_events(*self._args))
 
-    # The parts of the trial state a caller reads.
+    # The parts of the trial state (``abstract_sim.start_trial``'s tuple) a caller reads.
     @property
     def rs_f(self) -> np.ndarray:
+        """The robots' float state (``abstract_sim.F_*`` columns)."""
         return self.state[6]
 
     @property
     def rs_i(self) -> np.ndarray:
+        """The robots' int state (``abstract_sim.I_*`` columns)."""
         return self.state[7]
 
     @property
     def tally_i(self) -> np.ndarray:
+        """The event loop's counts and the decision handed out (``abstract_sim.T_*``)."""
         return self.state[12]
 
     @property
@@ -104,12 +108,7 @@ class AbstractTask:
     def decision(self, i: int) -> tuple[np.ndarray, np.ndarray, int]:
         """Robot i's pending decision: the eq. 6 state (g, c, n(P2), n(S_P1), mu), the path actions' mask, its index."""
         s = int(self.tally_i[sim.T_STATE])
-        levels, p2_levels, s_p1_levels = self._dims
-        rest, mu = divmod(s, 2)
-        rest, s_p1 = divmod(rest, s_p1_levels)
-        rest, p2 = divmod(rest, p2_levels)
-        singles, clusters = divmod(rest, levels)
-        return np.array([singles, clusters, p2, s_p1, mu], dtype=np.int64), self.action_mask, s
+        return np.array(self.team.encoding.decode(s), dtype=np.int64), self.action_mask, s
 
     def positions(self) -> tuple[np.ndarray, np.ndarray]:
         """Robots (m, 2) at ``now`` and entities (n, 3: x, y, state: single, clustered, held, delivered), float32."""
@@ -118,14 +117,11 @@ class AbstractTask:
         return self.robot_positions().astype(np.float32), entities
 
     def robot_positions(self) -> np.ndarray:
-        """(m, 2) robot positions at ``now`` along their motion segments."""
-        rs = self.rs_f
-        t = self.now
-        span = rs[:, sim.F_T1] - rs[:, sim.F_T0]
-        frac = np.clip((t - rs[:, sim.F_T0]) / np.where(span > 0.0, span, 1.0), 0.0, 1.0)
-        frac = np.where(span > 0.0, frac, 1.0)
-        start = rs[:, [sim.F_X0, sim.F_Y0]]
-        return start + frac[:, None] * (rs[:, [sim.F_X1, sim.F_Y1]] - start)
+        """(m, 2) robot positions at ``now`` along their motion segments (the simulator's ``robot_xy``)."""
+        out = np.zeros((self.m, 2))
+        for i in range(self.m):
+            self.kernels.robot_xy(self.rs_f, i, self.now, out[i])
+        return out
 
     def reward(self, i: int) -> float:
         """Robot i's ended episode's reward, 0 when it has none waiting."""
