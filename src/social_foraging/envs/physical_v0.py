@@ -16,8 +16,8 @@ from __future__ import annotations
 import numpy as np
 from pettingzoo import AECEnv, ParallelEnv
 
+from social_foraging.core.actions import ROLE_OF_ACTION
 from social_foraging.core.scenario import Scenario
-from social_foraging.core.social_structure import PICKER, SWEEPER
 from social_foraging.envs.arguments import check_positive, check_render_mode, resolve_condition, resolve_scenario
 from social_foraging.envs.spaces import WAIT
 from social_foraging.envs.turns import TIMED_OUT, TRIAL_OVER, DecisionAECEnv, TurnParallelEnv
@@ -27,7 +27,6 @@ from social_foraging.world.sequencer import WorldSequencer
 
 NAME = "physical_v0"
 DEFAULT_TIMEOUT = 3600.0
-FIRST_SWEEP_ACTION = 6
 
 
 class PhysicalTask:
@@ -107,8 +106,8 @@ class PhysicalTask:
         """Start the current decider's choice (``WAIT``: nothing); the next decider of this tick or a later one."""
         rid, inputs, _ = self._deciders.pop(0)
         if choice != WAIT:
-            role = SWEEPER if choice >= FIRST_SWEEP_ACTION else PICKER
-            self.agents[rid].start_action(self._obs, self._views[rid], inputs, role, choice, self._outs[rid])
+            self.agents[rid].start_action(self._obs, self._views[rid], inputs, int(ROLE_OF_ACTION[choice]), choice,
+                                          self._outs[rid])
         if self._deciders:
             return self._deciders[0][0] - 1
         return self._begin_tick(self._end_tick())

@@ -13,8 +13,9 @@ from dataclasses import dataclass
 import numpy as np
 
 from social_foraging.core import kernels
-from social_foraging.core.actions import N_ACTIONS, N_ROLES, PICK_CLUSTER_ME, PICK_SINGLE_ME, SWEEP_ME
-from social_foraging.core.decision import FIRST_SWEEP_ACTION, N_COUNTERS
+from social_foraging.core.actions import (N_ACTIONS, N_ROLES, PICK_CLUSTER_ME, PICK_SINGLE_ME, ROLE_OF_ACTION, SWEEP_HOME,
+                                          SWEEP_ME)
+from social_foraging.core.decision import N_COUNTERS
 from social_foraging.core.q_table import fresh_row, new_team_tables, visited_set
 from social_foraging.core.scenario import Scenario
 from social_foraging.core.trainer import Condition, build_team_arrays, trial_schedules
@@ -110,7 +111,7 @@ class PaperLearners(TeamPolicy):
     def act(self, i, obs, reward, info):
         s = int(info["state_index"])
         action_mask = obs["action_mask"][:N_ACTIONS].astype(np.bool_)
-        role_mask = np.array([action_mask[:FIRST_SWEEP_ACTION].any(), action_mask[FIRST_SWEEP_ACTION:].any()])
+        role_mask = np.array([action_mask[:SWEEP_HOME].any(), action_mask[SWEEP_HOME:].any()])
         if self.pending[i] is not None:
             self._learn(i, reward, s, False, role_mask, action_mask)
         if not role_mask.any():
@@ -118,7 +119,7 @@ class PaperLearners(TeamPolicy):
         a = int(self.kernels.choose_action(self.tables[i], self.fresh, s, role_mask, action_mask, self.path_mask,
                                            self.preference[i], self.tau, self.epsilon, self.team.learn[2],
                                            self.condition.temporal_tiebreak, self.rng, self.visited, self.counters))
-        self.pending[i] = (s, 1 if a >= FIRST_SWEEP_ACTION else 0, a)
+        self.pending[i] = (s, int(ROLE_OF_ACTION[a]), a)
         return a
 
     def end(self, i, reward, terminated):
