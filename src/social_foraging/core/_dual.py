@@ -60,8 +60,12 @@ def _install_locators() -> None:
             locators.insert(0, ours)
 
 
-def compile_kernels(functions: dict[str, Callable]) -> dict[str, Callable]:
-    """Return {name: compiled dispatcher} for the plain ``functions`` (a closed set of kernels)."""
+def compile_kernels(functions: dict[str, Callable], inline: frozenset[str] = frozenset()) -> dict[str, Callable]:
+    """Return {name: compiled dispatcher} for the plain ``functions`` (a closed set of kernels).
+
+    The kernels named in ``inline`` are also inlined into their compiled callers at numba's IR level
+    (``inline="always"``); called from Python they are compiled as usual.
+    """
     _KERNEL_FILES.update(os.path.abspath(f.__code__.co_filename) for f in functions.values())
     _install_locators()
     plain_by_id = {id(f): name for name, f in functions.items()}
@@ -75,7 +79,8 @@ def compile_kernels(functions: dict[str, Callable]) -> dict[str, Callable]:
                                           f.__defaults__, f.__closure__)
         copies[name].__qualname__ = f.__qualname__
         copies[name].__module__ = f.__module__
-    compiled = {name: njit(cache=True)(copy) for name, copy in copies.items()}
+    compiled = {name: njit(cache=True, inline="always" if name in inline else "never")(copy)
+                for name, copy in copies.items()}
     for table in global_dicts.values():
         for key, value in list(table.items()):
             if id(value) in plain_by_id:

@@ -32,8 +32,8 @@ from social_foraging.core.q_table import CHOSEN, ETA, PATH_Q, ROLE_Q, row_for_ch
 from social_foraging.core.role_learner import boltzmann_choice, masked_max, q_update_standard
 
 KERNELS = ("robot_xy", "abort_action", "wake_yielding", "set_status", "count_active", "mark_filtered",
-           "refresh_candidates", "start_trial", "place_robots", "save_tally", "run_events", "finish_trial",
-           "simulate_trial", "run_trials")
+           "refresh_candidates", "start_trial", "place_robots", "save_tally", "run_events", "run_events_external",
+           "finish_trial", "simulate_trial", "run_trials")
 
 # Robot parameter columns (float).
 P_SPEED, P_CARRY, P_SWEEP, P_GRIP, P_RELEASE, P_RADIUS, P_START_X, P_START_Y, P_LEADER_KIN = range(9)
@@ -80,6 +80,7 @@ N_PT = 3
 N_T = 9
 TF_LAST_DELIVERY, TF_NOW = range(2)
 N_TF = 2
+INLINE = ("start_trial", "run_events")     # inlined into simulate_trial (see run_events)
 WAIT_ACTION = 8          # the choice of a robot with nothing available: wait until something changes
 FIRST_SWEEP_ACTION = 6
 FIRST_CLUSTER_ACTION = 3
@@ -236,22 +237,27 @@ def save_tally(tally_i, tally_f, delivered, conflicts_avoided, aborts, decisions
     tally_f[TF_NOW] = now
 
 
-def run_events(rp_f, rp_i, static_masks, role_pref, rank_order, home, entity_radius, cluster_gap, flags, learn, dims,
-               sweeping_useful, tables, fresh, visited, counters, tau, epsilon, trial_index, rng, role_counts,
-               action_counts, deliveries, ent, ent_i, ent_b, field_counts, cand, n_cand, rs_f, rs_i, masks, roles,
-               pair, points, tally_i, tally_f, t_end):
-    """Process a trial's events in time order (rank order breaks ties), from the state ``start_trial`` made.
+def run_events(team, tables, fresh, visited, counters, tau, epsilon, trial_index, rng, role_counts, action_counts,
+               deliveries, state, t_end):
+    """Process a trial's events in time order (rank order breaks ties), from ``state`` (``start_trial``'s tuple);
+    ``team`` is (rp_f, rp_i, static_masks, role_pref, rank_order, home, entity_radius, cluster_gap, flags,
+    learn, dims, sweeping_useful). Few arguments, so numba can inline it into ``simulate_trial``
+    (``INLINE``), where the trial's arrays are allocated: inlined, the trainer's loop is as fast as it was
+    written in one function; called, it was 5-15 % slower.
 
     Returns -1 when every entity is home and -2 when the next event lies beyond ``t_end`` (the state
     then stays at that event). With a generator ``rng`` each decision learns and chooses here
-    (``decision.learn_episode``, ``decision.choose_action``). With ``rng`` None (external mode;
-    ``tables`` and ``visited`` may be None too, and numba compiles that variant without the learning
-    branches, so the caller passes only arrays) a decision that has an episode to learn from or
+    (the kernel calls of ``decision.learn_episode`` / ``choose_action``). With ``rng`` None (external
+    mode, ``run_events_external``; ``tables`` and ``visited`` None too, and numba compiles that variant
+    without the learning branches) a decision that has an episode to learn from or
     something to choose returns the robot's index instead, its state in
     ``tally_i[T_STATE]``, its masks in ``masks[M_ACTION]`` / ``roles[RM_ROLE]``, its reward in
     ``rs_f[j, F_REWARD]`` (when ``rs_i[j, I_PENDING]``), and the next call, with the chosen path
     action in ``tally_i[T_CHOICE]`` (``WAIT_ACTION`` when nothing is available), carries it out.
     """
+    (rp_f, rp_i, static_masks, role_pref, rank_order, home, entity_radius, cluster_gap, flags, learn, dims,
+     sweeping_useful) = team
+    ent, ent_i, ent_b, field_counts, cand, n_cand, rs_f, rs_i, masks, roles, pair, points, tally_i, tally_f = state
     n = ent.shape[0]
     m = rp_f.shape[0]
     n_actions = static_masks.shape[1]
@@ -602,6 +608,19 @@ def run_events(rp_f, rp_i, static_masks, role_pref, rank_order, home, entity_rad
     return -1
 
 
+def run_events_external(rp_f, rp_i, static_masks, role_pref, rank_order, home, entity_radius, cluster_gap, flags,
+                        learn, dims, sweeping_useful, fresh, counters, role_counts, action_counts, deliveries, ent, ent_i,
+                        ent_b, field_counts, cand, n_cand, rs_f, rs_i, masks, roles, pair, points, tally_i, tally_f,
+                        t_end):
+    """``run_events`` in external mode, on flat arguments: arrays and numbers cross from Python cheaply, a tuple
+    does not."""
+    team = (rp_f, rp_i, static_masks, role_pref, rank_order, home, entity_radius, cluster_gap, flags, learn, dims,
+            sweeping_useful)
+    state = (ent, ent_i, ent_b, field_counts, cand, n_cand, rs_f, rs_i, masks, roles, pair, points, tally_i, tally_f)
+    return run_events(team, None, fresh, None, counters, 0.0, 0.0, 0, None, role_counts, action_counts, deliveries,
+                      state, t_end)
+
+
 def finish_trial(static_masks, flags, learn, tables, fresh, counters, trial_index, rs_f, rs_i, masks, roles, tally_i,
                  tally_f, result):
     """Close a finished trial: every robot's last episode learns as terminal; the trial's outputs into
@@ -641,15 +660,14 @@ def simulate_trial(entity_start, rp_f, rp_i, static_masks, role_pref, rank_order
     path actions any robot chose there) and ``counters`` (``C_*``) accumulate over trials;
     ``role_counts`` (m, 2) and ``action_counts`` (m, 8) receive this trial's role and path choices.
     """
-    (ent, ent_i, ent_b, field_counts, cand, n_cand, rs_f, rs_i, masks, roles, pair, points, tally_i,
-     tally_f) = start_trial(entity_start, rp_f.shape[0], static_masks.shape[1], deliveries)
-    place_robots(rp_f, rs_f, rs_i)
-    run_events(rp_f, rp_i, static_masks, role_pref, rank_order, home, entity_radius, cluster_gap, flags, learn, dims,
-               sweeping_useful, tables, fresh, visited, counters, tau, epsilon, trial_index, rng, role_counts,
-               action_counts, deliveries, ent, ent_i, ent_b, field_counts, cand, n_cand, rs_f, rs_i, masks, roles,
-               pair, points, tally_i, tally_f, math.inf)
-    finish_trial(static_masks, flags, learn, tables, fresh, counters, trial_index, rs_f, rs_i, masks, roles, tally_i,
-                 tally_f, result)
+    state = start_trial(entity_start, rp_f.shape[0], static_masks.shape[1], deliveries)
+    place_robots(rp_f, state[6], state[7])
+    team = (rp_f, rp_i, static_masks, role_pref, rank_order, home, entity_radius, cluster_gap, flags, learn, dims,
+            sweeping_useful)
+    run_events(team, tables, fresh, visited, counters, tau, epsilon, trial_index, rng, role_counts, action_counts,
+               deliveries, state, math.inf)
+    finish_trial(static_masks, flags, learn, tables, fresh, counters, trial_index, state[6], state[7], state[8],
+                 state[9], state[12], state[13], result)
 
 
 

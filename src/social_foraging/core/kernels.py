@@ -16,6 +16,7 @@ from social_foraging.core._dual import compile_kernels
 _MODULES = (q_table, role_learner, path_learner, decision, intent_estimate, actions, abstract_sim, matrix_games)
 PLAIN_FUNCTIONS = {name: getattr(module, name) for module in _MODULES for name in module.KERNELS}
 PLAIN_FUNCTIONS["encode_state"] = abstract_state.encode_state
+INLINE = frozenset(name for module in _MODULES for name in getattr(module, "INLINE", ()))
 
 _fast: SimpleNamespace | None = None
 _plain = SimpleNamespace(**PLAIN_FUNCTIONS)
@@ -30,5 +31,5 @@ def fast() -> SimpleNamespace:
     """The numba-compiled kernels (same source, same random draws)."""
     global _fast
     if _fast is None:
-        _fast = SimpleNamespace(**compile_kernels(PLAIN_FUNCTIONS))
+        _fast = SimpleNamespace(**compile_kernels(PLAIN_FUNCTIONS, INLINE))
     return _fast

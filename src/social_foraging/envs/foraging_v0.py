@@ -54,12 +54,12 @@ class AbstractTask:
         self.timeout = float(timeout)
         self.kernels = kernels.fast()
         team = self.team
-        # External mode: no tables, visited set or generator (the caller learns and chooses), so that only
-        # arrays and numbers cross into the compiled loop (a typed container or a generator costs ~20 us a call).
+        # External mode: no tables, visited set or generator (the caller learns and chooses); only arrays and
+        # numbers cross into the compiled loop (a typed container or a generator costs ~20 us a call).
         self._fixed = (team.rp_f, team.rp_i, team.static_masks, team.role_pref, team.rank_order, team.home,
                        team.entity_radius, team.cluster_gap, team.flags, team.learn, team.dims, team.sweeping_useful,
-                       None, fresh_row(team.q_floor), None, np.zeros(sim.N_COUNTERS, dtype=np.int64), 0.0, 0.0, 0,
-                       None, np.zeros((self.m, N_ROLES), dtype=np.int64), np.zeros((self.m, N_ACTIONS), dtype=np.int64))
+                       fresh_row(team.q_floor), np.zeros(sim.N_COUNTERS, dtype=np.int64),
+                       np.zeros((self.m, N_ROLES), dtype=np.int64), np.zeros((self.m, N_ACTIONS), dtype=np.int64))
         self.deliveries = np.zeros((self.n, 3))
         self.state: tuple = ()
         self._args: tuple = ()
@@ -77,7 +77,7 @@ class AbstractTask:
         return self._run()
 
     def _run(self) -> int:
-        return int(self.kernels.run_events(*self._args))
+        return int(self.kernels.run_events_external(*self._args))
 
     # The parts of the trial state (``abstract_sim.start_trial``'s tuple) a caller reads.
     @property
