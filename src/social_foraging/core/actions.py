@@ -15,7 +15,7 @@ import numpy as np
 
 from social_foraging.core.social_structure import PICKER, SWEEPER
 
-KERNELS = ("action_available", "available_count", "fill_masks", "leader_reward_factor", "closest_entity", "two_closest", "select_target")
+KERNELS = ("action_available", "fill_masks", "leader_reward_factor", "closest_entity", "two_closest", "select_target")
 
 PICK_SINGLE_HOME = 0
 PICK_SINGLE_ME = 1
@@ -79,19 +79,6 @@ def fill_masks(static_row, n_singles, n_clusters, sweeping_useful, action_mask, 
         if ok:
             count += 1
             role_mask[0 if a < 6 else 1] = True
-    return count
-
-
-def available_count(static_bits, n_singles, n_clusters, sweeping_useful):
-    """The number ``fill_masks`` returns, the static mask given as bits (bit a: action a).
-
-    No array arguments: in numba each costs two atomic reference-count updates per call, which
-    weighed on the simulator's many decisions that end in waiting.
-    """
-    count = 0
-    for a in range(N_ACTIONS):
-        if action_available(a, (static_bits >> a) & 1 == 1, n_singles, n_clusters, sweeping_useful):
-            count += 1
     return count
 
 
