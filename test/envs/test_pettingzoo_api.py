@@ -14,12 +14,16 @@ ENVIRONMENTS = pytest.mark.parametrize("module", [foraging_v0, physical_v0], ids
 
 @ENVIRONMENTS
 def test_aec_api(module):
-    api_test(module.env(seed=3), num_cycles=1000)
+    env = module.env(seed=3)
+    api_test(env, num_cycles=1000)
+    assert env.possible_agents == [f"robot_{i}" for i in range(1, 6)]      # scenario 2's five robots
 
 
 @ENVIRONMENTS
 def test_parallel_api(module):
-    parallel_api_test(module.parallel_env(seed=3), num_cycles=1000)
+    env = module.parallel_env(seed=3)
+    parallel_api_test(env, num_cycles=1000)
+    assert env.possible_agents == [f"robot_{i}" for i in range(1, 6)]
 
 
 @ENVIRONMENTS

@@ -170,9 +170,7 @@ class RobotNode(LeanNode):
             self.get_logger().warning(f"/robot_{robot_id}/pose: non-finite or invalid pose ignored",
                                       throttle_duration_sec=WARN_PERIOD)
             return
-        if self._pose_stamp_ok(f"/robot_{robot_id}/pose", stamp_ns(msg.header.stamp), (robot_id,)):
-            self.poses[robot_id] = (stamp_ns(msg.header.stamp), pose)
-            self._try_compute()
+        self._take_poses(f"/robot_{robot_id}/pose", stamp_ns(msg.header.stamp), {robot_id: pose})
 
     def _on_team_poses(self, msg: TeamPoses) -> None:
         poses = team_poses_from_msg(msg)
@@ -180,22 +178,20 @@ class RobotNode(LeanNode):
             self.get_logger().warning("/world/team_poses: snapshot with a non-finite number, unknown or repeated "
                                       "robot id, or arrays of unequal length ignored", throttle_duration_sec=WARN_PERIOD)
             return
-        stamp = stamp_ns(msg.header.stamp)
-        if self._pose_stamp_ok("/world/team_poses", stamp, poses):
-            for rid, pose in poses.items():
-                self.poses[rid] = (stamp, pose)
-            self._try_compute()
+        self._take_poses("/world/team_poses", stamp_ns(msg.header.stamp), poses)
 
-    def _pose_stamp_ok(self, topic: str, stamp: int, robot_ids) -> bool:
-        """Whether poses of ``robot_ids`` stamped ``stamp`` are neither ahead of the sim clock nor older than
-        the last ones (else warned about, throttled)."""
+    def _take_poses(self, topic: str, stamp: int, poses: dict[int, tuple[float, float, float]]) -> None:
+        """Keep ``poses`` stamped ``stamp`` unless they lie ahead of the sim clock or behind the last ones
+        (warned about, throttled), then try the pending tick."""
         if self._ahead_of_time(stamp):
             self.get_logger().warning(f"{topic}: stamp ahead of the sim clock ignored", throttle_duration_sec=WARN_PERIOD)
-            return False
-        if any(rid in self.poses and stamp < self.poses[rid][0] for rid in robot_ids):
+            return
+        if any(rid in self.poses and stamp < self.poses[rid][0] for rid in poses):
             self.get_logger().warning(f"{topic}: stamp older than the last one ignored", throttle_duration_sec=WARN_PERIOD)
-            return False
-        return True
+            return
+        for rid, pose in poses.items():
+            self.poses[rid] = (stamp, pose)
+        self._try_compute()
 
     def _on_entities(self, msg: EntityArray) -> None:
         views = entities_from_msg(msg)
