@@ -111,8 +111,7 @@ def _sweep(args, options: TeamOptions) -> int:
         scenario = scenarios / ("scenario_2.yaml" if m == 5 else f"team_{m}.yaml")
         for record in (False, True):
             with _PeakMemory() as memory:
-                result, cpu = _run(replace(options, scenario=scenario, trials=1, record=record,
-                                           robots_per_process=args.robots_per_process))
+                result, cpu = _run(replace(options, scenario=scenario, trials=1, record=record))
             rows.append((m, record, result.real_time_factor, cpu, memory.peak_kb / 1024.0, result.startup_seconds))
             print(f"m={m:>3} recorder {'on ' if record else 'off'}: real-time factor {result.real_time_factor:6.1f}, "
                   f"CPU {cpu:7.1f} s, peak memory {memory.peak_kb / 1024:7.0f} MB, start-up "
