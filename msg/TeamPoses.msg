@@ -1,7 +1,8 @@
-# Every active robot's pose at one world step, in one message. The robots read this topic
-# (/world/team_poses) instead of the m topics /robot_<id>/pose, which stay for tools and bags:
-# one delivery per robot per tick instead of m. The numbers equal those of the PoseStamped topics
-# as received (yaw recovered from their quaternion), so either source gives the same commands.
+# Every active robot's pose at one world step, in one message. WorldTick carries it (the robots
+# read it there: one delivery per robot per tick instead of m + 1), and /world/team_poses publishes
+# it for tools; the m topics /robot_<id>/pose stay for tools and bags. The numbers equal those of
+# the PoseStamped topics as received (yaw recovered from their quaternion), so either source gives
+# the same commands.
 
 std_msgs/Header header          # stamp = sim time of the step (the poses' stamp), frame_id = "map"
 uint32[] robot_ids              # robots in the snapshot: the tick's active robots

@@ -209,7 +209,7 @@ def robot_parameters(scenario: Scenario, scenario_path: Path, robot_id: int, opt
     spec = scenario.robots[robot_id - 1]
     learning = scenario.learning
     return {
-        "use_sim_time": True, "robot_id": robot_id, "scenario_file": str(scenario_path.resolve()),
+        "robot_id": robot_id, "scenario_file": str(scenario_path.resolve()),
         "type": spec.type, "rank": int(structure.rank[robot_id - 1]), "affiliation": spec.affiliation,
         "alpha": learning.alpha, "gamma": learning.gamma,
         "temperature_initial": learning.temperature.initial, "temperature_final": learning.temperature.final,
@@ -225,7 +225,7 @@ def robot_parameters(scenario: Scenario, scenario_path: Path, robot_id: int, opt
 def world_parameters(scenario_path: Path, options: TeamOptions, run_dir: Path, recorder_topics=()) -> dict:
     """world_sim's ros__parameters; ``recorder_topics``: what the world waits for the recorder to subscribe."""
     return {
-        "use_sim_time": True, "scenario_file": str(scenario_path.resolve()), "seed": options.seed,
+        "scenario_file": str(scenario_path.resolve()), "seed": options.seed,
         "trials": options.trials, "lockstep": options.lockstep, "real_time_factor": options.rtf,
         "control_period": options.control_period, "physics_dt": options.physics_dt, "executor": options.executor,
         "step_timeout": options.step_timeout, "trial_timeout": options.trial_timeout,

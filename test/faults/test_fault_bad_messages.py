@@ -30,6 +30,7 @@ pytestmark = [pytest.mark.ros, pytest.mark.slow]
 INJECT_PERIOD = 0.05        # s between bursts: each kind ~20 times a second
 WARN_PERIOD = 2.0           # the nodes' throttle period
 TRIALS = 6
+ROGUE_TICK = 10 ** 9        # the tick number of injected ticks
 
 
 def _injector(probe: Probe):
@@ -39,7 +40,7 @@ def _injector(probe: Probe):
     from social_foraging.nodes import qos
     node = probe.node
     pubs = {
-        "poses": node.create_publisher(TeamPoses, "/world/team_poses", qos.POSE_STREAM),
+        "tick": node.create_publisher(WorldTick, "/world/tick", qos.LOCKSTEP),
         "cmd": node.create_publisher(Twist, "/robot_1/cmd_vel", qos.COMMAND),
         "gripper": node.create_publisher(GripperCommand, "/robot_1/gripper", qos.COMMAND),
         "entities": node.create_publisher(EntityArray, "/world/entities", qos.LATEST_STATE),
@@ -50,7 +51,8 @@ def _injector(probe: Probe):
     seen = {"first": None, "latest_ns": 0, "tick": 0}
 
     def on_tick(msg):
-        seen["tick"] = max(seen["tick"], msg.tick)
+        if msg.tick < ROGUE_TICK:       # the world's ticks, not the injected ones
+            seen["tick"] = max(seen["tick"], msg.tick)
 
     node.create_subscription(WorldTick, "/world/tick", on_tick, qos.LOCKSTEP)
 
@@ -65,17 +67,22 @@ def _injector(probe: Probe):
     def burst():
         k = count["bursts"]
         count["bursts"] += 1
-        poses = TeamPoses(robot_ids=[2], x=[math.nan if k % 2 else math.inf], y=[0.0], yaw=[0.0])
-        poses.header.stamp.sec = 10 ** 6                    # far in the future: must not matter either
-        pubs["poses"].publish(poses)
-        ahead = TeamPoses(robot_ids=[2], x=[2.0], y=[0.0], yaw=[0.0])   # finite, but stamped far ahead
+        # Ticks from no world, far ahead (their tick number too): none may become a robot's clock or tick.
+        for poses in (TeamPoses(robot_ids=[2], x=[math.nan if k % 2 else math.inf], y=[0.0], yaw=[0.0]),
+                      TeamPoses(robot_ids=[9], x=[1.0], y=[1.0], yaw=[0.0]),      # no such robot
+                      TeamPoses(robot_ids=[2, 2], x=[1.0, 1.0], y=[1.0, 1.0], yaw=[0.0, 0.0]),
+                      TeamPoses(robot_ids=[2], x=[1.0], y=[1.0, 2.0], yaw=[0.0])):
+            rogue = WorldTick(tick=ROGUE_TICK, active_robot_ids=[2], trial_running=True, poses=poses)
+            rogue.header.stamp.sec = rogue.poses.header.stamp.sec = 10 ** 6
+            pubs["tick"].publish(rogue)
+        ahead = WorldTick(tick=ROGUE_TICK, active_robot_ids=[2], trial_running=True,   # snapshot stamped unlike the tick
+                          poses=TeamPoses(robot_ids=[2], x=[2.0], y=[0.0], yaw=[0.0]))
         ahead.header.stamp.sec = 10 ** 6
-        pubs["poses"].publish(ahead)
+        pubs["tick"].publish(ahead)
         if seen["first"] is not None:
             future = EntityArray(entities=seen["first"].entities)   # the world's list, stamped far ahead
             future.header.stamp.sec = 10 ** 6
             pubs["entities"].publish(future)
-        pubs["poses"].publish(TeamPoses(robot_ids=[9], x=[1.0], y=[1.0], yaw=[0.0]))     # no such robot
         # Foreign, well-formed commands for robot 1: full speed ahead, a grip and a release.
         cmd = Twist()
         cmd.linear.x, cmd.angular.z = 0.5, 1.0
@@ -142,11 +149,10 @@ def test_injected_bad_messages_are_ignored_with_throttled_warnings_and_the_trial
         assert "Traceback" not in log, name
     # The nodes lived for at most ``duration`` s; a throttled warning repeats at most every 2 s.
     most = math.ceil(duration / WARN_PERIOD) + 1
-    expected = [("robot_1", "/world/team_poses: snapshot with a non-finite number"),
-                ("robot_3", "/world/team_poses: snapshot with a non-finite number"),
+    expected = [("robot_1", "/world/tick: pose snapshot with a non-finite number"),
+                ("robot_3", "/world/tick: pose snapshot with a non-finite number"),
                 ("robot_1", "/world/entities: list older than the last one ignored"),
                 ("robot_2", "/world/entities: list with unknown or missing entity ids ignored"),
-                ("robot_1", "/world/team_poses: stamp ahead of the sim clock ignored"),
                 ("robot_3", "/world/entities: list stamped ahead of the sim clock ignored"),
                 ("world_sim", "/robot_1/step_ack: non-finite command ignored"),
                 ("world_sim", "/robot_1/step_ack: request with robot_id 7"),

@@ -109,7 +109,8 @@ def test_topics_and_types(team):
 def test_robots_communicate_only_through_observation(team):
     """No robot subscribes to another robot's role, action, command, gripper or ack (Sec. IV)."""
     _, node, executor, _ = team
-    allowed = {"/clock", "/world/entities", "/world/tick", "/world/team_poses"}
+    # The tick carries the pose snapshot, and is the robots' clock: no /clock, no /world/team_poses.
+    allowed = {"/world/entities", "/world/tick"}
     private = re.compile(r"^/robot_(\d+)/(role|action|cmd_vel|gripper|step_ack)$")
     for rid in ROBOTS:
         def subscriptions():
@@ -118,7 +119,7 @@ def test_robots_communicate_only_through_observation(team):
         subscribed = subscriptions()
         assert not [t for t in subscribed if private.match(t)], subscribed
         assert subscribed <= allowed, subscribed - allowed
-        assert {"/world/team_poses", "/world/entities"} <= subscribed
+        assert subscribed == allowed, subscribed
 
 
 def test_roles_can_be_watched(team):
@@ -137,15 +138,17 @@ def test_roles_can_be_watched(team):
 def test_non_finite_messages_are_ignored_with_throttled_warnings(team):
     processes, node, executor, ticks = team
     from social_foraging.nodes import qos
-    poses_pub = node.create_publisher(TeamPoses, "/world/team_poses", qos.POSE_STREAM)
+    tick_pub = node.create_publisher(WorldTick, "/world/tick", qos.LOCKSTEP)
     ack_pub = node.create_publisher(StepAck, "/robot_1/step_ack", qos.LOCKSTEP)
     entities_pub = node.create_publisher(EntityArray, "/world/entities", qos.LATEST_STATE)
     time.sleep(1.0)
     before = len(ticks)
     for k in range(60):
-        bad_poses = TeamPoses(robot_ids=[2], x=[math.nan if k % 2 else math.inf], y=[0.0], yaw=[0.0])
-        bad_poses.header.stamp.sec = 10 ** 6
-        poses_pub.publish(bad_poses)
+        # A tick from no world, far ahead, whose snapshot is not finite: it must not stall the robots.
+        bad_tick = WorldTick(tick=10 ** 9, active_robot_ids=[2], trial_running=True,
+                             poses=TeamPoses(robot_ids=[2], x=[math.nan if k % 2 else math.inf], y=[0.0], yaw=[0.0]))
+        bad_tick.header.stamp.sec = bad_tick.poses.header.stamp.sec = 10 ** 6
+        tick_pub.publish(bad_tick)
         # In lockstep the ack carries the tick's command (a cmd_vel is not read): a NaN one is refused.
         ack_pub.publish(StepAck(robot_id=1, tick=10 ** 9, linear=math.inf if k % 2 else math.nan))
         bad_entities = EntityArray()
@@ -159,7 +162,7 @@ def test_non_finite_messages_are_ignored_with_throttled_warnings(team):
         assert child.poll() is None, f"{name} died"
     robot_log = processes.log("robot_1")
     world_log = processes.log("world_sim")
-    pose_warnings = robot_log.count("/world/team_poses: snapshot with a non-finite number")
+    pose_warnings = robot_log.count("/world/tick: pose snapshot with a non-finite number")
     entity_warnings = robot_log.count("/world/entities: list with a non-finite position")
     cmd_warnings = world_log.count("/robot_1/step_ack: non-finite command ignored")
     # 60 bad messages of each kind within about two seconds: warned about, but throttled.

@@ -1,9 +1,12 @@
 """robot: one team member as a ROS 2 node (run one process per robot, namespace ``/robot_<id>``).
 
-Subscribes only to what a robot can observe: ``/clock`` (sim time), ``/world/entities``, the robots'
-poses and the lockstep ``/world/tick``. The poses come from ``/world/team_poses`` (one TeamPoses per
-tick, parameter ``pose_source: team_poses``, the default) or from every robot's ``/robot_<j>/pose``
-(``pose_topics``, e.g. where each robot's pose comes from its own localisation or motion capture). It never subscribes to another robot's role,
+Subscribes only to what a robot can observe: the lockstep ``/world/tick``, ``/world/entities`` and
+the robots' poses. The poses come from the snapshot that each tick carries (parameter ``pose_source:
+team_poses``, the default: one message per robot per tick) or from every robot's ``/robot_<j>/pose``
+(``pose_topics``, e.g. where each robot's pose comes from its own localisation or motion capture).
+The tick is the robot's clock (its stamp is sim time, and every output carries it), so a robot does not
+subscribe to ``/clock`` and run_team leaves its ``use_sim_time`` false: with rclpy's /clock
+subscription each robot would wake twice per tick instead of once. It never subscribes to another robot's role,
 action, command or gripper topic (indirect communication, Sec. IV). Each tick it builds an
 :class:`~social_foraging.robot.agent.Observation`, calls the agent (the core's learners and
 rules, the same code as the trainer) and publishes, relative to its namespace: ``cmd_vel``
@@ -31,8 +34,7 @@ import rclpy
 from geometry_msgs.msg import PoseStamped, Twist
 from rcl_interfaces.msg import ParameterDescriptor
 from rclpy.executors import ExternalShutdownException
-from social_foraging_interfaces.msg import (ActionState, EntityArray, GripperCommand, RoleState, StepAck,
-                                            TeamPoses, WorldTick)
+from social_foraging_interfaces.msg import ActionState, EntityArray, GripperCommand, RoleState, StepAck, WorldTick
 
 from social_foraging.core.abstract_state import state_encoding
 from social_foraging.core.policy_table import PolicyTables, load_policy, save_policy
@@ -52,8 +54,8 @@ from social_foraging.nodes.team_setup import EXECUTORS, EXIT_CRASH, check_execut
 CONDITIONS = {"social": Condition.social_default, "non_social": Condition.non_social}
 POSE_SOURCES = ("team_poses", "pose_topics")
 WARN_PERIOD = 2.0   # s between repeats of the same warning
-# A pose or entity list stamped further ahead of the latest sim time seen (clock or tick) is not
-# from this world: taken as the newest it would make every real message look old and stall the robot.
+# A pose or entity list stamped further than this past the next tick is not from this world: taken
+# as the newest it would make every real message look old and stall the robot.
 AHEAD_LIMIT_NS = 1_000_000_000
 
 
@@ -85,7 +87,7 @@ class RobotNode(LeanNode):
         self.seed = _declare(self, "seed", 0, "experiment seed; the robot's generator is seeded (seed, robot_id)")
         self.lockstep = _declare(self, "lockstep", True, "wait for every pose of a tick before computing it")
         pose_source = _declare(self, "pose_source", "team_poses",
-                               "team_poses (/world/team_poses, one message per tick) or pose_topics (/robot_<j>/pose)")
+                               "team_poses (the snapshot /world/tick carries) or pose_topics (/robot_<j>/pose)")
         control_period = _declare(self, "control_period", 0.25, "sim s per tick (as world_sim's)")
         self.executor_kind = check_executor(source, _declare(
             self, "executor", "events", f"rclpy executor that spins this node: {' or '.join(EXECUTORS)}"))
@@ -140,9 +142,8 @@ class RobotNode(LeanNode):
         self.ack_pub = self.create_publisher(StepAck, "step_ack", qos.LOCKSTEP)
         self.create_subscription(WorldTick, "/world/tick", self._on_tick, qos.LOCKSTEP)
         self.create_subscription(EntityArray, "/world/entities", self._on_entities, qos.LATEST_STATE)
-        if pose_source == "team_poses":
-            self.create_subscription(TeamPoses, "/world/team_poses", self._on_team_poses, qos.POSE_STREAM)
-        else:
+        self.pose_source = pose_source
+        if pose_source == "pose_topics":
             for robot in scenario.robots:
                 self.create_subscription(PoseStamped, f"/robot_{robot.id}/pose",
                                          lambda msg, rid=robot.id: self._on_pose(rid, msg), qos.POSE_STREAM)
@@ -155,6 +156,7 @@ class RobotNode(LeanNode):
         self.pending_tick: WorldTick | None = None
         self.done_tick = -1
         self.latest_tick_ns = 0
+        self.period_ns = round(control_period * 1e9)
         self.last_ack: StepAck | None = None       # the answer to done_tick, re-sent when the tick is
         self.trials_closed: set[int] = set()
         self.trial_index = 0
@@ -170,28 +172,38 @@ class RobotNode(LeanNode):
             self.get_logger().warning(f"/robot_{robot_id}/pose: non-finite or invalid pose ignored",
                                       throttle_duration_sec=WARN_PERIOD)
             return
-        self._take_poses(f"/robot_{robot_id}/pose", stamp_ns(msg.header.stamp), {robot_id: pose})
+        if self._take_poses(f"/robot_{robot_id}/pose", stamp_ns(msg.header.stamp), {robot_id: pose}):
+            self._try_compute()
 
-    def _on_team_poses(self, msg: TeamPoses) -> None:
-        poses = team_poses_from_msg(msg)
-        if poses is None or not all(1 <= rid <= self.scenario.n_robots for rid in poses):
-            self.get_logger().warning("/world/team_poses: snapshot with a non-finite number, unknown or repeated "
-                                      "robot id, or arrays of unequal length ignored", throttle_duration_sec=WARN_PERIOD)
-            return
-        self._take_poses("/world/team_poses", stamp_ns(msg.header.stamp), poses)
+    def _take_snapshot(self, tick: WorldTick) -> bool:
+        """Keep the pose snapshot a tick carries; False (warned about, throttled) when it is unusable.
 
-    def _take_poses(self, topic: str, stamp: int, poses: dict[int, tuple[float, float, float]]) -> None:
-        """Keep ``poses`` stamped ``stamp`` unless they lie ahead of the sim clock or behind the last ones
-        (warned about, throttled), then try the pending tick."""
+        No ahead-of-time check: the tick is the robot's clock, and its snapshot carries its stamp."""
+        poses = team_poses_from_msg(tick.poses)
+        if (poses is None or not all(1 <= rid <= self.scenario.n_robots for rid in poses)
+                or tick.poses.header.stamp != tick.header.stamp):
+            self.get_logger().warning("/world/tick: pose snapshot with a non-finite number, unknown or repeated "
+                                      "robot id, arrays of unequal length or another stamp than the tick's ignored",
+                                      throttle_duration_sec=WARN_PERIOD)
+            return False
+        self._store_poses(stamp_ns(tick.header.stamp), poses)
+        return True
+
+    def _take_poses(self, topic: str, stamp: int, poses: dict[int, tuple[float, float, float]]) -> bool:
+        """Keep ``poses`` stamped ``stamp`` unless they lie ahead of the ticks or behind the last ones
+        (False, warned about, throttled)."""
         if self._ahead_of_time(stamp):
             self.get_logger().warning(f"{topic}: stamp ahead of the sim clock ignored", throttle_duration_sec=WARN_PERIOD)
-            return
+            return False
         if any(rid in self.poses and stamp < self.poses[rid][0] for rid in poses):
             self.get_logger().warning(f"{topic}: stamp older than the last one ignored", throttle_duration_sec=WARN_PERIOD)
-            return
+            return False
+        self._store_poses(stamp, poses)
+        return True
+
+    def _store_poses(self, stamp: int, poses: dict[int, tuple[float, float, float]]) -> None:
         for rid, pose in poses.items():
             self.poses[rid] = (stamp, pose)
-        self._try_compute()
 
     def _on_entities(self, msg: EntityArray) -> None:
         views = entities_from_msg(msg)
@@ -217,16 +229,18 @@ class RobotNode(LeanNode):
         self._try_compute()
 
     def _ahead_of_time(self, stamp: int) -> bool:
-        """A stamp more than AHEAD_LIMIT_NS past the latest sim time seen on /clock or /world/tick."""
-        return stamp > max(self.get_clock().now().nanoseconds, self.latest_tick_ns) + AHEAD_LIMIT_NS
+        """A stamp more than AHEAD_LIMIT_NS past the next tick's (the latest tick's plus a control period)."""
+        return stamp > self.latest_tick_ns + self.period_ns + AHEAD_LIMIT_NS
 
     def _on_tick(self, msg: WorldTick) -> None:
-        self.latest_tick_ns = max(self.latest_tick_ns, stamp_ns(msg.header.stamp))
         if msg.tick < self.done_tick:
             return
         if msg.tick == self.done_tick:
             self.ack_pub.publish(self.last_ack)     # a re-sent tick: the same answer again, compute nothing
             return
+        if self.pose_source == "team_poses" and not self._take_snapshot(msg):
+            return
+        self.latest_tick_ns = max(self.latest_tick_ns, stamp_ns(msg.header.stamp))
         self.pending_tick = msg
         self.trial_index = int(msg.trial_index)
         self._try_compute()

@@ -294,10 +294,12 @@ class WorldSim(LeanNode):
         if not resend:
             self.clock_pub.publish(ClockMsg(clock=time_msg(frame.stamp_ns)))
         for rid in frame.active_ids:
-            # Read by the recorder and tools (the robots read /world/team_poses): not built for no one.
+            # Read by the recorder and tools (the robots read the tick's snapshot): not built for no one.
             if self.links[rid].pose_pub.get_subscription_count() > 0:
                 self.links[rid].pose_pub.publish(pose_msg(frame.stamp_ns, *frame.poses[rid]))
-        self.team_poses_pub.publish(team_poses_msg(frame.stamp_ns, frame.poses, frame.active_ids))
+        snapshot = team_poses_msg(frame.stamp_ns, frame.poses, frame.active_ids)
+        if self.team_poses_pub.get_subscription_count() > 0:
+            self.team_poses_pub.publish(snapshot)
         if frame.entities_changed or resend:
             self.entities_pub.publish(entity_array_msg(frame.entities_stamp_ns, frame.trial_index, list(frame.entities)))
         if not resend and (self.last_markers_ns is None
@@ -315,6 +317,7 @@ class WorldSim(LeanNode):
         tick.entities_stamp_ns = frame.entities_stamp_ns
         tick.active_robot_ids = list(frame.active_ids)
         tick.trial_running = frame.trial_running
+        tick.poses = snapshot
         self.tick_pub.publish(tick)
         if not resend:
             self.tick_sent_at = self.steady.now()
