@@ -2,9 +2,11 @@
 
 Each control tick (``control_period`` of sim time, ``control_period / physics_dt`` physics substeps)
 it applies every robot's latest ``cmd_vel`` and pending gripper requests, steps the PhysicsWorld,
-then publishes ``/clock``, every active robot's ``pose``, ``/world/entities`` (when they changed, and
-at ``entities_period`` while a single is being pushed), ``/world/markers`` (every ``markers_period``)
-and last ``/world/tick``.
+then publishes ``/clock``, ``/world/entities`` (when they changed, and at ``entities_period`` while a
+single is being pushed) and ``/world/tick``, which carries every active robot's pose; after the tick,
+while the robots compute, it publishes what tools and the bag read: each robot's ``pose``,
+``/world/team_poses`` (both only when subscribed), ``/world/markers`` (every ``markers_period``) and
+``/world/trial`` events.
 
 Lockstep (default): the next tick is computed only when every active robot has answered the current
 tick with a ``step_ack``, which carries the robot's velocity command and gripper requests for that tick:
@@ -290,25 +292,14 @@ class WorldSim(LeanNode):
         self.done.set_result(code)
 
     def _publish_frame(self, frame: TickFrame, resend: bool = False) -> None:
-        """Publish a frame: /clock, poses, entities (when changed), markers (at their rate), events, tick."""
+        """Publish a frame: /clock, the entity list (when changed) and the tick with its pose snapshot,
+        which is all a robot needs; then what tools and the bag read (the per-robot poses, the snapshot
+        on /world/team_poses, markers at their rate, trial events), while the robots already compute."""
         if not resend:
             self.clock_pub.publish(ClockMsg(clock=time_msg(frame.stamp_ns)))
-        for rid in frame.active_ids:
-            # Read by the recorder and tools (the robots read the tick's snapshot): not built for no one.
-            if self.links[rid].pose_pub.get_subscription_count() > 0:
-                self.links[rid].pose_pub.publish(pose_msg(frame.stamp_ns, *frame.poses[rid]))
-        snapshot = team_poses_msg(frame.stamp_ns, frame.poses, frame.active_ids)
-        if self.team_poses_pub.get_subscription_count() > 0:
-            self.team_poses_pub.publish(snapshot)
         if frame.entities_changed or resend:
             self.entities_pub.publish(entity_array_msg(frame.entities_stamp_ns, frame.trial_index, list(frame.entities)))
-        if not resend and (self.last_markers_ns is None
-                           or frame.stamp_ns - self.last_markers_ns >= self.markers_period * 1e9):
-            self.last_markers_ns = frame.stamp_ns
-            self.markers_pub.publish(self._markers(frame))
-        if not resend:
-            for event in frame.trial_events:
-                self._publish_trial_event(frame.stamp_ns, event)
+        snapshot = team_poses_msg(frame.stamp_ns, frame.poses, frame.active_ids)
         tick = WorldTick()
         tick.header.stamp = time_msg(frame.stamp_ns)
         tick.header.frame_id = "map"
@@ -322,6 +313,20 @@ class WorldSim(LeanNode):
         if not resend:
             self.tick_sent_at = self.steady.now()
             self.last_resend_at = self.tick_sent_at
+        for rid in frame.active_ids:
+            # Robots with pose_source pose_topics wait for these; the others and the bag need them only
+            # as a record, so they are not built for no one.
+            if self.links[rid].pose_pub.get_subscription_count() > 0:
+                self.links[rid].pose_pub.publish(pose_msg(frame.stamp_ns, *frame.poses[rid]))
+        if self.team_poses_pub.get_subscription_count() > 0:
+            self.team_poses_pub.publish(snapshot)
+        if not resend and (self.last_markers_ns is None
+                           or frame.stamp_ns - self.last_markers_ns >= self.markers_period * 1e9):
+            self.last_markers_ns = frame.stamp_ns
+            self.markers_pub.publish(self._markers(frame))
+        if not resend:
+            for event in frame.trial_events:
+                self._publish_trial_event(frame.stamp_ns, event)
 
     def _publish_trial_event(self, stamp: int, event: TrialEventFrame) -> None:
         msg = TrialEvent()
