@@ -1,0 +1,158 @@
+#!/usr/bin/env python3
+"""Benchmark: the ceiling that the lockstep itself puts on the ROS team (not a timed test).
+
+    python scripts/bench_lockstep_floor.py --robots 5,20
+
+For each size, one process per robot that does nothing but answer the tick: a WorldTick (with a pose
+snapshot of the team) in, a StepAck out, with the robot node's QoS, LeanNode and EventsExecutor. A driver
+plays the world: it publishes the next tick once every robot acked the last one. No physics and no
+learning, so ticks/s here bounds what run_team can reach with one process per robot on this machine;
+the real-time factor is that rate times the default control period (0.25 s).
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT / "src"))
+
+from social_foraging.errors import InputError, run_cli  # noqa: E402
+
+CONTROL_PERIOD = 0.25      # sim s per tick, run_team's default
+DISCOVERY_TIMEOUT = 60.0   # wall s for every echo to match the driver
+
+
+def echo(robot_id: int) -> None:
+    """One robot that only answers ticks, until SIGTERM."""
+    import rclpy
+    from rclpy.experimental import EventsExecutor
+    from social_foraging_interfaces.msg import StepAck, WorldTick
+    from social_foraging.nodes import qos
+    from social_foraging.nodes.lean_node import LeanNode
+    rclpy.init()
+    node = LeanNode("robot", namespace=f"/robot_{robot_id}")
+    ack_pub = node.create_publisher(StepAck, "step_ack", qos.LOCKSTEP)
+
+    def on_tick(tick: WorldTick) -> None:
+        ack = StepAck()
+        ack.header.stamp = tick.header.stamp
+        ack.robot_id = robot_id
+        ack.tick = tick.tick
+        ack_pub.publish(ack)
+
+    node.create_subscription(WorldTick, "/world/tick", on_tick, qos.LOCKSTEP)
+    executor = EventsExecutor()
+    executor.add_node(node)
+    signal.signal(signal.SIGTERM, lambda *_: rclpy.try_shutdown())
+    try:
+        while rclpy.ok():
+            executor.spin_once(timeout_sec=0.1)
+    except Exception:  # noqa: BLE001 - the context goes away under the spin at SIGTERM
+        pass
+
+
+def measure(robots: int, ticks: int) -> float:
+    """Ticks per wall second of a lockstep of ``robots`` echo processes."""
+    import rclpy
+    from rclpy.experimental import EventsExecutor
+    from social_foraging_interfaces.msg import StepAck, TeamPoses, WorldTick
+    from social_foraging.nodes import qos
+    from social_foraging.nodes.lean_node import LeanNode
+    children = [subprocess.Popen([sys.executable, __file__, "--echo", str(rid)]) for rid in range(1, robots + 1)]
+    try:
+        rclpy.init()
+        node = LeanNode("world_sim")
+        tick_pub = node.create_publisher(WorldTick, "/world/tick", qos.LOCKSTEP)
+        ids = list(range(1, robots + 1))
+        state = {"tick": 0, "acked": set()}
+
+        def publish_tick() -> None:
+            tick = WorldTick(tick=state["tick"], active_robot_ids=ids, trial_running=True,
+                             poses=TeamPoses(robot_ids=ids, x=[1.0] * robots, y=[2.0] * robots, yaw=[0.0] * robots))
+            tick_pub.publish(tick)
+
+        def on_ack(ack: StepAck) -> None:
+            if ack.tick == state["tick"]:
+                state["acked"].add(ack.robot_id)
+                if len(state["acked"]) == robots:
+                    state["acked"] = set()
+                    state["tick"] += 1
+                    publish_tick()
+
+        for rid in ids:
+            node.create_subscription(StepAck, f"/robot_{rid}/step_ack", on_ack, qos.LOCKSTEP)
+        executor = EventsExecutor()
+        executor.add_node(node)
+        deadline = time.monotonic() + DISCOVERY_TIMEOUT
+        while tick_pub.get_subscription_count() < robots or any(
+                node.count_publishers(f"/robot_{rid}/step_ack") == 0 for rid in ids):
+            if time.monotonic() > deadline:
+                raise RuntimeError(f"the {robots} echo processes did not match within {DISCOVERY_TIMEOUT:g} s")
+            executor.spin_once(timeout_sec=0.1)
+        time.sleep(1.0)      # the last endpoints settle
+        publish_tick()
+        started = time.perf_counter()
+        while state["tick"] < ticks:
+            executor.spin_once(timeout_sec=0.1)
+        rate = ticks / (time.perf_counter() - started)
+        node.destroy_node()
+        rclpy.try_shutdown()
+        return rate
+    finally:
+        for child in children:
+            child.terminate()
+        for child in children:
+            try:
+                child.wait(timeout=10)
+            except subprocess.TimeoutExpired:
+                child.kill()
+
+
+def main() -> int:
+    if "--echo" in sys.argv:
+        echo(int(sys.argv[sys.argv.index("--echo") + 1]))
+        return 0
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--robots", default="5,20", help="comma-separated team sizes (default 5,20)")
+    parser.add_argument("--ticks", type=int, default=2000, help="ticks measured per size (default 2000)")
+    parser.add_argument("--domain-id", type=int, default=None, help="ROS_DOMAIN_ID (default: a free one)")
+    args = parser.parse_args()
+    try:
+        sizes = [int(v) for v in args.robots.split(",")]
+    except ValueError:
+        raise InputError("command line", "--robots", f"expected comma-separated integers, got {args.robots!r}") from None
+    if not sizes or min(sizes) < 1 or args.ticks < 1:
+        raise InputError("command line", "--robots", "team sizes and --ticks must be >= 1")
+    from social_foraging.team_run import claim_domain
+    domain, lock = claim_domain(args.domain_id)
+    os.environ["ROS_DOMAIN_ID"] = str(domain)
+    os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
+    try:
+        for robots in sizes:
+            # Each size in a fresh process: rclpy initialises once per process.
+            out = subprocess.run([sys.executable, __file__, "--one", str(robots), str(args.ticks)],
+                                 capture_output=True, text=True, check=False)
+            sys.stdout.write(out.stdout)
+            if out.returncode != 0:
+                sys.stderr.write(out.stderr)
+                return 1
+    finally:
+        lock.close()
+    return 0
+
+
+if __name__ == "__main__":
+    if "--one" in sys.argv:
+        robots, ticks = (int(v) for v in sys.argv[sys.argv.index("--one") + 1:][:2])
+        rate = measure(robots, ticks)
+        print(f"robots {robots:3d}: {rate:7.0f} ticks/s, real-time factor {rate * CONTROL_PERIOD:5.1f} "
+              f"(control period {CONTROL_PERIOD:g} s), nothing computed")
+        sys.exit(0)
+    run_cli(main)
