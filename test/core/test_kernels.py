@@ -29,3 +29,22 @@ def test_compiled_kernel_calls_compiled_kernels():
     assert hasattr(fast_globals["boltzmann_choice"], "py_func")
     assert not hasattr(kernels.plain().run_events.__globals__["boltzmann_choice"], "py_func")
     assert kernels.fast().masked_max(np.array([1.0, 5.0]), np.array([True, False])) == 1.0
+
+
+def test_no_kernel_runs_without_the_gil_so_plain_reference_counts_are_safe():
+    # _dual turns numba's atomic reference counts off; that is only safe while every kernel holds the GIL.
+    fast = kernels.fast()
+    for name in kernels.PLAIN_FUNCTIONS:
+        options = getattr(fast, name).targetoptions
+        assert not options.get("nogil") and not options.get("parallel"), name
+
+
+def test_reference_counts_are_plain_in_a_fresh_process_and_results_unchanged():
+    import subprocess
+    import sys
+    code = ("from social_foraging.core import _dual, kernels; import numpy as np; "
+            "from numba.core.runtime import nrtdynmod; "
+            "print(_dual.NON_ATOMIC_REFCOUNTS, nrtdynmod._define_atomic_inc_dec is _dual._plain_inc_dec, "
+            "kernels.fast().masked_max(np.array([1.0, 5.0]), np.array([True, False])))")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout.split()
+    assert out == ["True", "True", "1.0"]

@@ -12,6 +12,7 @@ import json
 import subprocess
 import sys
 import time
+from collections import Counter
 
 import pytest
 
@@ -79,7 +80,10 @@ def test_two_runs_at_once_do_not_see_each_other(fault_team, tmp_path):
             run.close()
     assert codes == [0, 0], [run.stdout + run.stderr for run in runs]
     for nodes in seen:
-        assert sorted(n for n in nodes if n[0] != "isolation_probe") == sorted(OWN_NODES), nodes
+        # Both runs name their nodes alike, so the other run's would show up as a second copy (or an unknown
+        # name). Each was seen once while the probe waited; a run may finish before this snapshot (fewer names).
+        extra = Counter(n for n in nodes if n[0] != "isolation_probe") - Counter(OWN_NODES)
+        assert not extra, nodes
     for seed, run in zip((0, 1), runs):
         got = [t["completion_time"] for t in json.loads((run.run_dir / "world.json").read_text())["trials"]]
         assert got == _alone_completion_times(scenario, policy, trials, seed), seed

@@ -141,7 +141,10 @@ def test_non_finite_messages_are_ignored_with_throttled_warnings(team):
     tick_pub = node.create_publisher(WorldTick, "/world/tick", qos.LOCKSTEP)
     ack_pub = node.create_publisher(StepAck, "/robot_1/step_ack", qos.LOCKSTEP)
     entities_pub = node.create_publisher(EntityArray, "/world/entities", qos.LATEST_STATE)
-    time.sleep(1.0)
+    # Volatile samples published before a robot matched are lost to it: wait until every robot matched.
+    assert _spin_until(node, executor, lambda: tick_pub.get_subscription_count() >= len(ROBOTS) + 1   # + our own
+                       and entities_pub.get_subscription_count() >= len(ROBOTS)
+                       and ack_pub.get_subscription_count() >= 1, 30.0), "the robots did not match the probe"
     before = len(ticks)
     for k in range(60):
         # A tick from no world, far ahead, whose snapshot is not finite: it must not stall the robots.
@@ -160,14 +163,20 @@ def test_non_finite_messages_are_ignored_with_throttled_warnings(team):
     assert _spin_until(node, executor, lambda: len(ticks) > before + 40, 30.0), "the team stopped stepping"
     for name, child in processes.children.items():
         assert child.poll() is None, f"{name} died"
-    robot_log = processes.log("robot_1")
-    world_log = processes.log("world_sim")
-    pose_warnings = robot_log.count("/world/tick: pose snapshot with a non-finite number")
-    entity_warnings = robot_log.count("/world/entities: list with a non-finite position")
-    cmd_warnings = world_log.count("/robot_1/step_ack: non-finite command ignored")
+
+    def warnings():
+        robot_log, world_log = processes.log("robot_1"), processes.log("world_sim")
+        return (robot_log.count("/world/tick: pose snapshot with a non-finite number"),
+                robot_log.count("/world/entities: list with a non-finite position"),
+                world_log.count("/robot_1/step_ack: non-finite command ignored"))
+
+    # A reader can match the probe's writer after the writer matched it (transient-local lists then
+    # arrive late): wait for the warnings themselves, not for a number of ticks.
+    _spin_until(node, executor, lambda: min(warnings()) >= 1, 30.0)
+    pose_warnings, entity_warnings, cmd_warnings = warnings()
     # 60 bad messages of each kind within about two seconds: warned about, but throttled.
     assert 1 <= pose_warnings <= 4 and 1 <= entity_warnings <= 4 and 1 <= cmd_warnings <= 4, \
         (pose_warnings, entity_warnings, cmd_warnings)
     for rid in ROBOTS:
         assert "Traceback" not in processes.log(f"robot_{rid}")
-    assert "Traceback" not in world_log
+    assert "Traceback" not in processes.log("world_sim")

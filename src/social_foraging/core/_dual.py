@@ -16,9 +16,36 @@ from typing import Callable
 
 from numba import njit
 from numba.core import caching
+from numba.core.runtime import nrt, nrtdynmod
 
 _KERNEL_FILES: set[str] = set()
 
+# numba updates reference counts atomically (for code that runs without the GIL), and those locked
+# updates were half of the trainer's time on the paper's scenarios (measured with gdb on NRT_incref).
+# No kernel here releases the GIL (``njit`` without nogil or parallel; a test checks it), so numba code
+# never runs in two threads of a process at once and plain updates are safe. numba's own switch for
+# this (``nrtdynmod._disable_atomicity``, "to measure the overhead") returns the old count, so a
+# decrement to zero never frees; the generator below returns the new one, as the atomic version does.
+# It must be in place before numba's runtime compiles these functions: on the process's first compile.
+
+
+def _plain_inc_dec(module, op, ordering):
+    """numba's ``nrt_atomic_add`` / ``nrt_atomic_sub`` (the new count), as a plain load, op and store."""
+    del ordering
+    ir = nrtdynmod.ir     # llvmlite's IR builder, as numba's runtime module uses it
+    word = nrtdynmod._word_type
+    function = ir.Function(module, ir.FunctionType(word, [word.as_pointer()]), name=f"nrt_atomic_{op}")
+    [ptr] = function.args
+    builder = ir.IRBuilder(function.append_basic_block())
+    new = getattr(builder, op)(builder.load(ptr), ir.Constant(word, 1))
+    builder.store(new, ptr)
+    builder.ret(new)
+    return function
+
+
+NON_ATOMIC_REFCOUNTS = not nrt.rtsys._init
+if NON_ATOMIC_REFCOUNTS:
+    nrtdynmod._define_atomic_inc_dec = _plain_inc_dec
 
 def kernel_source_stamp() -> bytes:
     """Hash of every kernel source file: a compiled kernel inlines kernels from other files."""
