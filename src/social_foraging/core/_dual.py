@@ -47,6 +47,7 @@ NON_ATOMIC_REFCOUNTS = not nrt.rtsys._init
 if NON_ATOMIC_REFCOUNTS:
     nrtdynmod._define_atomic_inc_dec = _plain_inc_dec
 
+
 def kernel_source_stamp() -> bytes:
     """Hash of every kernel source file: a compiled kernel inlines kernels from other files."""
     digest = hashlib.sha256()

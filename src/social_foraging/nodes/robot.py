@@ -175,8 +175,8 @@ class RobotNode(LeanNode):
         if self._take_poses(f"/robot_{robot_id}/pose", stamp_ns(msg.header.stamp), {robot_id: pose}):
             self._try_compute()
 
-    def _take_snapshot(self, tick: WorldTick) -> bool:
-        """Keep the pose snapshot a tick carries; False (warned about, throttled) when it is unusable.
+    def _take_snapshot(self, tick: WorldTick, stamp: int) -> bool:
+        """Keep the pose snapshot of a tick stamped ``stamp``; False (warned about, throttled) when unusable.
 
         No ahead-of-time check: the tick is the robot's clock, and its snapshot carries its stamp."""
         poses = team_poses_from_msg(tick.poses)
@@ -186,7 +186,7 @@ class RobotNode(LeanNode):
                                       "robot id, arrays of unequal length or another stamp than the tick's ignored",
                                       throttle_duration_sec=WARN_PERIOD)
             return False
-        self._store_poses(stamp_ns(tick.header.stamp), poses)
+        self._store_poses(stamp, poses)
         return True
 
     def _take_poses(self, topic: str, stamp: int, poses: dict[int, tuple[float, float, float]]) -> bool:
@@ -238,9 +238,10 @@ class RobotNode(LeanNode):
         if msg.tick == self.done_tick:
             self.ack_pub.publish(self.last_ack)     # a re-sent tick: the same answer again, compute nothing
             return
-        if self.pose_source == "team_poses" and not self._take_snapshot(msg):
+        stamp = stamp_ns(msg.header.stamp)
+        if self.pose_source == "team_poses" and not self._take_snapshot(msg, stamp):
             return
-        self.latest_tick_ns = max(self.latest_tick_ns, stamp_ns(msg.header.stamp))
+        self.latest_tick_ns = max(self.latest_tick_ns, stamp)
         self.pending_tick = msg
         self.trial_index = int(msg.trial_index)
         self._try_compute()

@@ -353,8 +353,8 @@ class PhysicsWorld:
         # Each body's pose is read from pymunk once per substep and carried on as floats (a read is a
         # Python property and a Vec2d): the same numbers, with a third of the substep's cost gone.
         dt = self.physics_dt
-        active = [(rid, robot) for rid, robot in self.robots.items() if robot.active]
-        for _, robot in active:
+        active = [robot for robot in self.robots.values() if robot.active]
+        for robot in active:
             if robot.busy_steps:
                 robot.body.velocity = (0.0, 0.0)
                 robot.body.angular_velocity = 0.0
@@ -364,11 +364,11 @@ class PhysicsWorld:
                 heading = robot.body.angle
                 robot.body.velocity = (linear * math.cos(heading), linear * math.sin(heading))
                 robot.body.angular_velocity = robot.angular
-        before = [robot.body.position for _, robot in active]
+        before = [robot.body.position for robot in active]
         self.space.step(dt)
         self.substeps += 1
-        xs, ys = self._separate_robots([robot for _, robot in active])
-        for (_, robot), start, x, y in zip(active, before, xs, ys):
+        xs, ys = self._separate_robots(active)
+        for robot, start, x, y in zip(active, before, xs, ys):
             # Velocity control pushes a body into a wall faster than contacts resolve: hold it inside.
             half_w = self.field.width / 2.0 - robot.spec.radius
             half_h = self.field.height / 2.0 - robot.spec.radius
