@@ -16,9 +16,7 @@ mismatch is reported). Bad input: one line on stderr, exit code 2.
 from __future__ import annotations
 
 import argparse
-import os
 import sys
-import threading
 import time
 from pathlib import Path
 
@@ -27,6 +25,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "src"))
 from social_foraging.bag.reader import read_bag  # noqa: E402
 from social_foraging.bag.replay import ReplayPlan, make_plan, message_class  # noqa: E402
 from social_foraging.errors import InputError, run_cli  # noqa: E402
+from social_foraging.shutdown import bound_on_interrupt, exit_within  # noqa: E402
 
 QUEUE_DEPTH = 1000
 
@@ -63,9 +62,6 @@ def _play(plan: ReplayPlan, publishers: dict, progress) -> None:
         progress.update(1)
 
 
-TEARDOWN_LIMIT = 5.0   # s
-
-
 def main() -> int:
     """Parse the command line, build the replay plan, publish it (repeatedly with --loop)."""
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
@@ -77,6 +73,7 @@ def main() -> int:
     parser.add_argument("--delay", type=float, default=1.0,
                         help="wall seconds to wait after creating the publishers (discovery)")
     args = parser.parse_args()
+    bound_on_interrupt()
     if args.delay < 0:
         raise InputError("command line", "--delay", "must not be negative")
     plan = make_plan(read_bag(args.bag), args.topics, args.rate, args.start_trial)
@@ -102,14 +99,12 @@ def main() -> int:
     except KeyboardInterrupt:
         pass
     finally:
-        # Ctrl-C must end the replay even if DDS teardown blocks (seen once: a loop replay that never
-        # returned from it): the process exits 5 s after the teardown starts, whatever it is doing.
-        guard = threading.Timer(TEARDOWN_LIMIT, lambda: (sys.stderr.flush(), os._exit(0)))
-        guard.daemon = True
-        guard.start()
+        # The DDS participant goes here, inside the watchdog's bound, not at interpreter exit. A
+        # teardown that blocks ends the process with every thread's stack on stderr.
+        exit_within()
         node.destroy_node()
         rclpy.try_shutdown()
-        guard.cancel()
+        rclpy.get_default_context().destroy()
     print(f"replayed {len(plan.messages)} messages on {len(plan.topics)} topics")
     return 0
 

@@ -10,6 +10,7 @@ import sys
 from typing import Callable, NoReturn
 
 EXIT_BAD_INPUT = 2
+EXIT_INTERRUPTED = 130      # stopped by Ctrl-C (128 + SIGINT), as shells report it
 
 
 class InputError(Exception):
@@ -33,9 +34,12 @@ def fail(message: str) -> NoReturn:
 
 
 def run_cli(main: Callable[[], int | None]) -> NoReturn:
-    """Run a script's ``main``; report an InputError as one line with exit code 2."""
+    """Run a script's ``main``; report an InputError as one line with exit code 2, and a Ctrl-C
+    that reaches it (during start-up, say) as exit code 130 without a traceback."""
     try:
         code = main()
     except InputError as exc:
         fail(str(exc))
+    except KeyboardInterrupt:
+        raise SystemExit(EXIT_INTERRUPTED) from None
     raise SystemExit(0 if code is None else code)

@@ -156,3 +156,37 @@ def test_loop_repeats_until_interrupted(tmp_path, domain_id):
     assert len(events) - first >= 2 * len(recorded)
     assert all(same_payload(got, recorded[k % len(recorded)].data)
                for k, got in enumerate(events[first:]))
+
+
+@pytest.mark.slow
+def test_ctrl_c_ends_a_looping_replay_within_5_s_every_time_beside_a_cpu_hog(tmp_path, domain_id):
+    """SIGINT at seeded moments over start-up, discovery and playback: each replay ends within the
+    5 s promise, by itself (exit 0 or 130) and never by the watchdog (which dumps the stacks)."""
+    import random
+    bag = tmp_path / "team.mcap"
+    write_team_bag(bag, trials=1, robots=1, steps=20)
+    moments = random.Random(21).sample([0.1 * k for k in range(2, 26)], 20)
+    hog = subprocess.Popen([sys.executable, "-c", "while True: pass"])
+    try:
+        for attempt, moment in enumerate(moments):
+            log = tmp_path / f"replay_{attempt}.log"
+            with open(log, "w") as out:
+                replay = subprocess.Popen([sys.executable, REPLAY, str(bag), "--loop", "--rate", "10",
+                                           "--delay", "0.3"], env=ros_env(domain_id), stdout=out,
+                                          stderr=subprocess.STDOUT, start_new_session=True)
+            try:
+                time.sleep(moment)
+                replay.send_signal(signal.SIGINT)
+                sent = time.monotonic()
+                code = replay.wait(timeout=15)
+                took = time.monotonic() - sent
+            finally:
+                if replay.poll() is None:
+                    os.killpg(replay.pid, signal.SIGKILL)
+                    replay.wait(timeout=10)
+            output = log.read_text()
+            assert code in (0, 130) and "Traceback" not in output, (attempt, moment, code, output[-3000:])
+            assert took < 5.0, (attempt, moment, took)
+    finally:
+        hog.kill()
+        hog.wait()
