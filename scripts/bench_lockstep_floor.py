@@ -130,7 +130,7 @@ def main() -> int:
         raise InputError("command line", "--robots", f"expected comma-separated integers, got {args.robots!r}") from None
     if not sizes or min(sizes) < 1 or args.ticks < 1:
         raise InputError("command line", "--robots", "team sizes and --ticks must be >= 1")
-    from social_foraging.team_run import claim_domain
+    from social_foraging.team.processes import claim_domain
     domain, lock = claim_domain(args.domain_id)
     os.environ["ROS_DOMAIN_ID"] = str(domain)
     os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"

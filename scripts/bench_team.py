@@ -35,8 +35,10 @@ sys.path.insert(0, str(ROOT / "src"))
 
 from social_foraging.errors import run_cli  # noqa: E402
 from social_foraging.nodes.lean_node import QOS_EVENTS_ENV  # noqa: E402
-from social_foraging.nodes.team_setup import EXECUTORS  # noqa: E402
-from social_foraging.team_run import DEFAULT_SCENARIO, TeamOptions, TeamResult, run_team  # noqa: E402
+from social_foraging.nodes.executors import EXECUTORS  # noqa: E402
+from social_foraging.team.options import DEFAULT_SCENARIO, TeamOptions  # noqa: E402
+from social_foraging.team.report import TeamResult  # noqa: E402
+from social_foraging.team.run import run_team  # noqa: E402
 
 # variant label -> (value of QOS_EVENTS_ENV in the team's processes, executor)
 COMPARISONS = {

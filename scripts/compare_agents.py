@@ -34,7 +34,7 @@ sys.path.insert(0, str(ROOT / "src"))
 
 from social_foraging.core.scenario import place_entities  # noqa: E402
 from social_foraging.envs import foraging_v0  # noqa: E402
-from social_foraging.envs.arguments import CONDITIONS  # noqa: E402
+from social_foraging.core.trainer import CONDITIONS  # noqa: E402
 from social_foraging.envs.policies import (GreedyClosestPolicy, IndependentQLearners, PaperLearners,  # noqa: E402
                                            RandomPolicy, run_trial)
 from social_foraging.errors import InputError, run_cli  # noqa: E402

@@ -87,17 +87,17 @@ class TickClasses:
 
 def measure(path: Path, condition: str, trials: int, seed: int) -> dict:
     """One team (a scenario file): per-trial physical and abstract times, robot-tick classes."""
-    from social_foraging.core.abstract_state import state_encoding
-    from social_foraging.core.policy_table import load_policy
-    from social_foraging.nodes.team_setup import experiment_placement
-    from social_foraging.robot.local_team import agents_acting_on, drive_team
+    from social_foraging.core.scenario import experiment_placement
+    from social_foraging.team.in_process import agents_acting_on, drive_team
     from social_foraging.scenario_file import load_scenario
-    from social_foraging.team_run import CONDITIONS, TeamOptions, ensure_policy, predict_completion
+    from social_foraging.core.trainer import CONDITIONS
+    from social_foraging.team.options import TeamOptions
+    from social_foraging.team.policy import ensure_policy
+    from social_foraging.team.report import predict_completion
     from social_foraging.world.sequencer import WorldSequencer
     scenario = load_scenario(path)
     options = TeamOptions(scenario=path, seed=seed, condition=condition)
-    policy_path, _ = ensure_policy(scenario, options, say=lambda *_: None)
-    tables = load_policy(policy_path, scenario_name=scenario.name, encoding=state_encoding(scenario))
+    _, tables, _ = ensure_policy(scenario, options, say=lambda *_: None)
     agents = agents_acting_on(scenario, tables, seed)
     placement = experiment_placement(scenario, seed)
     sequencer = WorldSequencer(scenario, placement, trials, options.control_period, options.physics_dt)

@@ -44,10 +44,11 @@ def run_job(job: dict) -> dict:
     import numpy as np
     from social_foraging.core.abstract_state import state_encoding
     from social_foraging.core.policy_table import load_policy
-    from social_foraging.nodes.team_setup import experiment_placement
-    from social_foraging.robot.local_team import agents_acting_on, drive_team
+    from social_foraging.core.scenario import experiment_placement
+    from social_foraging.team.in_process import agents_acting_on, drive_team
     from social_foraging.scenario_file import load_scenario
-    from social_foraging.team_run import CONDITIONS, train_policy
+    from social_foraging.core.trainer import CONDITIONS
+    from social_foraging.team.policy import train_policy
     from social_foraging.world.invariants import InvariantViolation
     from social_foraging.world.sequencer import WorldSequencer
     from social_foraging.experiments.random_scenarios import random_scenario

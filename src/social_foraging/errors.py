@@ -11,6 +11,7 @@ from typing import Callable, NoReturn
 
 EXIT_BAD_INPUT = 2
 EXIT_INTERRUPTED = 130      # stopped by Ctrl-C (128 + SIGINT), as shells report it
+EXIT_CRASH = 70             # a node ended by an unexpected exception (sysexits EX_SOFTWARE); the team run names it
 
 
 class InputError(Exception):

@@ -33,3 +33,10 @@ def load_scenario(path: str | Path) -> Scenario:
     if raw is None:
         raise InputError(str(path), "", "file is empty")
     return validate_scenario(raw, str(path))
+
+
+def load_scenario_parameter(path: str) -> Scenario:
+    """A node's ``scenario_file`` parameter, loaded and validated (InputError naming file and field)."""
+    if not path:
+        raise InputError("parameters", "scenario_file", "not set")
+    return load_scenario(path)

@@ -16,7 +16,7 @@ from bag_samples import REPO, write_team_bag  # noqa: E402
 def domain_id():
     """A ROS_DOMAIN_ID held for the test with run_team's own lock: no run_team on this machine (a
     user's, or another test's) claims it meanwhile, and no other test that holds one gets it."""
-    from social_foraging.team_run import claim_domain
+    from social_foraging.team.processes import claim_domain
     domain, lock = claim_domain(None)
     try:
         yield domain

@@ -182,7 +182,8 @@ def test_node_started_alone_with_a_bad_parameter_file(workspace, node, edit, mes
     import yaml
 
     from social_foraging.scenario_file import load_scenario
-    from social_foraging.team_run import TeamOptions, robot_parameters, world_parameters
+    from social_foraging.team.options import TeamOptions
+    from social_foraging.team.plan import robot_parameters, world_parameters
     directory, scenario_path, policy = workspace
     (directory / "truncated.npz").write_bytes(policy.read_bytes()[:300])
     (directory / "robot_1_learned.npz").write_bytes(policy.read_bytes())

@@ -167,8 +167,8 @@ def test_injected_bad_messages_are_ignored_with_throttled_warnings_and_the_trial
 def _alone_completion_times(scenario_path, policy_path, trials: int, seed: int = 0) -> list[float]:
     """The experiment stepped in-process with no ROS: what the lockstep run must reproduce exactly."""
     from social_foraging.core.policy_table import load_policy
-    from social_foraging.nodes.team_setup import experiment_placement
-    from social_foraging.robot.local_team import agents_acting_on, run_local_team
+    from social_foraging.core.scenario import experiment_placement
+    from social_foraging.team.in_process import agents_acting_on, run_local_team
     from social_foraging.scenario_file import load_scenario
     scenario = load_scenario(scenario_path)
     agents = agents_acting_on(scenario, load_policy(policy_path), seed)

@@ -28,8 +28,8 @@ OWN_NODES = [("world_sim", "/"), ("robot", "/robot_1"), ("robot", "/robot_2"), (
 def _alone_completion_times(scenario_path, policy_path, trials: int, seed: int) -> list[float]:
     """The experiment stepped in-process with no ROS: what a lockstep run must reproduce exactly."""
     from social_foraging.core.policy_table import load_policy
-    from social_foraging.robot.local_team import agents_acting_on, run_local_team
-    from social_foraging.nodes.team_setup import experiment_placement
+    from social_foraging.team.in_process import agents_acting_on, run_local_team
+    from social_foraging.core.scenario import experiment_placement
     from social_foraging.scenario_file import load_scenario
     scenario = load_scenario(scenario_path)
     agents = agents_acting_on(scenario, load_policy(policy_path), seed)
@@ -39,7 +39,7 @@ def _alone_completion_times(scenario_path, policy_path, trials: int, seed: int) 
 
 def test_concurrent_domain_claims_never_collide(tmp_path):
     """Eight processes claim a domain at the same moment (and hold it): eight different ids."""
-    code = ("import sys, time; from social_foraging.team_run import claim_domain; "
+    code = ("import sys, time; from social_foraging.team.processes import claim_domain; "
             "time.sleep(max(0.0, float(sys.argv[1]) - time.time())); "
             "domain, lock = claim_domain(None); print(domain, flush=True); time.sleep(3)")
     start_at = time.time() + 4.0

@@ -22,7 +22,7 @@ pytest.importorskip("rclpy")
 pytest.importorskip("social_foraging_interfaces.msg")
 
 from fault_support import TeamRun, free_domain, process_group_members  # noqa: E402
-from social_foraging.team_run import DATA_SEGMENT, remove_stale_shm_segments  # noqa: E402
+from social_foraging.team.processes import DATA_SEGMENT, remove_stale_shm_segments  # noqa: E402
 
 pytestmark = [pytest.mark.ros, pytest.mark.slow]
 SHM = "/dev/shm"

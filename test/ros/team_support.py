@@ -45,7 +45,7 @@ def train_small_policy(path: Path, seed: int = 0, trials: int = 1500) -> Path:
     """Train and save a policy for the small scenario with the fast trainer (seconds)."""
     from social_foraging.core.trainer import Condition
     from social_foraging.scenario_file import load_scenario
-    from social_foraging.team_run import train_policy
+    from social_foraging.team.policy import train_policy
     return train_policy(load_scenario(SMALL_SCENARIO), Condition.social_default(), seed, trials, path)
 
 
@@ -141,8 +141,8 @@ class TeamProcesses:
 def local_completion_times(policy_path: Path, trials: int, seed: int = 0) -> list[float]:
     """The same experiment stepped in-process (no ROS): the lockstep run must match it exactly."""
     from social_foraging.core.policy_table import load_policy
-    from social_foraging.robot.local_team import agents_acting_on, run_local_team
-    from social_foraging.nodes.team_setup import experiment_placement
+    from social_foraging.team.in_process import agents_acting_on, run_local_team
+    from social_foraging.core.scenario import experiment_placement
     from social_foraging.scenario_file import load_scenario
     scenario = load_scenario(SMALL_SCENARIO)
     agents = agents_acting_on(scenario, load_policy(policy_path), seed)

@@ -15,7 +15,7 @@ from team_support import SMALL_SCENARIO, local_completion_times, run_team_cli, t
 
 from social_foraging.errors import InputError  # noqa: E402
 from social_foraging.nodes.robot import group_ids  # noqa: E402
-from social_foraging.team_run import robot_process_groups  # noqa: E402
+from social_foraging.team.placement import robot_process_groups  # noqa: E402
 
 pytestmark = [pytest.mark.ros, pytest.mark.slow]
 

@@ -21,7 +21,7 @@ import pytest
 pytest.importorskip("rclpy")
 pytest.importorskip("social_foraging_interfaces.msg")
 
-from social_foraging.hosts import missing_tools  # noqa: E402
+from social_foraging.team.hosts import missing_tools  # noqa: E402
 from team_support import (REPO, SMALL_SCENARIO, DomainClaim, ros_env, run_team_cli, table_rows,  # noqa: E402
                           train_small_policy)
 

@@ -36,7 +36,8 @@ def _spin_until(node: Node, executor, predicate, timeout: float) -> bool:
 @pytest.fixture(scope="module")
 def team(tmp_path_factory):
     from social_foraging.scenario_file import load_scenario
-    from social_foraging.team_run import TeamOptions, robot_parameters, world_parameters, write_parameter_file
+    from social_foraging.team.options import TeamOptions
+    from social_foraging.team.plan import robot_parameters, world_parameters, write_parameter_file
     run_dir = tmp_path_factory.mktemp("team_graph")
     policy = train_small_policy(run_dir / "policy.npz")
     scenario = load_scenario(SMALL_SCENARIO)

@@ -10,11 +10,11 @@ import pytest
 
 from social_foraging.core.policy_table import tables_from_result
 from social_foraging.core.trainer import Condition, run_experiment
-from social_foraging.robot.local_team import observation, run_local_team
+from social_foraging.team.in_process import observation, run_local_team
 from social_foraging.robot.agent import RobotAgent
-from social_foraging.nodes.team_setup import experiment_placement
+from social_foraging.core.scenario import experiment_placement
 from social_foraging.scenario_file import load_scenario
-from social_foraging.team_run import predict_completion
+from social_foraging.team.report import predict_completion
 from social_foraging.world.physics_world import DELIVERED
 from social_foraging.world.sequencer import WorldSequencer
 

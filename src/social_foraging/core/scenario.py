@@ -506,3 +506,12 @@ def place_entities(scenario: Scenario, rng: np.random.Generator, max_attempts: i
         positions[placed] = (x, y)
         placed += 1
     return positions
+
+
+def experiment_placement(scenario: Scenario, seed: int) -> np.ndarray:
+    """Experiment ``seed``'s entity positions, shape (n, 2), kept for all its trials (Sec. IV).
+
+    Every process of a team (the world, each robot, the team run) computes it from (scenario, seed),
+    so no copy of it travels between them.
+    """
+    return place_entities(scenario, np.random.default_rng(int(seed)))

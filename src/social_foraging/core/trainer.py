@@ -73,6 +73,10 @@ class Condition:
         return {f.name: getattr(self, f.name) for f in fields(self)}
 
 
+# The two conditions by the names that commands, parameter files and environments use.
+CONDITIONS = {"social": Condition.social_default, "non_social": Condition.non_social}
+
+
 @dataclass
 class ExperimentResult:
     """Per-trial outputs of one experiment (arrays of length n_trials) and the learned tables.

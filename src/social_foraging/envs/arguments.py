@@ -5,12 +5,11 @@ from __future__ import annotations
 from pathlib import Path
 
 from social_foraging.core.scenario import Scenario
-from social_foraging.core.trainer import Condition
+from social_foraging.core.trainer import CONDITIONS, Condition
 from social_foraging.errors import InputError
 from social_foraging.scenario_file import load_scenario
 
 SCENARIO_DIR = Path(__file__).resolve().parents[3] / "config" / "scenarios"
-CONDITIONS = {"social": Condition.social_default, "non_social": Condition.non_social}
 RENDER_MODES = ("rgb_array",)
 
 

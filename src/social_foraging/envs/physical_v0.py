@@ -22,7 +22,7 @@ from social_foraging.envs.arguments import check_positive, check_render_mode, re
 from social_foraging.envs.spaces import WAIT
 from social_foraging.envs.turns import TIMED_OUT, TRIAL_OVER, DecisionAECEnv, TurnParallelEnv
 from social_foraging.robot.agent import RobotAgent, StepOutput
-from social_foraging.robot.local_team import observation
+from social_foraging.team.in_process import observation
 from social_foraging.world.sequencer import WorldSequencer
 
 NAME = "physical_v0"

@@ -40,18 +40,18 @@ from social_foraging.core.abstract_state import state_encoding
 from social_foraging.core.policy_table import PolicyTables, load_policy, save_policy
 from social_foraging.core.q_table import PATH_Q
 from social_foraging.core.scenario import ScheduleSpec
-from social_foraging.core.trainer import Condition
-from social_foraging.errors import EXIT_BAD_INPUT, InputError
+from social_foraging.core.trainer import CONDITIONS
+from social_foraging.errors import EXIT_BAD_INPUT, EXIT_CRASH, InputError
 from social_foraging.nodes import qos
 from social_foraging.nodes.convert import (entities_from_msg, pose_from_msg, stamp_ns, team_poses_from_msg, time_msg,
                                            twist_msg)
+from social_foraging.nodes.executors import EXECUTORS, check_executor
 from social_foraging.nodes.lean_node import LeanNode
 from social_foraging.nodes.spin import make_executor, spin_until
 from social_foraging.robot.go_to_goal import ControllerGains
 from social_foraging.robot.agent import Observation, RobotAgent, StepOutput
-from social_foraging.nodes.team_setup import EXECUTORS, EXIT_CRASH, check_executor, load_team_scenario
+from social_foraging.scenario_file import load_scenario_parameter
 
-CONDITIONS = {"social": Condition.social_default, "non_social": Condition.non_social}
 POSE_SOURCES = ("team_poses", "pose_topics")
 WARN_PERIOD = 2.0   # s between repeats of the same warning
 # A pose or entity list stamped further than this past the next tick is not from this world: taken
@@ -93,7 +93,7 @@ class RobotNode(LeanNode):
             self, "executor", "events", f"rclpy executor that spins this node: {' or '.join(EXECUTORS)}"))
         self.summary_file = _declare(self, "summary_file", "", "JSON of per-trial tallies ('' = none)")
 
-        scenario = load_team_scenario(scenario_file)
+        scenario = load_scenario_parameter(scenario_file)
         if not 1 <= self.robot_id <= scenario.n_robots:
             raise InputError(source, "robot_id", f"must be in 1..{scenario.n_robots}, got {self.robot_id}")
         if pose_source not in POSE_SOURCES:

@@ -15,7 +15,8 @@ from rclpy.executors import Executor, SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.task import Future
 
-from social_foraging.nodes.team_setup import EXECUTORS
+from social_foraging.nodes.executors import EXECUTORS
+
 # Wall seconds per spin_once. Always finite: rclpy 7.1's EventsExecutor dispatches nothing from a
 # spin_once() without a timeout, and a finite one lets the loop see shutdown and ``done``.
 SPIN_TIMEOUT = 0.1

@@ -38,13 +38,14 @@ from social_foraging_interfaces.msg import EntityArray, GripperCommand, StepAck,
 from std_msgs.msg import ColorRGBA
 from visualization_msgs.msg import Marker, MarkerArray
 
-from social_foraging.errors import EXIT_BAD_INPUT, InputError
+from social_foraging.core.scenario import experiment_placement
+from social_foraging.errors import EXIT_BAD_INPUT, EXIT_CRASH, InputError
 from social_foraging.nodes import qos
 from social_foraging.nodes.convert import entity_array_msg, pose_msg, team_poses_msg, time_msg, twist_from_msg
 from social_foraging.nodes.lean_node import LeanNode
+from social_foraging.nodes.executors import EXECUTORS, check_executor
 from social_foraging.nodes.spin import make_executor, spin_until
-from social_foraging.nodes.team_setup import (EXECUTORS, EXIT_CRASH, check_executor, experiment_placement,
-                                              load_team_scenario)
+from social_foraging.scenario_file import load_scenario_parameter
 from social_foraging.world.entity_view import CARRIED, CLUSTERED, SINGLE
 from social_foraging.world.sequencer import TickFrame, TrialEventFrame, WorldSequencer
 
@@ -99,7 +100,7 @@ class WorldSim(LeanNode):
             self, "recorder_topics", "", "comma-separated topics a node named 'recorder' must subscribe to "
             "before tick 0 is left, so the bag misses nothing ('' = do not wait)").split(",") if t]
 
-        self.scenario = load_team_scenario(self.scenario_file)
+        self.scenario = load_scenario_parameter(self.scenario_file)
         self._check_numbers()
         self.sequencer = WorldSequencer(self.scenario, experiment_placement(self.scenario, self.seed), self.trials,
                                         self.control_period, self.physics_dt, self.trial_timeout,

@@ -1,7 +1,7 @@
 """Trials and control ticks over a PhysicsWorld, without ROS.
 
 ``world_sim`` publishes what a :class:`WorldSequencer` produces; the in-process team
-(``robot.local_team``) feeds the same frames straight to the robot agents, so both runs follow one
+(``team.in_process``) feeds the same frames straight to the robot agents, so both runs follow one
 rule. A tick applies every active robot's command and gripper requests in robot-id order (so the
 outcome does not depend on message arrival order), steps the physics ``control_period`` in
 constant substeps, and yields the next :class:`TickFrame`. When every entity is home the trial's

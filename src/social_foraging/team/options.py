@@ -1,17 +1,60 @@
-"""The command line of a team run, shared by ``scripts/run_team.py`` and ``scripts/run_hosts.py``."""
+"""What a team run does: its options, and the command line that fills them (run_team and run_hosts share it)."""
 
 from __future__ import annotations
 
 import argparse
+from dataclasses import dataclass
 from pathlib import Path
 
-from social_foraging.nodes.team_setup import EXECUTORS
-from social_foraging.team_run import DEFAULT_SCENARIO, TeamOptions
+from social_foraging.core.trainer import CONDITIONS
+from social_foraging.nodes.executors import EXECUTORS
+from social_foraging.resources import results_dir, scenario_path
+
+DEFAULT_SCENARIO = "scenario_2"
+POSE_SOURCES = ("team_poses", "pose_topics")
+
+
+@dataclass
+class TeamOptions:
+    """What a team run does (the command line of scripts/run_team.py)."""
+
+    scenario: str | Path = DEFAULT_SCENARIO       # a shipped scenario's name or a file
+    trials: int = 3
+    seed: int = 0
+    policy: Path | None = None
+    learn: bool = False
+    lockstep: bool = True
+    rtf: float = 20.0
+    record: bool = True
+    bag: Path | None = None
+    condition: str = "social"
+    train_trials: int = 10000
+    control_period: float = 0.25
+    physics_dt: float = 0.05
+    executor: str = "events"               # rclpy executor of world_sim and the robots (nodes/spin.py)
+    robots_per_process: int = 1            # robot nodes sharing one process (one context, one DDS participant)
+    pose_source: str = "team_poses"        # what the robots read poses from (nodes/robot.py POSE_SOURCES)
+    step_timeout: float = 5.0
+    trial_timeout: float = 3600.0
+    domain_id: int | None = None
+    results: Path | None = None                   # policy cache and run directories (default ./results)
+    run_dir: Path | None = None
+    progress: bool = True
+
+    def scenario_file(self) -> Path:
+        """The scenario's file: a shipped one by name, or the path given."""
+        return scenario_path(self.scenario)
+
+    def results_root(self) -> Path:
+        """Where the policy cache and the run directories go."""
+        return Path(self.results) if self.results is not None else results_dir()
 
 
 def add_team_arguments(parser: argparse.ArgumentParser) -> None:
     """The options of a team run (scenario, trials, seed, policy, stepping, recording, processes)."""
-    parser.add_argument("--scenario", type=Path, default=DEFAULT_SCENARIO, help="scenario YAML (default: scenario 2)")
+    parser.add_argument("--scenario", default=DEFAULT_SCENARIO,
+                        help="a shipped scenario's name (scenario_1, team_20, ...) or a scenario YAML file "
+                             "(default: scenario_2)")
     parser.add_argument("--trials", type=int, default=3, help="trials to run (default 3)")
     parser.add_argument("--seed", type=int, default=0, help="experiment seed: placement and robots' generators")
     parser.add_argument("--policy", type=Path, help="Q tables (.npz from the trainer); default: train or reuse cache")
@@ -21,7 +64,7 @@ def add_team_arguments(parser: argparse.ArgumentParser) -> None:
     mode.add_argument("--rtf", type=float, help="free-running at this real-time factor instead of lockstep")
     parser.add_argument("--no-record", action="store_true", help="do not start the recorder")
     parser.add_argument("--bag", type=Path, help="bag file to record to (default bags/<scenario>_seed<S>_<time>.mcap)")
-    parser.add_argument("--condition", choices=("social", "non_social"), default="social",
+    parser.add_argument("--condition", choices=tuple(CONDITIONS), default="social",
                         help="learning condition of the robots (default social)")
     parser.add_argument("--train-trials", type=int, default=10000, help="trials of the fast trainer when training")
     parser.add_argument("--control-period", type=float, default=0.25,
@@ -32,10 +75,12 @@ def add_team_arguments(parser: argparse.ArgumentParser) -> None:
                         help="rclpy executor of world_sim and the robots; events (experimental upstream) is faster")
     parser.add_argument("--robots-per-process", type=int, default=1,
                         help="robot nodes per process, sharing one DDS participant (default 1: a process each)")
-    parser.add_argument("--pose-source", choices=("team_poses", "pose_topics"), default="team_poses",
-                        help="robots read poses from /world/team_poses (default: one message per tick) or from "
+    parser.add_argument("--pose-source", choices=POSE_SOURCES, default="team_poses",
+                        help="robots read poses from the tick's snapshot (default: one message per tick) or from "
                              "every /robot_<j>/pose")
     parser.add_argument("--domain-id", type=int, help="ROS_DOMAIN_ID to use (default: a free one in 40..99)")
+    parser.add_argument("--results", type=Path,
+                        help="directory of the policy cache and the run directories (default ./results)")
     parser.add_argument("--run-dir", type=Path, help="directory for parameter files, logs and summaries")
     parser.add_argument("--no-progress", action="store_true", help="no progress bar")
 
@@ -48,4 +93,4 @@ def team_options(args: argparse.Namespace) -> TeamOptions:
                        train_trials=args.train_trials, control_period=args.control_period,
                        step_timeout=args.step_timeout, executor=args.executor, domain_id=args.domain_id,
                        robots_per_process=args.robots_per_process, pose_source=args.pose_source,
-                       run_dir=args.run_dir, progress=not args.no_progress)
+                       results=args.results, run_dir=args.run_dir, progress=not args.no_progress)

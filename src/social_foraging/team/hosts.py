@@ -24,18 +24,18 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from social_foraging.errors import InputError
+from social_foraging.resources import lossy_links_profile
 
 SUBNET = "10.77.0"                     # host k is SUBNET.(k+1)/24; each run has a bridge of its own
 WORLD_HOST = 0
 BRIDGE = "br0"
 TBF_BURST = "32kb"                     # bucket size: a few full-size datagrams
 TBF_LATENCY = "400ms"                  # how long a packet may queue before tbf drops it
-REAPER = Path(__file__).resolve().parent / "nodes" / "reaper.py"
-LOSSY_LINKS_PROFILE = Path(__file__).resolve().parents[2] / "config" / "fastdds_lossy_links.xml"
+REAPER = Path(__file__).resolve().parents[1] / "nodes" / "reaper.py"
 # Discovery across the subnet, UDPv4 only (no shared memory between hosts), and reliability timing
 # that repairs a lost datagram in tens of milliseconds (the profile file says why).
 ACROSS_HOSTS_ENV = {"ROS_AUTOMATIC_DISCOVERY_RANGE": "SUBNET", "FASTDDS_BUILTIN_TRANSPORTS": "UDPv4",
-                    "FASTRTPS_DEFAULT_PROFILES_FILE": str(LOSSY_LINKS_PROFILE)}
+                    "FASTRTPS_DEFAULT_PROFILES_FILE": str(lossy_links_profile())}
 
 
 def missing_tools(loss: int, rate: str | None) -> str | None:

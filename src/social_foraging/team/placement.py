@@ -1,0 +1,81 @@
+"""Where the team's processes run and how each is started: which robots share a process, the node
+processes of a team (the same for run_team and for ``ros2 launch social_foraging team.launch.py``),
+and on which host each process runs."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Protocol
+
+EXECUTABLES = ("world_sim", "robot", "recorder")   # social_foraging.nodes.<name>, lib/social_foraging/<name>
+
+
+@dataclass(frozen=True)
+class NodeProcess:
+    """One process of the team: an executable of ``EXECUTABLES``, started with the team's parameter file
+    (``params_file``) and/or inline parameters, in a namespace or with arguments before ``--ros-args``."""
+
+    name: str                                  # robot_3, robots_1-5, world_sim, recorder
+    executable: str
+    namespace: str | None = None
+    arguments: tuple[str, ...] = ()
+    params_file: bool = True
+    parameters: dict = field(default_factory=dict)
+
+    def ros_arguments(self, params_file: Path) -> list[str]:
+        """The command-line arguments after the executable: what ``ros2 run`` would be given."""
+        argv = [*self.arguments, "--ros-args"]
+        if self.namespace:
+            argv += ["-r", f"__ns:={self.namespace}"]
+        for name, value in self.parameters.items():
+            argv += ["-p", f"{name}:={_parameter_text(value)}"]
+        if self.params_file:
+            argv += ["--params-file", str(params_file)]
+        return argv
+
+
+def _parameter_text(value) -> str:
+    if isinstance(value, bool):
+        return "true" if value else "false"
+    if isinstance(value, (list, tuple)):
+        return "[" + ",".join(map(str, value)) + "]"
+    return str(value)
+
+
+def robot_process_groups(robot_ids: list[int], per_process: int) -> dict[str, list[int]]:
+    """Process name -> the robot ids it runs: ``robot_<id>`` each by default, else runs of ``per_process``."""
+    if per_process <= 1:
+        return {f"robot_{rid}": [rid] for rid in robot_ids}
+    chunks = [robot_ids[k:k + per_process] for k in range(0, len(robot_ids), per_process)]
+    return {(f"robots_{c[0]}-{c[-1]}" if len(c) > 1 else f"robot_{c[0]}"): c for c in chunks}
+
+
+def robot_processes(robot_ids: list[int], per_process: int) -> list[NodeProcess]:
+    """The robots' processes: one robot in its namespace ``/robot_<id>``, or several (``--robots 1,2,3``),
+    each node in its own namespace, sharing one process."""
+    return [NodeProcess(name, "robot", namespace=f"/robot_{ids[0]}") if len(ids) == 1
+            else NodeProcess(name, "robot", arguments=("--robots", ",".join(map(str, ids))))
+            for name, ids in robot_process_groups(robot_ids, per_process).items()]
+
+
+def world_process(recorder_waited_for: bool = True) -> NodeProcess:
+    """world_sim, from the team's parameter file; without a recorder it must not wait for one."""
+    return NodeProcess("world_sim", "world_sim", parameters={} if recorder_waited_for else {"recorder_topics": ""})
+
+
+def recorder_process(bag: Path, scenario_file: Path, topics: list[str]) -> NodeProcess:
+    """The recorder: every topic of ``topics`` into ``bag``, log times in sim time."""
+    return NodeProcess("recorder", "recorder", params_file=False,
+                       parameters={"use_sim_time": True, "bag_path": str(bag),
+                                   "scenario_path": str(Path(scenario_file).resolve()), "topics": list(topics)})
+
+
+class Launcher(Protocol):
+    """Where the team's processes run when not all on this host's network (``hosts.SimulatedHosts``)."""
+
+    env: dict[str, str]
+    """Environment every child gets on top of run_team's (discovery beyond localhost, transports)."""
+
+    def command(self, name: str, argv: list[str]) -> list[str]:
+        """The command that runs ``argv`` of the process ``name`` (world_sim, recorder, robot_N) where it belongs."""

@@ -1,0 +1,148 @@
+"""A team run's plan: the checked options and scenario, the policy, and the one parameter file every
+node starts from (``team_params.yaml``), on this host or any other.
+
+Every input is checked here, before any process starts: a bad one is one ``InputError`` line.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+import yaml
+
+from social_foraging.core.policy_table import PolicyTables
+from social_foraging.core.scenario import Scenario, experiment_placement
+from social_foraging.core.social_structure import build_social_structure
+from social_foraging.errors import InputError
+from social_foraging.experiments.atomic_write import write_text_atomic
+from social_foraging.nodes.executors import EXECUTORS
+from social_foraging.scenario_file import load_scenario
+from social_foraging.core.trainer import CONDITIONS
+from social_foraging.team.options import POSE_SOURCES, TeamOptions
+from social_foraging.team.policy import ensure_policy
+
+
+def validate(options: TeamOptions) -> Scenario:
+    """Check every input before anything starts; InputError names the file or option and the field."""
+    scenario = load_scenario(options.scenario_file())
+    checks = (("--trials", options.trials >= 1, "must be >= 1"),
+              ("--rtf", math.isfinite(options.rtf) and options.rtf > 0, "must be a positive number"),
+              ("--train-trials", options.train_trials >= 1, "must be >= 1"),
+              ("--control-period", math.isfinite(options.control_period) and options.control_period > 0,
+               "must be positive"),
+              ("--physics-dt", math.isfinite(options.physics_dt) and 0 < options.physics_dt <= options.control_period,
+               "must be positive and at most the control period"),
+              ("--step-timeout", math.isfinite(options.step_timeout) and options.step_timeout > 0, "must be positive"),
+              ("--condition", options.condition in CONDITIONS, "must be social or non_social"),
+              ("--executor", options.executor in EXECUTORS, f"must be one of {', '.join(EXECUTORS)}"),
+              ("--robots-per-process", options.robots_per_process >= 1, "must be >= 1"),
+              ("--pose-source", options.pose_source in POSE_SOURCES,
+               "must be team_poses or pose_topics"),
+              ("--domain-id", options.domain_id is None or 0 <= options.domain_id <= 101, "must be in 0..101"))
+    for name, ok, problem in checks:
+        if not ok:
+            raise InputError("command line", name, problem)
+    if options.record and options.bag is not None and Path(options.bag).exists():
+        # The recorder would refuse it only after the team started; say so before anything runs.
+        raise InputError("command line", "--bag", f"{options.bag} already exists (a bag is never overwritten)")
+    return scenario
+
+
+def recorded_topics(scenario: Scenario) -> list[str]:
+    """What the bag keeps: every topic of the team except the lockstep handshake (/world/tick and
+    /robot_N/step_ack say nothing about the trial and would be a third of the messages)."""
+    topics = ["/clock", "/world/entities", "/world/trial", "/world/markers"]
+    for robot in scenario.robots:
+        topics += [f"/robot_{robot.id}/{name}" for name in ("pose", "cmd_vel", "gripper", "role", "action")]
+    return topics
+
+
+# -- parameter files -------------------------------------------------------------------------
+def robot_parameters(scenario: Scenario, scenario_path: Path, robot_id: int, options: TeamOptions, policy: Path,
+                     run_dir: Path) -> dict:
+    """The robot node's ros__parameters, derived from the scenario file (no second copy of it)."""
+    structure = build_social_structure(scenario)
+    spec = scenario.robots[robot_id - 1]
+    learning = scenario.learning
+    return {
+        "robot_id": robot_id, "scenario_file": str(scenario_path.resolve()),
+        "type": spec.type, "rank": int(structure.rank[robot_id - 1]), "affiliation": spec.affiliation,
+        "alpha": learning.alpha, "gamma": learning.gamma,
+        "temperature_initial": learning.temperature.initial, "temperature_final": learning.temperature.final,
+        "temperature_decay_trials": learning.temperature.decay_trials,
+        "policy_file": str(policy.resolve()), "learn": options.learn,
+        "save_policy_file": str(run_dir / f"policy_robot_{robot_id}.npz") if options.learn else "",
+        "condition": options.condition, "seed": options.seed, "lockstep": options.lockstep,
+        "control_period": options.control_period, "executor": options.executor,
+        "pose_source": options.pose_source, "summary_file": str(run_dir / f"robot_{robot_id}.json"),
+    }
+
+
+def world_parameters(scenario_path: Path, options: TeamOptions, run_dir: Path, recorder_topics=()) -> dict:
+    """world_sim's ros__parameters; ``recorder_topics``: what the world waits for the recorder to subscribe."""
+    return {
+        "scenario_file": str(scenario_path.resolve()), "seed": options.seed,
+        "trials": options.trials, "lockstep": options.lockstep, "real_time_factor": options.rtf,
+        "control_period": options.control_period, "physics_dt": options.physics_dt, "executor": options.executor,
+        "step_timeout": options.step_timeout, "trial_timeout": options.trial_timeout,
+        "summary_file": str(run_dir / "world.json"), "recorder_topics": ",".join(recorder_topics),
+    }
+
+
+def write_parameter_file(path: Path, parameters: dict) -> None:
+    """One ``/**: ros__parameters:`` YAML file."""
+    write_text_atomic(path, yaml.safe_dump({"/**": {"ros__parameters": parameters}}, sort_keys=False))
+
+
+def team_parameter_document(world: dict, robots: dict[int, dict]) -> dict:
+    """One parameter file for the whole team: what every robot shares under ``/**``, then each robot's
+    own values under ``/robot_<id>/robot`` and the world's under ``/world_sim`` (later entries win).
+
+    Nodes ignore ``/**`` values they do not declare, so the robots' shared values do not reach world_sim.
+    """
+    shared = {k: v for k, v in next(iter(robots.values())).items() if all(r.get(k) == v for r in robots.values())}
+    document = {"/**": {"ros__parameters": shared}}
+    for robot_id, parameters in robots.items():
+        document[f"/robot_{robot_id}/robot"] = {
+            "ros__parameters": {k: v for k, v in parameters.items() if k not in shared}}
+    document["/world_sim"] = {"ros__parameters": world}
+    return document
+
+
+# -- the plan --------------------------------------------------------------------------------
+@dataclass
+class TeamPlan:
+    """What a run starts from: the checked scenario, its placement and policy, and the team's parameter file."""
+
+    scenario: Scenario
+    placement: np.ndarray
+    policy_path: Path
+    trained: bool
+    policy: PolicyTables
+    run_dir: Path
+    stamp: str
+    record: bool
+    team_params: Path
+
+
+def prepare_team(options: TeamOptions, say=print) -> TeamPlan:
+    """Validate, train (or reuse) the policy, and write the run directory's ``team_params.yaml``: the one
+    parameter file every node of the team starts from, on this host or any other."""
+    scenario = validate(options)
+    placement = experiment_placement(scenario, options.seed)
+    policy_path, policy, trained = ensure_policy(scenario, options, say)
+    stamp = time.strftime("%Y%m%d-%H%M%S")
+    run_dir = (Path(options.run_dir) if options.run_dir
+               else options.results_root() / "team_runs" / f"{scenario.name}_seed{options.seed}_{stamp}")
+    run_dir.mkdir(parents=True, exist_ok=True)
+    scenario_path = options.scenario_file()
+    team_params = run_dir / "team_params.yaml"
+    write_text_atomic(team_params, yaml.safe_dump(team_parameter_document(
+        world_parameters(scenario_path, options, run_dir, recorded_topics(scenario) if options.record else ()),
+        {r.id: robot_parameters(scenario, scenario_path, r.id, options, policy_path, run_dir)
+         for r in scenario.robots}), sort_keys=False))
+    return TeamPlan(scenario, placement, policy_path, trained, policy, run_dir, stamp, options.record, team_params)

@@ -1,0 +1,181 @@
+"""The team's processes: a ROS domain claimed for the run, the children in one process group with a
+reaper beside them, their environment, and the clean-up of what dead DDS processes leave behind.
+
+If the team run itself dies, the reaper (``nodes/reaper.py``) ends every child within
+``REAPER_GRACE`` + 1 s, whatever the child is doing.
+"""
+
+from __future__ import annotations
+
+import ctypes
+import fcntl
+import os
+import re
+import signal
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+from social_foraging.errors import InputError
+from social_foraging.team.placement import Launcher
+
+DOMAIN_RANGE = range(40, 100)          # ids run_team may claim (tests use 10-39)
+LOCK_DIR = Path(tempfile.gettempdir())
+SHUTDOWN_GRACE = 2.0                  # s after SIGINT before SIGTERM, SIGKILL 1 s later: all end within 5 s
+REAPER_GRACE = 2.0                    # s after the reaper's SIGTERM before its SIGKILL (run_team died)
+REAPER = Path(__file__).resolve().parents[1] / "nodes" / "reaper.py"
+PR_SET_PDEATHSIG = 1                  # linux/prctl.h
+SHM_DIR = Path("/dev/shm")            # where Fast DDS keeps its shared-memory segments
+DATA_SEGMENT = re.compile(r"fastrtps_[0-9a-f]{16}")   # one writer's segment, locked by it while it lives
+
+
+def claim_domain(requested: int | None):
+    """A ROS_DOMAIN_ID no other run_team on this machine holds, and the lock that holds it."""
+    candidates = [requested] if requested is not None else list(DOMAIN_RANGE)
+    if requested is None:
+        start = os.getpid() % len(candidates)
+        candidates = candidates[start:] + candidates[:start]
+    for domain in candidates:
+        handle = open(LOCK_DIR / f"social_foraging_domain_{domain}.lock", "w")
+        try:
+            fcntl.flock(handle, fcntl.LOCK_EX | fcntl.LOCK_NB)
+            return domain, handle
+        except OSError:
+            handle.close()
+    raise InputError("command line", "--domain-id", "no free ROS domain id (another run holds it)")
+
+
+class ProcessGroup:
+    """Children in one process group of their own, so one signal reaches all and Ctrl-C reaches none."""
+
+    def __init__(self, env: dict, log_dir: Path, launcher: Launcher | None = None) -> None:
+        self.env = env
+        self.log_dir = log_dir
+        self.launcher = launcher
+        self.children: dict[str, subprocess.Popen] = {}
+        self.pgid: int | None = None
+        self.logs = []
+        self.signalled: set[str] = set()       # children still running when run_team first signalled them
+        # The reaper comes first, so no child ever runs without it. Only run_team holds the pipe's
+        # write end (pipes are not inherited by the children), so its death alone closes the pipe.
+        read_end, write_end = os.pipe()
+        self.reaper = subprocess.Popen([sys.executable, "-S", str(REAPER), str(REAPER_GRACE)], stdin=read_end,
+                                       stdout=subprocess.DEVNULL, start_new_session=True)
+        os.close(read_end)
+        self._reaper_pipe = os.fdopen(write_end, "w", buffering=1)
+
+    def start(self, name: str, argv: list[str]) -> subprocess.Popen:
+        """Start a child with stdout/stderr to ``<log_dir>/<name>.log``."""
+        log = open(self.log_dir / f"{name}.log", "w", encoding="utf-8")
+        self.logs.append(log)
+        if self.launcher is not None:
+            argv = self.launcher.command(name, argv)
+        child = subprocess.Popen(argv, env=self.env, stdout=log, stderr=subprocess.STDOUT, stdin=subprocess.DEVNULL,
+                                 process_group=0 if self.pgid is None else self.pgid, preexec_fn=_end_with_parent)
+        if self.pgid is None:
+            self.pgid = child.pid
+            self._reaper_pipe.write(f"group {self.pgid}\n")
+        self.children[name] = child
+        return child
+
+    def signal(self, names, sig: int) -> None:
+        """Send ``sig`` to the named children that still run."""
+        for name in names:
+            child = self.children[name]
+            if child.poll() is None:
+                self.signalled.add(name)
+                try:
+                    child.send_signal(sig)
+                except ProcessLookupError:
+                    pass
+
+    def stop(self, names, grace: float = SHUTDOWN_GRACE) -> None:
+        """SIGINT the named children, SIGTERM after ``grace`` s, SIGKILL 1 s later."""
+        names = list(names)
+        for sig, wait in ((signal.SIGINT, grace), (signal.SIGTERM, 1.0), (signal.SIGKILL, 1.0)):
+            self.signal(names, sig)
+            deadline = time.monotonic() + wait
+            while time.monotonic() < deadline and any(self.children[n].poll() is None for n in names):
+                time.sleep(0.05)
+            if all(self.children[n].poll() is not None for n in names):
+                return
+
+    def stop_all(self) -> None:
+        """Stop every child, then make sure nothing of the group is left."""
+        self.stop(self.children)
+        if self.pgid is not None:
+            try:
+                os.killpg(self.pgid, signal.SIGKILL)
+            except (ProcessLookupError, PermissionError):
+                pass
+        for log in self.logs:
+            log.close()
+        self.release_reaper()
+
+    def release_reaper(self) -> None:
+        """Tell the reaper the children are stopped (it exits without a signal) and wait for it."""
+        if self._reaper_pipe.closed:
+            return
+        try:
+            self._reaper_pipe.write("done\n")
+            self._reaper_pipe.close()
+        except OSError:
+            pass                  # the reaper is gone already
+        try:
+            self.reaper.wait(timeout=5.0)
+        except subprocess.TimeoutExpired:
+            self.reaper.kill()
+
+    def codes(self) -> dict[str, int | None]:
+        """Exit code of every child (None while running)."""
+        return {name: child.poll() for name, child in self.children.items()}
+
+
+def _end_with_parent() -> None:
+    """In the child before exec: get SIGTERM when run_team dies, even by SIGKILL (Linux prctl)."""
+    try:
+        libc = ctypes.CDLL(None, use_errno=True)
+        libc.prctl(PR_SET_PDEATHSIG, signal.SIGTERM)
+    except (OSError, AttributeError):
+        pass                      # not Linux: run_team's own shutdown still stops the children
+
+
+def remove_stale_shm_segments(directory: Path = SHM_DIR, min_age: float = 60.0) -> int:
+    """Delete Fast DDS data segments (``fastrtps_<16 hex>``) left by dead processes; return how many.
+
+    A live writer holds an exclusive flock on its segment's ``<segment>_el`` file, so a lock that
+    can be taken means the owner is gone (a SIGKILLed run leaves such pairs behind). Files
+    younger than ``min_age`` seconds are skipped: a segment being created may not be locked yet.
+    """
+    removed = 0
+    now = time.time()
+    for lock_path in directory.glob("fastrtps_*_el"):
+        segment = lock_path.with_name(lock_path.name[:-len("_el")])
+        if not DATA_SEGMENT.fullmatch(segment.name):
+            continue            # port segments (fastrtps_port<N>) are shared and reclaimed by Fast DDS itself
+        try:
+            if now - lock_path.stat().st_mtime < min_age:
+                continue
+            with open(lock_path, "rb") as handle:
+                fcntl.flock(handle, fcntl.LOCK_EX | fcntl.LOCK_NB)
+                segment.unlink(missing_ok=True)
+                lock_path.unlink()
+            removed += 1
+        except OSError:
+            continue            # held by a live process, or removed by someone else meanwhile
+    return removed
+
+
+def child_env(domain: int, launcher: Launcher | None = None) -> dict:
+    """A child's environment: the run's domain, discovery on this host (unless the launcher says
+    otherwise); the package is found as installed, like any other."""
+    env = dict(os.environ)
+    env["ROS_DOMAIN_ID"] = str(domain)
+    env["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
+    env.pop("ROS_LOCALHOST_ONLY", None)
+    if launcher is not None:
+        env.update(launcher.env)
+    env["PYTHONUNBUFFERED"] = "1"
+    return env
