@@ -7,19 +7,14 @@ from pathlib import Path
 from social_foraging.core.scenario import Scenario
 from social_foraging.core.trainer import CONDITIONS, Condition
 from social_foraging.errors import InputError
+from social_foraging.resources import scenario_path
 from social_foraging.scenario_file import load_scenario
 
-SCENARIO_DIR = Path(__file__).resolve().parents[3] / "config" / "scenarios"
 RENDER_MODES = ("rgb_array",)
 
 
 class EnvArgumentError(InputError, ValueError):
     """A bad environment argument or action; its message is one line naming the environment and the field."""
-
-
-def known_scenarios() -> list[str]:
-    """Names of the scenarios shipped in ``config/scenarios``."""
-    return sorted(p.stem for p in SCENARIO_DIR.glob("*.yaml"))
 
 
 def resolve_scenario(env_name: str, scenario: str | Path | Scenario) -> Scenario:
@@ -28,14 +23,8 @@ def resolve_scenario(env_name: str, scenario: str | Path | Scenario) -> Scenario
         return scenario
     if not isinstance(scenario, (str, Path)):
         raise EnvArgumentError(env_name, "scenario", f"expected a name or a path, got {type(scenario).__name__}")
-    path = Path(scenario)
-    if path.suffix not in (".yaml", ".yml"):
-        if str(scenario) not in known_scenarios():
-            raise EnvArgumentError(env_name, "scenario", f"unknown scenario {str(scenario)!r} (known: "
-                                   f"{', '.join(known_scenarios())}; or a path to a scenario YAML file)")
-        path = SCENARIO_DIR / f"{scenario}.yaml"
     try:
-        return load_scenario(path)
+        return load_scenario(scenario_path(scenario))
     except InputError as exc:
         raise EnvArgumentError(env_name, "scenario", str(exc)) from None
 
