@@ -98,16 +98,19 @@ export RMW_IMPLEMENTATION="\${RMW_IMPLEMENTATION:-rmw_fastrtps_cpp}"
 ACT
 fi
 
-# --- Build and install the interfaces package into the venv prefix ---------------------------
+# --- Build and install both ROS packages into the venv prefix, as colcon would ----------------
+# social_foraging_interfaces (msg/), and social_foraging's executables, launch files and ament index
+# entry (the Python package itself is the editable install above).
 IF_STAMP="$ROOT/build/.stamp-interfaces"
-IF_HASH="$(digest "$ROOT"/msg/*.msg "$ROOT/CMakeLists.txt" "$ROOT/package.xml" "$REQ_STAMP")"
+IF_HASH="$(digest "$ROOT"/msg/*.msg "$ROOT/CMakeLists.txt" "$ROOT/package.xml" "$ROOT"/ros/* "$ROOT"/launch/* "$REQ_STAMP")"
 if [ "$(cat "$IF_STAMP" 2>/dev/null)" != "$IF_HASH" ] || ! "$VPY" -c 'import social_foraging_interfaces.msg' >/dev/null 2>&1; then
-  say "building social_foraging_interfaces from msg/ (about 20 s)"
+  say "building social_foraging_interfaces from msg/ and installing social_foraging's executables (about 20 s)"
   rm -rf "$BUILD"; mkdir -p "$BUILD"
   PREFIXES="$VENV${AMENT_PREFIX_PATH:+:$AMENT_PREFIX_PATH}"
   LOG="$BUILD/build.log"
   if ! (cd "$BUILD" && AMENT_PREFIX_PATH="$PREFIXES" CMAKE_PREFIX_PATH="$PREFIXES${CMAKE_PREFIX_PATH:+:$CMAKE_PREFIX_PATH}" PATH="$VENV/bin:$PATH" \
         cmake "$ROOT" -DCMAKE_INSTALL_PREFIX="$VENV" -DPython3_EXECUTABLE="$VPY" -DBUILD_TESTING=OFF -DCMAKE_BUILD_TYPE=Release \
+              -DSOCIAL_FORAGING_INSTALL_PYTHON=OFF \
         && cmake --build . -j "$(nproc)" && cmake --install .) >"$LOG" 2>&1; then
     err="$(grep -m1 -E 'CMake Error|error:|Error [0-9]' "$LOG" || tail -1 "$LOG")"
     die "building the interfaces failed: $err (full log: $LOG)"
