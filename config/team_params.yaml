@@ -3,28 +3,32 @@
 # under /**, each robot's own values under /robot_<id>/robot, world_sim's under /world_sim.
 # Start one node alone with it, for example:
 #
-#   python -m social_foraging.nodes.robot --ros-args -r __ns:=/robot_1 --params-file config/team_params.yaml
+#   ros2 run social_foraging robot --ros-args -r __ns:=/robot_1 --params-file config/team_params.yaml
 #   python -m social_foraging.nodes.world_sim --ros-args --params-file config/team_params.yaml
 #
-# type, rank and affiliation must agree with the scenario file (a node refuses to start otherwise);
-# relative paths are relative to the working directory. Parameter meanings: README, "The team on ROS 2".
+# It is what `social-foraging team --params-only --no-record --run-dir DIR` writes for scenario 2, with
+# the scenario's path relative to the repository root (the working directory) and the files of a run
+# left out: policy_file '' (fresh tables) and no summaries.
+# type, rank and affiliation must agree with the scenario file (a node refuses to start otherwise).
+# Parameter meanings: docs/architecture.md.
 /**:
   ros__parameters:
-    use_sim_time: true
     scenario_file: config/scenarios/scenario_2.yaml
     alpha: 0.99
     gamma: 0.9
     temperature_initial: 5.0
     temperature_final: 0.05
     temperature_decay_trials: 2000
-    policy_file: ''                  # Q tables from the trainer ('' = fresh tables)
+    policy_file: ''
     learn: false
     save_policy_file: ''
     condition: social
     seed: 0
     lockstep: true
     control_period: 0.25
-    executor: events                 # rclpy's EventsExecutor (faster); or single_threaded
+    executor: events
+    pose_source: team_poses
+    world_silence_timeout: 60.0
 /robot_1/robot:
   ros__parameters:
     robot_id: 1
@@ -62,7 +66,6 @@
     summary_file: ''
 /world_sim:
   ros__parameters:
-    use_sim_time: true
     scenario_file: config/scenarios/scenario_2.yaml
     seed: 0
     trials: 3

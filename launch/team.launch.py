@@ -34,9 +34,10 @@ def _robot_ids(document: dict) -> list[int]:
 
 def _node(process, params_file: str) -> Node:
     """A launch_ros Node for one of the team's processes."""
-    parameters = ([params_file] if process.params_file else []) + ([process.parameters] if process.parameters else [])
     return Node(package=PACKAGE, executable=process.executable, namespace=process.namespace,
-                arguments=list(process.arguments), parameters=parameters, output="screen")
+                arguments=list(process.arguments),
+                parameters=([params_file] if process.params_file else []) + ([process.parameters] if process.parameters else []),
+                output="screen")
 
 
 def _team(context):

@@ -111,7 +111,8 @@ def test_robots_communicate_only_through_observation(team):
     """No robot subscribes to another robot's role, action, command, gripper or ack (Sec. IV)."""
     _, node, executor, _ = team
     # The tick carries the pose snapshot, and is the robots' clock: no /clock, no /world/team_poses.
-    allowed = {"/world/entities", "/world/tick"}
+    # /world/trial tells them when the world's run is over.
+    allowed = {"/world/entities", "/world/tick", "/world/trial"}
     private = re.compile(r"^/robot_(\d+)/(role|action|cmd_vel|gripper|step_ack)$")
     for rid in ROBOTS:
         def subscriptions():

@@ -37,6 +37,44 @@ def test_two_lockstep_runs_with_the_same_seed_give_the_same_trials(policy, tmp_p
     exact = [[t["completion_time"] for t in json.loads((tmp_path / f"run{k}" / "world.json").read_text())["trials"]]
              for k in (0, 1)]
     assert exact[0] == exact[1] == local_completion_times(policy, 2)
+    # The world announced the end of its run and every robot ended by itself, exit code 0.
+    processes = json.loads((tmp_path / "run0" / "processes.json").read_text())
+    robots = [name for name in processes["exit_codes"] if name.startswith("robot")]
+    assert robots and all(processes["exit_codes"][name] == 0 for name in robots), processes
+    assert not set(robots) & set(processes["stopped"]), processes
+
+
+def test_robots_started_alone_exit_when_the_world_goes_silent(policy, tmp_path, domain):
+    """Robots as on other hosts (their own processes from the parameter file): when the world dies
+    mid-run, announcing nothing, each robot exits 0 once it has heard no tick for the silence timeout."""
+    import os
+    import signal
+    import time
+    run_dir = tmp_path / "run"
+    made = run_team_cli(["--scenario", str(SMALL_SCENARIO), "--trials", "50", "--policy", str(policy), "--no-record",
+                         "--params-only", "--run-dir", str(run_dir), "--world-silence-timeout", "6"], domain)
+    assert made.returncode == 0, made.stderr
+    params = str(run_dir / "team_params.yaml")
+    env = ros_env(domain)
+
+    def start(*argv):
+        return subprocess.Popen([sys.executable, "-m", *argv, "--params-file", params], env=env,
+                                stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True, start_new_session=True)
+    robots = [start("social_foraging.nodes.robot", "--ros-args", "-r", f"__ns:=/robot_{k}") for k in (1, 2, 3)]
+    world = start("social_foraging.nodes.world_sim", "--ros-args")
+    try:
+        deadline = time.monotonic() + 90
+        while not (run_dir / "world.json").exists() or '"trials": []' in (run_dir / "world.json").read_text():
+            assert world.poll() is None and time.monotonic() < deadline, "the world never finished a trial"
+            time.sleep(0.2)
+        world.kill()            # no announcement: only the silence tells the robots
+        for robot in robots:
+            assert robot.wait(timeout=60) == 0, robot.stderr.read()
+    finally:
+        for child in (*robots, world):
+            if child.poll() is None:
+                os.killpg(child.pid, signal.SIGKILL)
+            child.wait(timeout=10)
 
 
 @pytest.mark.parametrize("edit, message", [

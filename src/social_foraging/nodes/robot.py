@@ -26,6 +26,7 @@ import json
 import math
 import os
 import sys
+import time
 import traceback
 from dataclasses import asdict, replace
 
@@ -33,8 +34,11 @@ import numpy as np
 import rclpy
 from geometry_msgs.msg import PoseStamped, Twist
 from rcl_interfaces.msg import ParameterDescriptor
+from rclpy.clock import Clock, ClockType
 from rclpy.executors import ExternalShutdownException
-from social_foraging_interfaces.msg import ActionState, EntityArray, GripperCommand, RoleState, StepAck, WorldTick
+from rclpy.task import Future
+from social_foraging_interfaces.msg import (ActionState, EntityArray, GripperCommand, RoleState, StepAck, TrialEvent,
+                                            WorldTick)
 
 from social_foraging.core.abstract_state import state_encoding
 from social_foraging.core.policy_table import PolicyTables, load_policy, save_policy
@@ -66,8 +70,9 @@ def _declare(node: LeanNode, name: str, default, description: str):
 class RobotNode(LeanNode):
     """A robot of the team: observations in, commands and decision records out."""
 
-    def __init__(self, namespace: str | None = None) -> None:
-        """``namespace``: ``/robot_<id>`` when several robots share a process (else the ``__ns`` remap)."""
+    def __init__(self, namespace: str | None = None, run_over: Future | None = None) -> None:
+        """``namespace``: ``/robot_<id>`` when several robots share a process (else the ``__ns`` remap);
+        ``run_over``: completed when the world's run is over (its announcement, or its silence)."""
         super().__init__("robot", namespace=namespace)
         source = f"{self.get_namespace()}/robot parameters"
         self.robot_id = _declare(self, "robot_id", 0, "robot id in the scenario (1..m)")
@@ -92,6 +97,9 @@ class RobotNode(LeanNode):
         self.executor_kind = check_executor(source, _declare(
             self, "executor", "events", f"rclpy executor that spins this node: {' or '.join(EXECUTORS)}"))
         self.summary_file = _declare(self, "summary_file", "", "JSON of per-trial tallies ('' = none)")
+        silence_timeout = _declare(self, "world_silence_timeout", 0.0,
+                                   "wall s without a tick, once the world was heard, before the robot exits "
+                                   "(0 = wait for the world's end-of-run announcement only)")
 
         scenario = load_scenario_parameter(scenario_file)
         if not 1 <= self.robot_id <= scenario.n_robots:
@@ -142,6 +150,7 @@ class RobotNode(LeanNode):
         self.ack_pub = self.create_publisher(StepAck, "step_ack", qos.LOCKSTEP)
         self.create_subscription(WorldTick, "/world/tick", self._on_tick, qos.LOCKSTEP)
         self.create_subscription(EntityArray, "/world/entities", self._on_entities, qos.LATEST_STATE)
+        self._end_with_the_world(run_over or Future(), silence_timeout, source)
         self.pose_source = pose_source
         if pose_source == "pose_topics":
             for robot in scenario.robots:
@@ -232,7 +241,33 @@ class RobotNode(LeanNode):
         """A stamp more than AHEAD_LIMIT_NS past the next tick's (the latest tick's plus a control period)."""
         return stamp > self.latest_tick_ns + self.period_ns + AHEAD_LIMIT_NS
 
+    def _end_with_the_world(self, run_over: Future, silence_timeout: float, source: str) -> None:
+        """Complete ``run_over`` when the world announces the end of its run, or (``silence_timeout`` > 0)
+        when it has sent no tick for that many wall seconds since the last: a robot on another host
+        then exits by itself."""
+        if not (math.isfinite(silence_timeout) and silence_timeout >= 0):
+            raise InputError(source, "world_silence_timeout", f"must be >= 0 s, got {silence_timeout!r}")
+        self.run_over = run_over
+        self.last_heard: float | None = None        # monotonic s of the last tick (None: not heard yet)
+        self.create_subscription(TrialEvent, "/world/trial", self._on_trial_event, qos.EVENT_LOG)
+        if silence_timeout > 0:
+            self.silence_timeout = silence_timeout
+            self.create_timer(min(1.0, silence_timeout / 4), self._check_silence,
+                              clock=Clock(clock_type=ClockType.STEADY_TIME))
+
+    def _on_trial_event(self, msg: TrialEvent) -> None:
+        if msg.event == TrialEvent.EVENT_RUN_END and not self.run_over.done():
+            self.get_logger().info(f"the world's run is over ({msg.trial_index} trials); exiting")
+            self.run_over.set_result(0)
+
+    def _check_silence(self) -> None:
+        if (self.last_heard is not None and not self.run_over.done()
+                and time.monotonic() - self.last_heard > self.silence_timeout):
+            self.get_logger().warning(f"no tick from the world for {self.silence_timeout:g} s; exiting")
+            self.run_over.set_result(0)
+
     def _on_tick(self, msg: WorldTick) -> None:
+        self.last_heard = time.monotonic()
         if msg.tick < self.done_tick:
             return
         if msg.tick == self.done_tick:
@@ -390,13 +425,14 @@ def main(args: list[str] | None = None) -> None:
     rclpy.init(args=argv)
     nodes: list[RobotNode] = []
     code = 0
+    run_over = Future()           # the world's run is over: every robot of the process exits 0
     try:
         ids = group_ids(argv)
         if ids is None:
-            nodes.append(RobotNode())
+            nodes.append(RobotNode(run_over=run_over))
         else:
-            nodes.extend(RobotNode(namespace=f"/robot_{rid}") for rid in ids)
-        spin_until(make_executor(nodes[0].executor_kind), nodes)
+            nodes.extend(RobotNode(namespace=f"/robot_{rid}", run_over=run_over) for rid in ids)
+        spin_until(make_executor(nodes[0].executor_kind), nodes, run_over)
     except InputError as exc:
         print(f"error: {exc}", file=sys.stderr)
         code = EXIT_BAD_INPUT

@@ -31,6 +31,7 @@ import rclpy
 from geometry_msgs.msg import Point, PoseStamped, Twist
 from rcl_interfaces.msg import ParameterDescriptor
 from rclpy.clock import Clock, ClockType
+from rclpy.duration import Duration
 from rclpy.executors import ExternalShutdownException
 from rclpy.task import Future
 from rosgraph_msgs.msg import Clock as ClockMsg
@@ -53,6 +54,7 @@ AFFILIATION_COLORS = {"blue": (0.2, 0.4, 1.0), "red": (1.0, 0.25, 0.2), "yellow"
                       "green": (0.2, 0.8, 0.3)}
 ENTITY_COLORS = {SINGLE: (0.1, 0.8, 0.2), CLUSTERED: (1.0, 0.6, 0.0), CARRIED: (0.7, 0.2, 0.9)}
 WARN_PERIOD = 2.0   # s between repeats of the same warning
+RUN_END_ACK_TIMEOUT = 2.0   # wall s the world waits for every subscriber to have the end of the run
 
 
 @dataclass
@@ -290,7 +292,22 @@ class WorldSim(LeanNode):
         self._write_summary()
         self.get_logger().info(f"world_sim done: {len(self.sequencer.records)} trials, "
                                f"{sum(r.completed for r in self.sequencer.records)} completed")
+        self._announce_run_end()
         self.done.set_result(code)
+
+    def _announce_run_end(self) -> None:
+        """Say that the run is over, so robots on other hosts end with it; wait (briefly) until every
+        subscriber has it, since the world exits right after."""
+        records = self.sequencer.records
+        msg = TrialEvent()
+        msg.header.stamp = time_msg(self.frame.stamp_ns)
+        msg.header.frame_id = "map"
+        msg.experiment = f"{self.scenario.name} seed {self.seed}"
+        msg.trial_index = len(records)
+        msg.event = TrialEvent.EVENT_RUN_END
+        msg.completed = bool(records) and all(r.completed for r in records)
+        self.trial_pub.publish(msg)
+        self.trial_pub.wait_for_all_acked(Duration(seconds=RUN_END_ACK_TIMEOUT))
 
     def _publish_frame(self, frame: TickFrame, resend: bool = False) -> None:
         """Publish a frame: /clock, the entity list (when changed) and the tick with its pose snapshot,

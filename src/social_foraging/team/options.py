@@ -35,6 +35,7 @@ class TeamOptions:
     robots_per_process: int = 1            # robot nodes sharing one process (one context, one DDS participant)
     pose_source: str = "team_poses"        # what the robots read poses from (nodes/robot.py POSE_SOURCES)
     step_timeout: float = 5.0
+    world_silence_timeout: float = 60.0    # wall s without a tick before a robot exits by itself (0 = never)
     trial_timeout: float = 3600.0
     domain_id: int | None = None
     results: Path | None = None                   # policy cache and run directories (default ./results)
@@ -71,6 +72,9 @@ def add_team_arguments(parser: argparse.ArgumentParser) -> None:
                         help="sim s per control tick (default 0.25; longer = faster runs, coarser control)")
     parser.add_argument("--step-timeout", type=float, default=5.0,
                         help="wall s a robot may take to answer a lockstep tick before it is stopped")
+    parser.add_argument("--world-silence-timeout", type=float, default=60.0,
+                        help="wall s without a tick from the world, once heard, before a robot exits by itself "
+                             "(robots on other hosts end with a world that died; 0 = never; default 60)")
     parser.add_argument("--executor", choices=EXECUTORS, default="events",
                         help="rclpy executor of world_sim and the robots; events (experimental upstream) is faster")
     parser.add_argument("--robots-per-process", type=int, default=1,
@@ -91,6 +95,7 @@ def team_options(args: argparse.Namespace) -> TeamOptions:
                        learn=args.learn, lockstep=args.rtf is None, rtf=args.rtf if args.rtf is not None else 20.0,
                        record=not args.no_record, bag=args.bag, condition=args.condition,
                        train_trials=args.train_trials, control_period=args.control_period,
-                       step_timeout=args.step_timeout, executor=args.executor, domain_id=args.domain_id,
+                       step_timeout=args.step_timeout, world_silence_timeout=args.world_silence_timeout,
+                       executor=args.executor, domain_id=args.domain_id,
                        robots_per_process=args.robots_per_process, pose_source=args.pose_source,
                        results=args.results, run_dir=args.run_dir, progress=not args.no_progress)

@@ -37,6 +37,9 @@ def validate(options: TeamOptions) -> Scenario:
               ("--physics-dt", math.isfinite(options.physics_dt) and 0 < options.physics_dt <= options.control_period,
                "must be positive and at most the control period"),
               ("--step-timeout", math.isfinite(options.step_timeout) and options.step_timeout > 0, "must be positive"),
+              ("--world-silence-timeout", math.isfinite(options.world_silence_timeout)
+               and (options.world_silence_timeout == 0 or options.world_silence_timeout > options.step_timeout),
+               "must be 0 (never) or longer than the step timeout"),
               ("--condition", options.condition in CONDITIONS, "must be social or non_social"),
               ("--executor", options.executor in EXECUTORS, f"must be one of {', '.join(EXECUTORS)}"),
               ("--robots-per-process", options.robots_per_process >= 1, "must be >= 1"),
@@ -78,7 +81,8 @@ def robot_parameters(scenario: Scenario, scenario_path: Path, robot_id: int, opt
         "save_policy_file": str(run_dir / f"policy_robot_{robot_id}.npz") if options.learn else "",
         "condition": options.condition, "seed": options.seed, "lockstep": options.lockstep,
         "control_period": options.control_period, "executor": options.executor,
-        "pose_source": options.pose_source, "summary_file": str(run_dir / f"robot_{robot_id}.json"),
+        "pose_source": options.pose_source, "world_silence_timeout": options.world_silence_timeout,
+        "summary_file": str(run_dir / f"robot_{robot_id}.json"),
     }
 
 

@@ -91,6 +91,15 @@ class ProcessGroup:
                 except ProcessLookupError:
                     pass
 
+    def wait_for_exit(self, names, seconds: float) -> bool:
+        """Wait up to ``seconds`` for the named children to exit; True when they all did."""
+        deadline = time.monotonic() + seconds
+        while any(self.children[n].poll() is None for n in names):
+            if time.monotonic() > deadline:
+                return False
+            time.sleep(0.05)
+        return True
+
     def stop(self, names, grace: float = SHUTDOWN_GRACE) -> None:
         """SIGINT the named children, SIGTERM after ``grace`` s, SIGKILL 1 s later."""
         names = list(names)

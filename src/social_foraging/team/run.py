@@ -12,6 +12,7 @@ from pathlib import Path
 
 from social_foraging.core.policy_table import PolicyTables
 from social_foraging.core.scenario import Scenario
+from social_foraging.experiments.atomic_write import write_text_atomic
 from social_foraging.resources import bags_dir
 from social_foraging.team.options import TeamOptions
 from social_foraging.team.placement import (Launcher, NodeProcess, recorder_process, robot_process_groups,
@@ -20,6 +21,8 @@ from social_foraging.team.plan import TeamPlan, prepare_team, recorded_topics
 from social_foraging.team.processes import SHM_DIR, ProcessGroup, child_env, claim_domain, remove_stale_shm_segments
 from social_foraging.team.report import (TeamResult, collect, crash_description, exit_description, read_json,
                                          recording_stopped)
+
+ROBOTS_END_GRACE = 10.0      # wall s the robots have to exit by themselves once the world has ended its run
 
 
 def run_team(options: TeamOptions, say=print, launcher: Launcher | None = None,
@@ -58,14 +61,17 @@ def run_team(options: TeamOptions, say=print, launcher: Launcher | None = None,
         for process in robot_processes([r.id for r in scenario.robots], options.robots_per_process):
             _start(group, process, team_params)
         world = _start(group, world_process(), team_params)
-        (run_dir / "processes.json").write_text(json.dumps(
+        write_text_atomic(run_dir / "processes.json", json.dumps(
             {"domain_id": domain, "process_group": group.pgid,
-             "pids": {name: child.pid for name, child in group.children.items()}}, indent=1), encoding="utf-8")
+             "pids": {name: child.pid for name, child in group.children.items()}}, indent=1))
         say(f"team of {scenario.n_robots} on ROS_DOMAIN_ID={domain} ({'lockstep' if options.lockstep else f'x{options.rtf:g}'}"
             f"), logs in {run_dir}")
         _wait_for_world(world, group, list(robot_groups), run_dir, options, interrupted, say)
         if interrupted["signal"] is not None:
             result.problems.append(f"interrupted by signal {interrupted['signal']}")
+        elif world.returncode in (0, 1):
+            # The world announced the end of its run: the robots end by themselves (as on other hosts).
+            group.wait_for_exit(list(robot_groups), ROBOTS_END_GRACE)
     finally:
         group.stop([n for n in group.children if n != "recorder"])
         if "recorder" in group.children:
@@ -75,7 +81,7 @@ def run_team(options: TeamOptions, say=print, launcher: Launcher | None = None,
             signal.signal(s, handler)
         result.exit_codes = group.codes()
         domain_lock.close()
-    _record_exit_codes(run_dir, result.exit_codes)
+    _record_exit_codes(run_dir, result.exit_codes, group.signalled)
     for name, code in result.exit_codes.items():
         line = crash_description(name, code, run_dir, name in group.signalled)
         if line is None:
@@ -129,10 +135,12 @@ def _wait_for_world(world, group: ProcessGroup, robot_names, run_dir: Path, opti
     bar.close()
 
 
-def _record_exit_codes(run_dir: Path, codes: dict[str, int | None]) -> None:
-    """Add every child's real exit status to processes.json (what the summaries of a killed child lack)."""
+def _record_exit_codes(run_dir: Path, codes: dict[str, int | None], stopped: set[str]) -> None:
+    """Add every child's real exit status to processes.json (what the summaries of a killed child lack),
+    and which children run_team had to stop (the others ended by themselves)."""
     path = run_dir / "processes.json"
     info = read_json(path)
     if info is not None:
         info["exit_codes"] = codes
-        path.write_text(json.dumps(info, indent=1), encoding="utf-8")
+        info["stopped"] = sorted(stopped)
+        write_text_atomic(path, json.dumps(info, indent=1))
