@@ -14,14 +14,14 @@ from bag_samples import REPO, write_team_bag  # noqa: E402
 
 @pytest.fixture
 def domain_id():
-    """A ROS_DOMAIN_ID held for the test with run_team's own lock: no run_team on this machine (a
-    user's, or another test's) claims it meanwhile, and no other test that holds one gets it."""
-    from social_foraging.team.processes import claim_domain
-    domain, lock = claim_domain(None)
+    """A ROS_DOMAIN_ID of the tests' own held for the test (``ros_domains``): no other test gets it,
+    and run_team never claims it by itself."""
+    from ros_domains import FAULT_TEST_DOMAINS, DomainClaim
+    claim = DomainClaim(FAULT_TEST_DOMAINS)
     try:
-        yield domain
+        yield claim.domain
     finally:
-        lock.close()
+        claim.release()
 
 
 @pytest.fixture(scope="session")

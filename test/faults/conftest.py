@@ -9,7 +9,14 @@ import pytest
 
 sys.path.insert(0, str(pathlib.Path(__file__).resolve().parent))
 
-from fault_support import train_policy, write_scenario  # noqa: E402
+from fault_support import release_domains, train_policy, write_scenario  # noqa: E402
+
+
+@pytest.fixture(autouse=True)
+def _domains_held_for_the_test():
+    """Every domain a test claimed with ``free_domain`` stays its own until the test ends."""
+    yield
+    release_domains()
 
 
 @pytest.fixture(scope="session")

@@ -1,13 +1,11 @@
 """Shared pieces of the fault-injection tests: a small scenario, real run_team processes, a probe node.
 
-Every ROS test of this directory uses a domain in 70..99. A domain is taken only when no
-``run_team`` on this machine holds its lock (run_team claims free ids in 40..99 with a lock file),
-so a developer's run cannot end up on a test's domain.
+Every ROS test of this directory holds a domain in 70..99 for as long as it runs (``free_domain``,
+released by the autouse fixture of conftest.py); run_team claims ids by itself only in 40..69.
 """
 
 from __future__ import annotations
 
-import fcntl
 import json
 import os
 import signal
@@ -18,12 +16,11 @@ import time
 from pathlib import Path
 
 import yaml
+from ros_domains import FAULT_TEST_DOMAINS, DomainClaim
 
 REPO = Path(__file__).resolve().parents[2]
 RUN_TEAM = REPO / "scripts" / "run_team.py"
 TEAM_SMALL = REPO / "test" / "ros" / "fixtures" / "team_small.yaml"
-TEST_DOMAINS = range(70, 100)
-LOCK_DIR = Path("/tmp")
 
 
 def write_scenario(path: Path, entities: int = 4, edit=None) -> Path:
@@ -48,19 +45,20 @@ def train_policy(scenario_path: Path, target: Path, seed: int = 0, trials: int =
     return train(load_scenario(scenario_path), Condition.social_default(), seed, trials, target)
 
 
+HELD: list[DomainClaim] = []           # this test's claims, released when it ends
+
+
 def free_domain(exclude: tuple[int, ...] = ()) -> int:
-    """A test domain in 70..99 that no run_team holds right now."""
-    for domain in TEST_DOMAINS:
-        if domain in exclude:
-            continue
-        with open(LOCK_DIR / f"social_foraging_domain_{domain}.lock", "w") as handle:
-            try:
-                fcntl.flock(handle, fcntl.LOCK_EX | fcntl.LOCK_NB)
-            except OSError:
-                continue
-            fcntl.flock(handle, fcntl.LOCK_UN)
-            return domain
-    raise RuntimeError("no free test domain in 70..99")
+    """A test domain in 70..99 that no other test holds, held by this test until it ends."""
+    claim = DomainClaim(FAULT_TEST_DOMAINS, exclude)
+    HELD.append(claim)
+    return claim.domain
+
+
+def release_domains() -> None:
+    """Give back every domain this test claimed."""
+    while HELD:
+        HELD.pop().release()
 
 
 def ros_env(domain_id: int | None, extra: dict | None = None) -> dict:

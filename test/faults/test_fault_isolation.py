@@ -9,6 +9,8 @@ when stepped alone in-process.
 from __future__ import annotations
 
 import json
+import os
+import signal
 import subprocess
 import sys
 import time
@@ -19,7 +21,7 @@ import pytest
 pytest.importorskip("rclpy")
 pytest.importorskip("social_foraging_interfaces.msg")
 
-from fault_support import REPO, Probe, TeamRun, ros_env  # noqa: E402
+from fault_support import REPO, Probe, TeamRun, free_domain, ros_env  # noqa: E402
 
 pytestmark = [pytest.mark.ros, pytest.mark.slow]
 OWN_NODES = [("world_sim", "/"), ("robot", "/robot_1"), ("robot", "/robot_2"), ("robot", "/robot_3")]
@@ -47,7 +49,54 @@ def test_concurrent_domain_claims_never_collide(tmp_path):
                                  text=True, cwd=REPO) for _ in range(8)]
     domains = [int(c.communicate(timeout=60)[0]) for c in claimers]
     assert all(c.returncode == 0 for c in claimers)
-    assert len(set(domains)) == 8 and all(40 <= d <= 99 for d in domains), domains
+    assert len(set(domains)) == 8 and all(40 <= d <= 69 for d in domains), domains
+
+
+def test_two_suites_claim_distinct_test_domains_and_hold_them():
+    """Two suites' tests claim a domain at the same moment: two different ids, each held (a third
+    claim passes both by) until the test releases it."""
+    code = ("import sys, time; sys.path[:0] = sys.argv[2:]; from fault_support import free_domain; "
+            "time.sleep(max(0.0, float(sys.argv[1]) - time.time())); "
+            "print(free_domain(), flush=True); time.sleep(4)")
+    paths = [str(REPO / "test"), str(REPO / "test" / "faults")]
+    start_at = time.time() + 3.0
+    suites = [subprocess.Popen([sys.executable, "-c", code, str(start_at), *paths], env=ros_env(None),
+                               stdout=subprocess.PIPE, text=True, cwd=REPO) for _ in range(2)]
+    first, second = (int(s.stdout.readline()) for s in suites)
+    third = free_domain()
+    for suite in suites:
+        suite.communicate(timeout=30)
+    assert all(s.returncode == 0 for s in suites)
+    assert len({first, second, third}) == 3 and all(70 <= d <= 99 for d in (first, second, third))
+
+
+def test_a_claim_passes_by_a_domain_where_a_foreign_node_is_alive(tmp_path):
+    """A ROS node that is not a team run's (a ros2 daemon, a user's tool) lives on a domain: run_team's
+    claim, which finds it with a discovery probe, takes the next one instead and says why."""
+    from social_foraging.team.processes import DOMAIN_RANGE, claim_domain, lock_domain, nodes_on_domain
+    free = []
+    for domain in DOMAIN_RANGE:
+        lock = lock_domain(domain)
+        if lock is not None:
+            lock.close()
+            free.append(domain)
+        if len(free) == 2:
+            break
+    busy, quiet = free
+    foreign = subprocess.Popen([sys.executable, "-c", "import rclpy; from rclpy.node import Node; rclpy.init(); "
+                                "rclpy.spin(Node('foreign_tool'))"], env=ros_env(busy), start_new_session=True)
+    try:
+        deadline = time.monotonic() + 60
+        while "/foreign_tool" not in nodes_on_domain(busy):
+            assert foreign.poll() is None and time.monotonic() < deadline, "the foreign node never came up"
+        said = []
+        domain, lock = claim_domain(None, candidates=[busy, quiet], say=said.append)
+        lock.close()
+        assert domain == quiet
+        assert said and f"ROS_DOMAIN_ID={busy} is in use" in said[0] and "foreign_tool" in said[0]
+    finally:
+        os.killpg(foreign.pid, signal.SIGKILL)
+        foreign.wait(timeout=10)
 
 
 def test_two_runs_at_once_do_not_see_each_other(fault_team, tmp_path):

@@ -13,7 +13,7 @@ sys.path.insert(0, str(pathlib.Path(__file__).resolve().parent))
 @pytest.fixture()
 def domain():
     """A ROS_DOMAIN_ID of the team tests' range held for the test (team_support.DomainClaim)."""
-    from team_support import DomainClaim
+    from ros_domains import DomainClaim
     claim = DomainClaim()
     yield claim.domain
     claim.release()

@@ -2,10 +2,8 @@
 
 from __future__ import annotations
 
-import fcntl
 import os
 import signal
-import tempfile
 import subprocess
 import sys
 import time
@@ -17,28 +15,7 @@ SMALL_SCENARIO = Path(__file__).resolve().parent / "fixtures" / "team_small.yaml
 RUN_TEAM = REPO / "scripts" / "run_team.py"
 
 
-TEST_DOMAINS = range(10, 40)       # the team tests' ROS_DOMAIN_ID range
 
-
-class DomainClaim:
-    """A ROS_DOMAIN_ID from the team tests' range that no other test on this machine holds now
-    (a lock file per id), so concurrent test runs do not see each other's nodes."""
-
-    def __init__(self) -> None:
-        for domain in TEST_DOMAINS:
-            handle = open(Path(tempfile.gettempdir()) / f"social_foraging_test_domain_{domain}.lock", "w")
-            try:
-                fcntl.flock(handle, fcntl.LOCK_EX | fcntl.LOCK_NB)
-            except OSError:
-                handle.close()
-                continue
-            self.domain, self._handle = domain, handle
-            return
-        raise RuntimeError("every test ROS domain id is in use")
-
-    def release(self) -> None:
-        """Give the id back."""
-        self._handle.close()
 
 
 def train_small_policy(path: Path, seed: int = 0, trials: int = 1500) -> Path:

@@ -14,7 +14,7 @@ from rclpy.parameter import Parameter  # noqa: E402
 
 from social_foraging.nodes import qos  # noqa: E402
 from social_foraging.nodes.lean_node import QOS_EVENTS_ENV, LeanNode  # noqa: E402
-from team_support import DomainClaim  # noqa: E402
+from ros_domains import DomainClaim  # noqa: E402
 
 
 @pytest.fixture

@@ -22,7 +22,8 @@ pytest.importorskip("rclpy")
 pytest.importorskip("social_foraging_interfaces.msg")
 
 from social_foraging.team.hosts import missing_tools  # noqa: E402
-from team_support import (REPO, SMALL_SCENARIO, DomainClaim, ros_env, run_team_cli, table_rows,  # noqa: E402
+from ros_domains import DomainClaim  # noqa: E402
+from team_support import (REPO, SMALL_SCENARIO, ros_env, run_team_cli, table_rows,  # noqa: E402
                           train_small_policy)
 
 RUN_HOSTS = REPO / "scripts" / "run_hosts.py"

@@ -19,7 +19,8 @@ pytest.importorskip("social_foraging_interfaces.msg")
 from rclpy.node import Node  # noqa: E402
 from social_foraging_interfaces.msg import Entity, EntityArray, RoleState, StepAck, TeamPoses, WorldTick  # noqa: E402
 
-from team_support import SMALL_SCENARIO, DomainClaim, TeamProcesses, train_small_policy  # noqa: E402
+from ros_domains import DomainClaim  # noqa: E402
+from team_support import SMALL_SCENARIO, TeamProcesses, train_small_policy  # noqa: E402
 
 ROBOTS = [1, 2, 3]
 

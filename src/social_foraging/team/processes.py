@@ -17,11 +17,14 @@ import sys
 import tempfile
 import time
 from pathlib import Path
+from typing import Callable
 
 from social_foraging.errors import InputError
 from social_foraging.team.placement import Launcher
 
-DOMAIN_RANGE = range(40, 100)          # ids run_team may claim (tests use 10-39)
+DOMAIN_RANGE = range(40, 70)           # ids run_team claims by itself (the tests' own: 10-39 and 70-99)
+PROBE_SECONDS = 3.0                    # wall s a domain is listened to before it is claimed (seen: up to 2.3 s
+                                       # for a new participant to learn another's node names on this host)
 LOCK_DIR = Path(tempfile.gettempdir())
 SHUTDOWN_GRACE = 2.0                  # s after SIGINT before SIGTERM, SIGKILL 1 s later: all end within 5 s
 REAPER_GRACE = 2.0                    # s after the reaper's SIGTERM before its SIGKILL (run_team died)
@@ -31,20 +34,66 @@ SHM_DIR = Path("/dev/shm")            # where Fast DDS keeps its shared-memory s
 DATA_SEGMENT = re.compile(r"fastrtps_[0-9a-f]{16}")   # one writer's segment, locked by it while it lives
 
 
-def claim_domain(requested: int | None):
-    """A ROS_DOMAIN_ID no other run_team on this machine holds, and the lock that holds it."""
-    candidates = [requested] if requested is not None else list(DOMAIN_RANGE)
-    if requested is None:
-        start = os.getpid() % len(candidates)
-        candidates = candidates[start:] + candidates[:start]
+def claim_domain(requested: int | None, candidates: list[int] | None = None, say=print,
+                 meanwhile: Callable[[], None] | None = None):
+    """A ROS_DOMAIN_ID no other run_team on this machine holds, and the lock that holds it.
+
+    A domain found by itself (none requested) must also be quiet: the ``flock`` claim says which
+    domains other team runs hold, and a short discovery probe passes by any domain on which a ROS
+    node of someone else (a ``ros2`` daemon, a user's tools) is alive, since those would join the
+    team's graph. A requested domain is the user's choice: it is only locked. ``meanwhile`` runs
+    (once) while the first probe listens, so the probe costs the run no start-up time.
+    """
+    pending = [meanwhile] if meanwhile is not None else []
+    if requested is not None:
+        handle = lock_domain(requested)
+        if handle is None:
+            raise InputError("command line", "--domain-id", f"{requested} is held by another run")
+        for work in pending:
+            work()
+        return requested, handle
+    if candidates is None:          # runs started together start their search at different ids
+        start = os.getpid() % len(DOMAIN_RANGE)
+        candidates = list(DOMAIN_RANGE[start:]) + list(DOMAIN_RANGE[:start])
     for domain in candidates:
-        handle = open(LOCK_DIR / f"social_foraging_domain_{domain}.lock", "w")
-        try:
-            fcntl.flock(handle, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        handle = lock_domain(domain)
+        if handle is None:
+            continue
+        alive = nodes_on_domain(domain, meanwhile=pending.pop() if pending else None)
+        if not alive:
             return domain, handle
-        except OSError:
-            handle.close()
-    raise InputError("command line", "--domain-id", "no free ROS domain id (another run holds it)")
+        say(f"ROS_DOMAIN_ID={domain} is in use on this host ({', '.join(alive[:3])}{' ...' if len(alive) > 3 else ''})"
+            "; trying another")
+        handle.close()
+    raise InputError("command line", "--domain-id", "no free ROS domain id (other runs or ROS nodes hold them all)")
+
+
+def lock_domain(domain: int):
+    """The held lock file of ``domain``, or None when another process holds it."""
+    handle = open(LOCK_DIR / f"social_foraging_domain_{domain}.lock", "w")
+    try:
+        fcntl.flock(handle, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        return handle
+    except OSError:
+        handle.close()
+        return None
+
+
+def nodes_on_domain(domain: int, seconds: float = PROBE_SECONDS,
+                    meanwhile: Callable[[], None] | None = None) -> list[str]:
+    """The ROS nodes alive on ``domain`` on this host (``nodes/domain_probe.py`` in a child process, so
+    the team run itself never loads rclpy); ``meanwhile`` runs here while the probe listens."""
+    probe = subprocess.Popen([sys.executable, "-m", "social_foraging.nodes.domain_probe", str(domain), str(seconds)],
+                             env=child_env(domain), stdout=subprocess.PIPE, stderr=subprocess.DEVNULL, text=True)
+    try:
+        if meanwhile is not None:
+            meanwhile()
+        found, _ = probe.communicate(timeout=60 + seconds)
+    finally:
+        if probe.poll() is None:
+            probe.kill()
+            probe.wait()
+    return found.split()
 
 
 class ProcessGroup:
