@@ -25,7 +25,6 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "src"))
 from social_foraging.bag.reader import read_bag  # noqa: E402
 from social_foraging.bag.replay import ReplayPlan, make_plan, message_class  # noqa: E402
 from social_foraging.errors import InputError, run_cli  # noqa: E402
-from social_foraging.shutdown import bound_on_interrupt, exit_within  # noqa: E402
 
 QUEUE_DEPTH = 1000
 
@@ -73,7 +72,6 @@ def main() -> int:
     parser.add_argument("--delay", type=float, default=1.0,
                         help="wall seconds to wait after creating the publishers (discovery)")
     args = parser.parse_args()
-    bound_on_interrupt()
     if args.delay < 0:
         raise InputError("command line", "--delay", "must not be negative")
     plan = make_plan(read_bag(args.bag), args.topics, args.rate, args.start_trial)
@@ -99,9 +97,8 @@ def main() -> int:
     except KeyboardInterrupt:
         pass
     finally:
-        # The DDS participant goes here, inside the watchdog's bound, not at interpreter exit. A
-        # teardown that blocks ends the process with every thread's stack on stderr.
-        exit_within()
+        # The DDS participant goes here, not at interpreter exit (where nothing could report a hang);
+        # a teardown that blocks after Ctrl-C is ended by the stop watchdog, stacks on stderr.
         node.destroy_node()
         rclpy.try_shutdown()
         rclpy.get_default_context().destroy()
@@ -110,4 +107,4 @@ def main() -> int:
 
 
 if __name__ == "__main__":
-    run_cli(main)
+    run_cli(main, bound_stop=True)

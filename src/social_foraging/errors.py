@@ -34,10 +34,22 @@ def fail(message: str) -> NoReturn:
     raise SystemExit(EXIT_BAD_INPUT)
 
 
-def run_cli(main: Callable[[], int | None]) -> NoReturn:
+def run_cli(main: Callable[[], int | None] | str, bound_stop: bool = False) -> NoReturn:
     """Run a script's ``main``; report an InputError as one line with exit code 2, and a Ctrl-C
-    that reaches it (during start-up, say) as exit code 130 without a traceback."""
+    that reaches it (during start-up, say) as exit code 130 without a traceback.
+
+    ``main`` may be named as ``"module:function"``, imported here, so that a Ctrl-C while the
+    command's libraries load is a clean stop too. ``bound_stop``: the command ends within 5 s of
+    Ctrl-C or SIGTERM, whatever it is doing (``shutdown.watch_for_stop``).
+    """
     try:
+        if bound_stop:
+            from social_foraging.shutdown import watch_for_stop
+            watch_for_stop()
+        if isinstance(main, str):
+            import importlib
+            module, function = main.split(":")
+            main = getattr(importlib.import_module(module), function)
         code = main()
     except InputError as exc:
         fail(str(exc))

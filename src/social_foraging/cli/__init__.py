@@ -83,5 +83,5 @@ def main(argv: list[str] | None = None) -> int:
 
 
 def entry_point() -> None:
-    """The console script: bad input is one line and exit code 2, Ctrl-C exit code 130."""
-    run_cli(lambda: main(sys.argv[1:]))
+    """The console script: bad input is one line and exit code 2; Ctrl-C ends it within 5 s."""
+    run_cli(lambda: main(sys.argv[1:]), bound_stop=True)

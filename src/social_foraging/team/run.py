@@ -22,6 +22,7 @@ from social_foraging.team.processes import SHM_DIR, ProcessGroup, child_env, cla
 from social_foraging.team.report import (TeamResult, collect, crash_description, exit_description, read_json,
                                          recording_stopped)
 
+INTERRUPT_GRACE = 1.0        # s after Ctrl-C's SIGINT to the children before SIGTERM (SIGKILL 1 s later)
 ROBOTS_END_GRACE = 10.0      # wall s the robots have to exit by themselves once the world has ended its run
 
 
@@ -74,9 +75,12 @@ def run_team(options: TeamOptions, say=print, launcher: Launcher | None = None,
             # The world announced the end of its run: the robots end by themselves (as on other hosts).
             group.wait_for_exit(list(robot_groups), ROBOTS_END_GRACE)
     finally:
-        group.stop([n for n in group.children if n != "recorder"])
-        if "recorder" in group.children:
-            group.stop(["recorder"])
+        if interrupted["signal"] is not None:
+            group.stop(list(group.children), grace=INTERRUPT_GRACE)    # all at once: within the 5 s promise
+        else:
+            group.stop([n for n in group.children if n != "recorder"])
+            if "recorder" in group.children:
+                group.stop(["recorder"])          # last, so the bag holds everything the team did
         group.stop_all()
         for s, handler in previous.items():
             signal.signal(s, handler)
