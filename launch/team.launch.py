@@ -17,7 +17,9 @@ from pathlib import Path
 
 import yaml
 from launch import LaunchDescription
-from launch.actions import DeclareLaunchArgument, OpaqueFunction
+from launch.actions import DeclareLaunchArgument, EmitEvent, OpaqueFunction, RegisterEventHandler
+from launch.event_handlers import OnProcessExit
+from launch.events import Shutdown
 from launch.substitutions import LaunchConfiguration
 from launch_ros.actions import Node
 
@@ -33,11 +35,14 @@ def _robot_ids(document: dict) -> list[int]:
 
 
 def _node(process, params_file: str) -> Node:
-    """A launch_ros Node for one of the team's processes."""
+    """A launch_ros Node for one of the team's processes, with run_team's arguments for it."""
     return Node(package=PACKAGE, executable=process.executable, namespace=process.namespace,
-                arguments=list(process.arguments),
-                parameters=([params_file] if process.params_file else []) + ([process.parameters] if process.parameters else []),
+                arguments=list(process.arguments), ros_arguments=process.ros_args(params_file, namespace=False),
                 output="screen")
+
+
+def _is_world(action) -> bool:
+    return isinstance(action, Node) and action.node_executable == "world_sim"
 
 
 def _team(context):
@@ -67,4 +72,8 @@ def generate_launch_description() -> LaunchDescription:
         DeclareLaunchArgument("record", default_value="true", description="start the recorder"),
         DeclareLaunchArgument("bag", default_value="", description="bag file (default bags/<scenario>_<time>.mcap)"),
         OpaqueFunction(function=_team),
+        # The run is over when world_sim exits: the robots end by themselves, the recorder on SIGINT
+        # (it closes its bag), and with them the launch.
+        RegisterEventHandler(OnProcessExit(target_action=_is_world,
+                                           on_exit=[EmitEvent(event=Shutdown(reason="world_sim exited"))])),
     ])

@@ -117,7 +117,8 @@ def test_the_launch_file_starts_run_teams_processes_from_the_one_parameter_file(
     assert keywords["executable"] == "process.executable"
     assert keywords["namespace"] == "process.namespace"
     assert keywords["arguments"] == "list(process.arguments)"
-    assert keywords["parameters"].startswith("([params_file] if process.params_file else [])")
+    assert keywords["ros_arguments"] == "process.ros_args(params_file, namespace=False)"
+    assert "OnProcessExit" in LAUNCH.read_text()       # the launch ends with world_sim
     arguments = {ast.literal_eval(c.args[0]) for c in _calls(tree, "DeclareLaunchArgument")}
     assert arguments == {"params_file", "robots_per_process", "record", "bag"}
 
@@ -132,9 +133,11 @@ def test_run_teams_processes_are_the_installed_executables_in_their_namespaces(t
     [grouped] = robot_processes([1, 2, 3], 5)
     assert grouped.ros_arguments(params) == ["--robots", "1,2,3", "--ros-args", "--params-file", str(params)]
     recorder = recorder_process(tmp_path / "b.mcap", tmp_path / "s.yaml", ["/clock", "/world/trial"])
-    assert "topics:=[/clock,/world/trial]" in recorder.ros_arguments(params)
+    assert 'topics:=["/clock", "/world/trial"]' in recorder.ros_arguments(params)
     assert "--params-file" not in recorder.ros_arguments(params)
-    assert world_process(recorder_waited_for=False).parameters == {"recorder_topics": ""}
+    # After the file and naming the node: the file's /world_sim section would outrank a plain -p.
+    assert world_process(recorder_waited_for=False).ros_arguments(params) == [
+        "--ros-args", "--params-file", str(params), "-p", 'world_sim:recorder_topics:=""']
     assert {p.executable for p in [*single, grouped, recorder, world_process()]} <= set(EXECUTABLES)
 
 

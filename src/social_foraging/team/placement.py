@@ -4,6 +4,7 @@ and on which host each process runs."""
 
 from __future__ import annotations
 
+import json
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Protocol
@@ -25,22 +26,19 @@ class NodeProcess:
 
     def ros_arguments(self, params_file: Path) -> list[str]:
         """The command-line arguments after the executable: what ``ros2 run`` would be given."""
-        argv = [*self.arguments, "--ros-args"]
-        if self.namespace:
-            argv += ["-r", f"__ns:={self.namespace}"]
-        for name, value in self.parameters.items():
-            argv += ["-p", f"{name}:={_parameter_text(value)}"]
+        return [*self.arguments, "--ros-args", *self.ros_args(params_file)]
+
+    def ros_args(self, params_file: Path, namespace: bool = True) -> list[str]:
+        """What follows ``--ros-args``: the namespace remap (unless a launch file sets it), then the
+        team's file, then the process's own parameters. Those name the node (``world_sim:name``) when
+        the file is given too, since a file's section for the node outranks ``-p name:=value``."""
+        argv = ["-r", f"__ns:={self.namespace}"] if namespace and self.namespace else []
         if self.params_file:
             argv += ["--params-file", str(params_file)]
+        prefix = f"{self.executable}:" if self.params_file else ""
+        for name, value in self.parameters.items():
+            argv += ["-p", f"{prefix}{name}:={json.dumps(value)}"]
         return argv
-
-
-def _parameter_text(value) -> str:
-    if isinstance(value, bool):
-        return "true" if value else "false"
-    if isinstance(value, (list, tuple)):
-        return "[" + ",".join(map(str, value)) + "]"
-    return str(value)
 
 
 def robot_process_groups(robot_ids: list[int], per_process: int) -> dict[str, list[int]]:
