@@ -23,6 +23,7 @@ import numpy as np
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT / "src"))
 
+from social_foraging.core.refcounts import use_plain_refcounts  # noqa: E402
 from social_foraging.envs import foraging_v0, physical_v0  # noqa: E402
 from social_foraging.envs.policies import GreedyClosestPolicy, RandomPolicy, run_trial  # noqa: E402
 from social_foraging.errors import InputError, run_cli  # noqa: E402
@@ -82,6 +83,7 @@ def physical_rate(scenario: str, seconds: float) -> tuple[float, float, int]:
 
 
 def main() -> int:
+    use_plain_refcounts()
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--scenario", default="scenario_2", help="scenario name or YAML path (default scenario_2)")
     parser.add_argument("--seconds", type=float, default=5.0, help="measuring time per figure (default 5)")

@@ -31,6 +31,7 @@ from tqdm import tqdm
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT / "src"))
 
+from social_foraging.core.refcounts import use_plain_refcounts  # noqa: E402
 from social_foraging.errors import InputError, run_cli  # noqa: E402
 
 CONDITIONS = ("social", "non_social")
@@ -95,6 +96,7 @@ def _positive_list(text: str, name: str) -> list[int]:
 
 
 def main() -> int:
+    use_plain_refcounts()
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--robots", default="2 5 10 20 50", help="team sizes m (default '2 5 10 20 50')")
     parser.add_argument("--entities", default="20 50 100 200", help="entity counts n (default '20 50 100 200')")

@@ -20,8 +20,9 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT / "src"))
 
 from social_foraging.core import kernels  # noqa: E402
+from social_foraging.core.learners import tables_equal  # noqa: E402
+from social_foraging.core.refcounts import use_plain_refcounts  # noqa: E402
 from social_foraging.core.scenario import place_entities  # noqa: E402
-from social_foraging.core.q_table import tables_equal  # noqa: E402
 from social_foraging.core.trainer import Condition, run_experiment  # noqa: E402
 from social_foraging.errors import InputError, run_cli  # noqa: E402
 from social_foraging.scenario_file import load_scenario  # noqa: E402
@@ -39,6 +40,7 @@ def workload(scenario, placement, n_trials: int, fast: bool, seed: int):
 
 
 def main() -> int:
+    use_plain_refcounts()
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--scenario", default=str(ROOT / "config" / "scenarios" / "scenario_2.yaml"),
                         help="scenario of the fast/plain workload (default scenario_2)")

@@ -29,6 +29,12 @@ WORKER = r"""
 import json, sys, time
 import numpy as np
 sys.path.insert(0, sys.argv[1] + "/src")
+try:
+    from social_foraging.core.refcounts import use_plain_refcounts
+except ImportError:     # a checkout from before the choice: its core chose (plain or not) on import
+    pass
+else:
+    use_plain_refcounts()
 from social_foraging.core.scenario import place_entities
 from social_foraging.core.trainer import Condition, run_experiment
 from social_foraging.scenario_file import load_scenario

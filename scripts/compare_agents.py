@@ -32,6 +32,7 @@ from tqdm import tqdm  # noqa: E402
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT / "src"))
 
+from social_foraging.core.refcounts import use_plain_refcounts  # noqa: E402
 from social_foraging.core.scenario import place_entities  # noqa: E402
 from social_foraging.envs import foraging_v0  # noqa: E402
 from social_foraging.envs.arguments import CONDITIONS  # noqa: E402
@@ -104,6 +105,7 @@ def plot(results: dict[str, np.ndarray], window: int, title: str, path: Path) ->
 
 
 def main() -> int:
+    use_plain_refcounts()
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--scenario", default="scenario_2", help="scenario name or YAML path (default scenario_2)")
     parser.add_argument("--experiments", type=int, default=10, help="placements, each with fresh learners (default 10)")

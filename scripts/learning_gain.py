@@ -26,6 +26,7 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT / "src"))
 
 from social_foraging.core.actions import ACTION_NAMES  # noqa: E402
+from social_foraging.core.refcounts import use_plain_refcounts  # noqa: E402
 from social_foraging.core.scenario import place_entities  # noqa: E402
 from social_foraging.core.trainer import Condition, run_experiment  # noqa: E402
 from social_foraging.errors import InputError, run_cli  # noqa: E402
@@ -45,6 +46,7 @@ def _window_stats(result, window: slice) -> dict:
 
 
 def main() -> int:
+    use_plain_refcounts()
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--scenario", default="scenario_3")
     parser.add_argument("--experiments", type=int, default=20)

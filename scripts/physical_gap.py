@@ -36,6 +36,7 @@ from tqdm import tqdm
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT / "src"))
 
+from social_foraging.core.refcounts import use_plain_refcounts  # noqa: E402
 from social_foraging.errors import InputError, run_cli  # noqa: E402
 
 CLASSES = ("driving", "turning", "blocked", "stopped", "idle")
@@ -152,6 +153,7 @@ def plot(rows: list[dict], path: Path) -> None:
 
 
 def main() -> int:
+    use_plain_refcounts()
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--robots", default="5,10,20", help="team sizes (config/scenarios/team_<m>.yaml)")
     parser.add_argument("--scenarios", help="comma-separated scenario files instead of --robots")

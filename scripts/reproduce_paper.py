@@ -15,6 +15,7 @@ import argparse
 import dataclasses
 import sys
 
+from social_foraging.core.refcounts import use_plain_refcounts
 from social_foraging.errors import InputError, run_cli
 from social_foraging.experiments.study_config import (BEYOND_PAPER_TEAMS, EXPLORATIONS, PAPER_SCENARIOS, QUICK_OVERRIDES,
                                                       STATE_COUNTS, StudyConfig)
@@ -78,6 +79,7 @@ def parse_config(argv: list[str]) -> StudyConfig:
 
 
 def main() -> int:
+    use_plain_refcounts()
     from social_foraging.experiments.pipeline import reproduce
 
     config = parse_config(sys.argv[1:])

@@ -18,6 +18,7 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "src"))
 
+from social_foraging.core.refcounts import use_plain_refcounts  # noqa: E402
 from social_foraging.errors import run_cli  # noqa: E402
 from social_foraging.scenario_file import load_scenario  # noqa: E402
 from social_foraging.team_cli import add_team_arguments, team_options  # noqa: E402
@@ -26,6 +27,7 @@ from social_foraging.team_run import format_report, prepare_team, run_team  # no
 
 def main() -> int:
     """Parse the command line, run the team, print the table."""
+    use_plain_refcounts()
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     add_team_arguments(parser)
     parser.add_argument("--params-only", action="store_true",

@@ -27,6 +27,7 @@ from pathlib import Path
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "src"))
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
+from social_foraging.core.refcounts import use_plain_refcounts  # noqa: E402
 from social_foraging.errors import InputError, run_cli  # noqa: E402
 from social_foraging.world.invariants import CHECK_ENV  # noqa: E402
 
@@ -101,7 +102,8 @@ def _outcomes(jobs: list[dict], workers: int):
     pending, broke_before = list(jobs), set()
     while pending:
         retry = []
-        with ProcessPoolExecutor(workers, mp_context=multiprocessing.get_context("spawn")) as pool:
+        with ProcessPoolExecutor(workers, mp_context=multiprocessing.get_context("spawn"),
+                                 initializer=use_plain_refcounts) as pool:
             futures = {pool.submit(run_job, job): job for job in pending}
             for future in as_completed(futures):
                 job = futures[future]

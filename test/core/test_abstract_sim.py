@@ -5,7 +5,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from social_foraging.core.q_table import CHOSEN, ETA, PATH_Q, table_arrays
+from social_foraging.core.learners import table_arrays
+from social_foraging.core.q_table import CHOSEN, ETA, PATH_Q
 from social_foraging.core.scenario import place_entities
 from social_foraging.core.trainer import COMPONENTS, Condition, run_experiment, start_positions
 from social_foraging.scenario_file import load_scenario

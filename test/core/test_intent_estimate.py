@@ -5,7 +5,7 @@ import math
 import numpy as np
 import pytest
 
-from social_foraging.core.intent_estimate import IntentEstimator
+from social_foraging.core.learners import IntentEstimator
 
 ENTITIES = np.array([[5.0, 0.0], [5.0, 2.0], [-4.0, 0.0], [2.0, -0.1], [0.0, 6.0]])
 

@@ -8,9 +8,7 @@ import numpy as np
 import pytest
 
 from social_foraging.core import kernels
-from social_foraging.core.path_learner import PathLearner
-from social_foraging.core.q_table import QTable
-from social_foraging.core.role_learner import RoleLearner
+from social_foraging.core.learners import PathLearner, QTable, RoleLearner
 
 K = kernels.fast()
 ALL3 = np.ones(3, dtype=np.bool_)

@@ -7,7 +7,7 @@ import pytest
 
 from social_foraging.core.abstract_state import state_encoding
 from social_foraging.core.policy_table import load_policy, save_policy, tables_from_result
-from social_foraging.core.q_table import table_arrays
+from social_foraging.core.learners import table_arrays
 from social_foraging.core.scenario import place_entities
 from social_foraging.core.trainer import Condition, run_experiment
 from social_foraging.errors import InputError

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 from pettingzoo.test import api_test
 
-from social_foraging.core.q_table import tables_equal
+from social_foraging.core.learners import tables_equal
 from social_foraging.core.scenario import place_entities
 from social_foraging.core.trainer import Condition, run_experiment
 from social_foraging.envs import foraging_v0

@@ -27,7 +27,7 @@ CHILD_EXIT_LIMIT = 5.0      # s, every child gone after the signal
 def test_signal_ends_every_child_within_5_s_and_saves_bag_and_tables(fault_team, tmp_path, sig):
     from social_foraging.core.abstract_state import state_encoding
     from social_foraging.core.policy_table import load_policy
-    from social_foraging.core.q_table import tables_equal
+    from social_foraging.core.learners import tables_equal
     from social_foraging.scenario_file import load_scenario
     scenario_path, policy_path = fault_team
     run_dir, bag = tmp_path / "run", tmp_path / "team.mcap"

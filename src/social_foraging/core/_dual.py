@@ -16,36 +16,10 @@ from typing import Callable
 
 from numba import njit
 from numba.core import caching
-from numba.core.runtime import nrt, nrtdynmod
+
+from social_foraging.core.refcounts import refcount_style
 
 _KERNEL_FILES: set[str] = set()
-
-# numba updates reference counts atomically (for code that runs without the GIL), and those locked
-# updates were half of the trainer's time on the paper's scenarios (measured with gdb on NRT_incref).
-# No kernel here releases the GIL (``njit`` without nogil or parallel; a test checks it), so numba code
-# never runs in two threads of a process at once and plain updates are safe. numba's own switch for
-# this (``nrtdynmod._disable_atomicity``, "to measure the overhead") returns the old count, so a
-# decrement to zero never frees; the generator below returns the new one, as the atomic version does.
-# It must be in place before numba's runtime compiles these functions: on the process's first compile.
-
-
-def _plain_inc_dec(module, op, ordering):
-    """numba's ``nrt_atomic_add`` / ``nrt_atomic_sub`` (the new count), as a plain load, op and store."""
-    del ordering
-    ir = nrtdynmod.ir     # llvmlite's IR builder, as numba's runtime module uses it
-    word = nrtdynmod._word_type
-    function = ir.Function(module, ir.FunctionType(word, [word.as_pointer()]), name=f"nrt_atomic_{op}")
-    [ptr] = function.args
-    builder = ir.IRBuilder(function.append_basic_block())
-    new = getattr(builder, op)(builder.load(ptr), ir.Constant(word, 1))
-    builder.store(new, ptr)
-    builder.ret(new)
-    return function
-
-
-NON_ATOMIC_REFCOUNTS = not nrt.rtsys._init
-if NON_ATOMIC_REFCOUNTS:
-    nrtdynmod._define_atomic_inc_dec = _plain_inc_dec
 
 
 def kernel_source_stamp() -> bytes:
@@ -58,13 +32,18 @@ def kernel_source_stamp() -> bytes:
 
 
 class _KernelStampMixin:
-    """Cache stamp over all kernel files, so a change in any of them invalidates every cached kernel.
+    """Cache stamp over all kernel files and the runtime's refcount style, one cache directory per style.
 
-    numba's own stamp covers only the file defining the function.
+    numba's own stamp covers only the file defining the function; a change in any kernel file
+    invalidates every cached kernel. Compiled code carries the runtime's refcount updates, so a cache
+    written under one style is never loaded under the other, and the two never overwrite each other.
     """
 
     def get_source_stamp(self):
-        return kernel_source_stamp()
+        return kernel_source_stamp(), refcount_style()
+
+    def get_cache_path(self):
+        return os.path.join(super().get_cache_path(), f"{refcount_style()}_refcounts")
 
     @classmethod
     def from_function(cls, py_func, py_file):
@@ -88,14 +67,19 @@ def _install_locators() -> None:
             locators.insert(0, ours)
 
 
-def compile_kernels(functions: dict[str, Callable], inline: frozenset[str] = frozenset()) -> dict[str, Callable]:
+def compile_kernels(functions: dict[str, Callable], inline: frozenset[str] = frozenset(),
+                    cache: bool = True) -> dict[str, Callable]:
     """Return {name: compiled dispatcher} for the plain ``functions`` (a closed set of kernels).
 
     The kernels named in ``inline`` are also inlined into their compiled callers at numba's IR level
-    (``inline="always"``); called from Python they are compiled as usual.
+    (``inline="always"``); called from Python they are compiled as usual. ``cache``: kept on disk
+    under the all-kernels stamp (a set beyond the registry's, as a test's, is compiled afresh).
+    Settles numba's refcount style for the process (``refcounts``): atomic unless chosen before.
     """
-    _KERNEL_FILES.update(os.path.abspath(f.__code__.co_filename) for f in functions.values())
-    _install_locators()
+    refcount_style()
+    if cache:
+        _KERNEL_FILES.update(os.path.abspath(f.__code__.co_filename) for f in functions.values())
+        _install_locators()
     plain_by_id = {id(f): name for name, f in functions.items()}
     copies: dict[str, types.FunctionType] = {}
     global_dicts: dict[int, dict] = {}
@@ -107,7 +91,7 @@ def compile_kernels(functions: dict[str, Callable], inline: frozenset[str] = fro
                                           f.__defaults__, f.__closure__)
         copies[name].__qualname__ = f.__qualname__
         copies[name].__module__ = f.__module__
-    compiled = {name: njit(cache=True, inline="always" if name in inline else "never")(copy)
+    compiled = {name: njit(cache=cache, inline="always" if name in inline else "never")(copy)
                 for name, copy in copies.items()}
     for table in global_dicts.values():
         for key, value in list(table.items()):

@@ -82,17 +82,6 @@ def fill_masks(static_row, n_singles, n_clusters, sweeping_useful, action_mask, 
     return count
 
 
-def available_actions(static_mask: np.ndarray, n_singles: int, n_clusters: int,
-                      sweeping_useful: bool) -> tuple[np.ndarray, np.ndarray]:
-    """(action mask, role mask) available now; the same kernel the simulator uses."""
-    from social_foraging.core import kernels
-    action_mask = np.zeros(N_ACTIONS, dtype=np.bool_)
-    roles = np.zeros(N_ROLES, dtype=np.bool_)
-    kernels.fast().fill_masks(np.asarray(static_mask, dtype=np.bool_), int(n_singles), int(n_clusters),
-                              bool(sweeping_useful), action_mask, roles)
-    return action_mask, roles
-
-
 def leader_reward_factor(enabled, has_leader, goal_x, goal_y, leader_x, leader_y, radius, weight, kinship):
     """Multiplier of a completed action's -duration reward for the leader-follower effect.
 

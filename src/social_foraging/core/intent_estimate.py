@@ -4,13 +4,12 @@ A robot never reads another robot's choice; it sees poses (t, x, y, yaw). The es
 entities in front of the robot's heading, whose distance is closing, the one best aligned with the
 heading (smallest cross-track distance, ties to the nearer) within a tolerance of the two radii.
 The abstract simulator uses the same kernel (``aligned_target``) for the eq. 9 filtering and the
-abort rule; the ROS robot node uses ``IntentEstimator`` over its pose subscriptions.
+abort rule; the ROS robot node uses ``learners.IntentEstimator`` over its pose subscriptions.
 """
 
 from __future__ import annotations
 
 import math
-from collections import deque
 
 import numpy as np
 
@@ -110,75 +109,3 @@ def update_candidate(px, py, hx, hy, entity_xy, max_cross, candidates, row, coun
         candidates[row, k] = e
         kept += 1
     return kept
-
-
-class IntentEstimator:
-    """Pose histories of other robots and their likely targets.
-
-    ``window``: seconds of history used for the heading; ``min_motion``: displacement (m) below
-    which the robot is treated as still and its yaw gives the heading; ``max_cross``: cross-track
-    tolerance (m), normally robot radius + entity radius.
-    """
-
-    def __init__(self, window: float = 1.0, min_motion: float = 0.05, max_cross: float = 0.35) -> None:
-        if window <= 0.0 or min_motion <= 0.0 or max_cross <= 0.0:
-            raise ValueError("window, min_motion and max_cross must be > 0")
-        self.window = float(window)
-        self.min_motion = float(min_motion)
-        self.max_cross = float(max_cross)
-        self._history: dict[int, deque] = {}
-
-    def observe(self, robot_id: int, now: float, x: float, y: float, yaw: float) -> None:
-        """Record a pose of ``robot_id`` seen at time ``now``; older poses than the window are dropped."""
-        history = self._history.setdefault(int(robot_id), deque())
-        if history and now < history[-1][0]:
-            history.clear()  # time went backwards (a new trial or a reset): start over
-        history.append((float(now), float(x), float(y), float(yaw)))
-        while len(history) > 2 and history[1][0] <= now - self.window:
-            history.popleft()
-
-    def forget(self, robot_id: int) -> None:
-        """Drop the history of a robot (e.g. at a trial start)."""
-        self._history.pop(int(robot_id), None)
-
-    def heading(self, robot_id: int, now: float) -> tuple[float, float, float, float, bool] | None:
-        """(x, y, hx, hy, moving) from the history, or None without a recent pose."""
-        history = self._history.get(int(robot_id))
-        if not history or history[-1][0] < now - self.window:
-            return None
-        t0, x0, y0, _ = history[0]
-        _, x1, y1, yaw = history[-1]
-        dx, dy = x1 - x0, y1 - y0
-        moved = math.hypot(dx, dy)
-        if moved >= self.min_motion:
-            return x1, y1, dx / moved, dy / moved, True
-        return x1, y1, math.cos(yaw), math.sin(yaw), False
-
-    def likely_targets(self, robot_id: int, entity_positions: np.ndarray, now: float,
-                       eligible: np.ndarray | None = None) -> list[int]:
-        """Entity indices the robot is likely heading to, most likely first (empty if unknown).
-
-        Candidates lie ahead within ``max_cross`` of the heading line and, when the robot moves,
-        their distance to it has shrunk over the window (closing). The first element is the one
-        ``aligned_target`` picks.
-        """
-        pose = self.heading(robot_id, now)
-        if pose is None:
-            return []
-        x, y, hx, hy, moving = pose
-        positions = np.asarray(entity_positions, dtype=float).reshape(-1, 2)
-        mask = np.ones(len(positions), dtype=np.bool_) if eligible is None else np.asarray(eligible, dtype=np.bool_)
-        if moving:
-            _, x0, y0, _ = self._history[int(robot_id)][0]
-            before = np.hypot(positions[:, 0] - x0, positions[:, 1] - y0)
-            after = np.hypot(positions[:, 0] - x, positions[:, 1] - y)
-            mask = mask & (after < before)
-        from social_foraging.core import kernels
-        ordered: list[int] = []
-        remaining = mask.copy()
-        while True:
-            best = int(kernels.fast().aligned_target(x, y, hx, hy, positions, remaining, self.max_cross))
-            if best < 0:
-                return ordered
-            ordered.append(best)
-            remaining[best] = False

@@ -9,11 +9,11 @@ from __future__ import annotations
 
 from types import SimpleNamespace
 
-from social_foraging.core import (abstract_sim, abstract_state, actions, decision, intent_estimate, matrix_games,
-                                  path_learner, q_table, role_learner)
+from social_foraging.core import (abstract_sim, abstract_state, actions, decision, intent_estimate, path_learner,
+                                  q_table, role_learner)
 from social_foraging.core._dual import compile_kernels
 
-_MODULES = (q_table, role_learner, path_learner, decision, intent_estimate, actions, abstract_sim, matrix_games)
+_MODULES = (q_table, role_learner, path_learner, decision, intent_estimate, actions, abstract_sim)
 PLAIN_FUNCTIONS = {name: getattr(module, name) for module in _MODULES for name in module.KERNELS}
 PLAIN_FUNCTIONS["encode_state"] = abstract_state.encode_state
 INLINE = frozenset(name for module in _MODULES for name in getattr(module, "INLINE", ()))

@@ -13,13 +13,10 @@ from __future__ import annotations
 
 import math
 
-import numpy as np
-
-from social_foraging.core.actions import N_ACTIONS
-from social_foraging.core.q_table import CHOSEN, ETA, PATH_Q, QTable
 from social_foraging.core.role_learner import q_update_standard, td_error
 
 KERNELS = ("greedy_action", "path_choice", "q_update_optimistic", "path_update")
+
 
 def greedy_action(q_row, eta_row, mask, w, temporal, rng):
     """argmax over masked actions of Q + w * eta (eq. 8) when ``temporal``, else of Q.
@@ -95,50 +92,3 @@ def path_update(q_row, eta_row, a, r, next_row, terminal, next_mask, alpha, gamm
     if delta >= 0.0:
         eta_row[a] = trial_index
     return delta
-
-
-class PathLearner:
-    """One robot's path-level learner on its ``QTable``.
-
-    ``optimistic`` selects eq. 7 over eq. 4; ``temporal`` selects the eq. 8 tie-break over a
-    random one; ``w`` is eq. 8's weight. Path values start at the table's floor.
-    """
-
-    def __init__(self, table: QTable, alpha: float, gamma: float, w: float, optimistic: bool = True,
-                 temporal: bool = True) -> None:
-        self.table = table
-        self.alpha = float(alpha)
-        self.gamma = float(gamma)
-        self.w = float(w)
-        self.optimistic = bool(optimistic)
-        self.temporal = bool(temporal)
-
-    def values(self, state_index: int) -> np.ndarray:
-        """Q^(p)(s, .) at a state (a copy)."""
-        return self.table.path_q(state_index).copy()
-
-    def choose(self, state_index: int, mask: np.ndarray, rng: np.random.Generator, epsilon: float = 0.0) -> int:
-        """Path action at ``state_index`` among masked actions (epsilon-greedy on eq. 8); -1 if none."""
-        from social_foraging.core import kernels
-        row = self.table.row(state_index)
-        return int(kernels.fast().path_choice(row[PATH_Q:ETA], row[ETA:CHOSEN], np.asarray(mask, dtype=np.bool_), self.w,
-                                              self.temporal, float(epsilon), rng))
-
-    def greedy(self, state_index: int, mask: np.ndarray, rng: np.random.Generator) -> int:
-        """The recorded best path policy pi* of Table I at a state (no exploration)."""
-        from social_foraging.core import kernels
-        row = self.table.row(state_index)
-        return int(kernels.fast().greedy_action(row[PATH_Q:ETA], row[ETA:CHOSEN], np.asarray(mask, dtype=np.bool_),
-                                                self.w, self.temporal, rng))
-
-    def update(self, s: int, a: int, r: float, s_next: int, terminal: bool, trial_index: int,
-               next_mask: np.ndarray | None = None) -> float:
-        """Apply the path update for one episode ending in ``s_next``; returns the TD error."""
-        from social_foraging.core import kernels
-        if next_mask is None:
-            next_mask = np.ones(N_ACTIONS, dtype=np.bool_)
-        row = self.table.row(s, insert=True)
-        return float(kernels.fast().path_update(row[PATH_Q:ETA], row[ETA:CHOSEN], int(a), float(r),
-                                                self.table.path_q(s_next), bool(terminal),
-                                                np.asarray(next_mask, dtype=np.bool_), self.alpha, self.gamma,
-                                                self.optimistic, int(trial_index)))

@@ -25,8 +25,8 @@ import numpy as np
 
 from social_foraging.core.abstract_state import StateEncoding, state_encoding
 from social_foraging.core.actions import N_ACTIONS, N_ROLES
-from social_foraging.core.q_table import (CHOSEN, ETA, PATH_Q, ROLE_Q, ROW_WIDTH, QTable,
-                                          table_arrays, table_from_arrays)
+from social_foraging.core.learners import QTable, table_arrays, table_from_arrays
+from social_foraging.core.q_table import CHOSEN, ETA, PATH_Q, ROLE_Q, ROW_WIDTH
 from social_foraging.core.trainer import q_floor
 from social_foraging.errors import InputError
 

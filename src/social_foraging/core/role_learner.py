@@ -2,7 +2,7 @@
 
 Kernels (plain functions over numpy arrays, compiled by ``core.kernels``):
 ``boltzmann_probabilities``, ``boltzmann_choice``, ``q_update_standard``; they work on one state's
-row of values. ``RoleLearner`` applies them to the role part of one robot's ``QTable`` for the
+row of values. ``learners.RoleLearner`` applies them to the role part of one robot's table for the
 robot agent; the batch trainer calls the same kernels on the same rows.
 """
 
@@ -11,9 +11,6 @@ from __future__ import annotations
 import math
 
 import numpy as np
-
-from social_foraging.core.actions import N_ROLES
-from social_foraging.core.q_table import QTable
 
 KERNELS = ("boltzmann_probabilities", "boltzmann_choice", "masked_max", "td_error", "q_update_standard")
 
@@ -93,52 +90,3 @@ def q_update_standard(q_row, a, r, next_row, terminal, next_mask, alpha, gamma):
     delta = td_error(q_row, a, r, next_row, terminal, next_mask, gamma)
     q_row[a] = q_row[a] + alpha * delta
     return delta
-
-
-class RoleLearner:
-    """One robot's role-level learner on its ``QTable``: Boltzmann choice, eq. 4 update.
-
-    ``preference`` is the robot's role standing (``SocialStructure.role_preference[i]``) when role
-    preference is on, else ones. Role values start at 0 (Table I).
-    """
-
-    def __init__(self, table: QTable, preference: np.ndarray, alpha: float, gamma: float) -> None:
-        self.table = table
-        self.preference = np.ascontiguousarray(preference, dtype=float)
-        self.alpha = float(alpha)
-        self.gamma = float(gamma)
-
-    def values(self, state_index: int) -> np.ndarray:
-        """Q^(r)(s, .) at a state (a copy)."""
-        return self.table.role_q(state_index).copy()
-
-    def probabilities(self, state_index: int, mask: np.ndarray, tau: float) -> np.ndarray:
-        """Boltzmann probabilities of the roles at a state (zeros for masked roles)."""
-        from social_foraging.core import kernels
-        out = np.empty(N_ROLES)
-        kernels.fast().boltzmann_probabilities(self.table.role_q(state_index), self.preference,
-                                               np.asarray(mask, dtype=np.bool_), float(tau), out)
-        return out
-
-    def choose(self, state_index: int, mask: np.ndarray, rng: np.random.Generator, tau: float) -> int:
-        """Draw a role (0 picker, 1 sweeper) at ``state_index``; -1 when no role is available.
-
-        A single available role is taken without a draw (as the trainer does).
-        """
-        from social_foraging.core import kernels
-        mask = np.asarray(mask, dtype=np.bool_)
-        if mask.sum() == 1:
-            return int(np.flatnonzero(mask)[0])
-        return int(kernels.fast().boltzmann_choice(self.table.role_q(state_index), self.preference, mask,
-                                                   float(tau), rng))
-
-    def update(self, s: int, a: int, r: float, s_next: int, terminal: bool,
-               next_mask: np.ndarray | None = None) -> float:
-        """Apply the eq. 4 update for one role episode (s must have a row: the robot chose in it)."""
-        from social_foraging.core import kernels
-        if next_mask is None:
-            next_mask = np.ones(N_ROLES, dtype=np.bool_)
-        return float(kernels.fast().q_update_standard(self.table.role_q(s, insert=True), int(a), float(r),
-                                                      self.table.role_q(s_next), bool(terminal),
-                                                      np.asarray(next_mask, dtype=np.bool_),
-                                                      self.alpha, self.gamma))

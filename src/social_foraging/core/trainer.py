@@ -16,7 +16,8 @@ from social_foraging.core import abstract_sim as sim
 from social_foraging.core import kernels
 from social_foraging.core.abstract_state import StateEncoding, state_encoding
 from social_foraging.core.actions import N_ACTIONS, N_ROLES, static_action_mask
-from social_foraging.core.q_table import clone_team_tables, fresh_row, new_team_tables, visited_set
+from social_foraging.core.learners import clone_team_tables, new_team_tables, visited_set
+from social_foraging.core.q_table import fresh_row
 from social_foraging.core.scenario import Scenario, schedule_value
 from social_foraging.core.social_structure import SocialStructure, build_social_structure
 

@@ -16,7 +16,8 @@ from social_foraging.core import kernels
 from social_foraging.core.actions import (N_ACTIONS, N_ROLES, PICK_CLUSTER_ME, PICK_SINGLE_ME, ROLE_OF_ACTION, SWEEP_HOME,
                                           SWEEP_ME)
 from social_foraging.core.decision import N_COUNTERS
-from social_foraging.core.q_table import fresh_row, new_team_tables, visited_set
+from social_foraging.core.learners import new_team_tables, visited_set
+from social_foraging.core.q_table import fresh_row
 from social_foraging.core.scenario import Scenario
 from social_foraging.core.trainer import Condition, build_team_arrays, trial_schedules
 from social_foraging.envs.spaces import N_CHOICES, WAIT

@@ -43,6 +43,8 @@ class CodeMismatch(RuntimeError):
 
 def run_checked(job_runner: Callable, fingerprint: str, job):
     """On a worker: run ``job`` with ``job_runner`` if this worker's sources are the client's."""
+    from social_foraging.core.refcounts import use_plain_refcounts
+    use_plain_refcounts()
     here = code_fingerprint()
     if here != fingerprint:
         raise CodeMismatch(f"sources {here} differ from the client's {fingerprint}")

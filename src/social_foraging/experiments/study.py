@@ -298,7 +298,8 @@ def _local_outcomes(jobs: list[Job], job_runner: Callable[[Job], JobOutcome], wo
             return
         # spawn: workers start clean (no inherited threads or locks); imap keeps plan order.
         # An InputError raised in a worker is re-raised here, intact (it pickles).
-        with multiprocessing.get_context("spawn").Pool(workers) as pool:
+        from social_foraging.core.refcounts import use_plain_refcounts
+        with multiprocessing.get_context("spawn").Pool(workers, initializer=use_plain_refcounts) as pool:
             yield from pool.imap(job_runner, jobs, chunksize=1)
 
     for outcome in pooled():

@@ -39,6 +39,7 @@ from social_foraging_interfaces.msg import ActionState, EntityArray, GripperComm
 from social_foraging.core.abstract_state import state_encoding
 from social_foraging.core.policy_table import PolicyTables, load_policy, save_policy
 from social_foraging.core.q_table import PATH_Q
+from social_foraging.core.refcounts import use_plain_refcounts
 from social_foraging.core.scenario import ScheduleSpec
 from social_foraging.core.trainer import Condition
 from social_foraging.errors import EXIT_BAD_INPUT, InputError
@@ -386,6 +387,7 @@ def main(args: list[str] | None = None) -> None:
     (as rclcpp components in a container do); they still learn about each other only from the world's
     topics.
     """
+    use_plain_refcounts()
     argv = sys.argv if args is None else args
     rclpy.init(args=argv)
     nodes: list[RobotNode] = []

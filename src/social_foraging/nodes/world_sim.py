@@ -38,6 +38,7 @@ from social_foraging_interfaces.msg import EntityArray, GripperCommand, StepAck,
 from std_msgs.msg import ColorRGBA
 from visualization_msgs.msg import Marker, MarkerArray
 
+from social_foraging.core.refcounts import use_plain_refcounts
 from social_foraging.errors import EXIT_BAD_INPUT, InputError
 from social_foraging.nodes import qos
 from social_foraging.nodes.convert import entity_array_msg, pose_msg, team_poses_msg, time_msg, twist_from_msg
@@ -427,6 +428,7 @@ class WorldSim(LeanNode):
 
 def main(args: list[str] | None = None) -> None:
     """Run world_sim until its trials are done or it is shut down."""
+    use_plain_refcounts()
     rclpy.init(args=args)
     node = None
     code = 0

@@ -22,10 +22,7 @@ import numpy as np
 from social_foraging.core import actions as act
 from social_foraging.core import kernels
 from social_foraging.core.abstract_state import build_abstract_state, state_encoding
-from social_foraging.core.intent_estimate import IntentEstimator
-from social_foraging.core.path_learner import PathLearner
-from social_foraging.core.q_table import QTable
-from social_foraging.core.role_learner import RoleLearner
+from social_foraging.core.learners import IntentEstimator, PathLearner, QTable, RoleLearner, available_actions
 from social_foraging.core.scenario import ROLE_NAMES, Scenario
 from social_foraging.core.social_structure import build_social_structure
 from social_foraging.core.trainer import Condition, q_floor
@@ -297,7 +294,7 @@ class RobotAgent:
         single_ok = single_raw & ~filtered
         partner_filtered = np.array([filtered[p] if p >= 0 else False for p in view.partner_index], dtype=np.bool_)
         cluster_ok = cluster_raw & ~filtered & ~partner_filtered
-        mask, roles = act.available_actions(self.static_mask, int(single_ok.sum()), int(cluster_ok.sum()), p2 > 0)
+        mask, roles = available_actions(self.static_mask, int(single_ok.sum()), int(cluster_ok.sum()), p2 > 0)
         return (state_index, mask, roles, single_raw, cluster_raw, single_ok, cluster_ok,
                 bool(filtered.any()), (singles, clusters, p2, s_p1, mu))
 
