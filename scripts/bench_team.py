@@ -33,6 +33,7 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT / "src"))
 
+from social_foraging.core.refcounts import use_plain_refcounts  # noqa: E402
 from social_foraging.errors import run_cli  # noqa: E402
 from social_foraging.nodes.lean_node import QOS_EVENTS_ENV  # noqa: E402
 from social_foraging.nodes.team_setup import EXECUTORS  # noqa: E402
@@ -145,6 +146,7 @@ def _plot(rows, path: Path) -> None:
 
 def main() -> int:
     """Run the benchmark workload and print its figures."""
+    use_plain_refcounts()
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--scenario", type=Path, default=DEFAULT_SCENARIO)
     parser.add_argument("--trials", type=int, default=3)

@@ -22,6 +22,7 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "src"))
 
+from social_foraging.core.refcounts import use_plain_refcounts  # noqa: E402
 from social_foraging.errors import InputError, fail, run_cli  # noqa: E402
 from social_foraging.experiments.atomic_write import write_text_atomic  # noqa: E402
 from social_foraging.hosts import NetworkError, SimulatedHosts, check_rate, missing_tools  # noqa: E402
@@ -57,6 +58,7 @@ def _stop_on_sigterm(signum, _frame):
 
 def main() -> int:
     """Check the inputs and the machine, build the network, run the team on it, print, remove the network."""
+    use_plain_refcounts()
     args = parse(sys.argv[1:])
     options = team_options(args)
     scenario = validate(options)

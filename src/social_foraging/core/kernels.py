@@ -1,8 +1,10 @@
 """Registry of the core's kernels: ``plain()`` (pure Python) and ``fast()`` (numba-compiled twins).
 
 Every rule is written once, in its module (role_learner, path_learner, decision, intent_estimate,
-actions, abstract_sim); this module only collects them. The first ``fast()`` call builds the dispatchers;
-numba compiles each on first use (cached on disk, ``cache=True``).
+actions, abstract_sim); this module only collects them, and no kernel module imports it (the Python-side
+objects over the compiled kernels are in ``learners``, above it). The first ``fast()`` call builds the
+dispatchers; numba compiles each on first use (cached on disk, ``cache=True``, one cache per refcount
+style: ``refcounts``).
 """
 
 from __future__ import annotations
