@@ -111,9 +111,9 @@ def test_a_changed_hook_signature_is_refused():
 
 def test_the_installed_numba_is_the_tested_one():
     import inspect
+    from importlib.metadata import version
 
-    import llvmlite
     import numba
     from numba.core.runtime import nrtdynmod
-    assert refusal_reason(numba.__version__, llvmlite.__version__,
+    assert refusal_reason(numba.__version__, version("llvmlite"),
                           tuple(inspect.signature(nrtdynmod._define_atomic_inc_dec).parameters)) is None

@@ -25,8 +25,8 @@ from __future__ import annotations
 
 import inspect
 import warnings
+from importlib.metadata import version
 
-import llvmlite
 import numba
 from numba.core.compiler_lock import global_compiler_lock
 from numba.core.registry import cpu_target
@@ -51,7 +51,7 @@ def use_plain_refcounts() -> bool:
     refused and numba's atomic counts stay. numba's module is left as it was either way.
     """
     with global_compiler_lock:      # no other thread compiles (and so builds the runtime) meanwhile
-        reason = refusal_reason(numba.__version__, llvmlite.__version__, _hook_parameters())
+        reason = refusal_reason(numba.__version__, version("llvmlite"), _hook_parameters())
         if reason is None and nrt.rtsys._init:
             if refcount_style() == PLAIN:
                 return True
