@@ -34,18 +34,24 @@ def fail(message: str) -> NoReturn:
     raise SystemExit(EXIT_BAD_INPUT)
 
 
-def run_cli(main: Callable[[], int | None] | str, bound_stop: bool = False) -> NoReturn:
+def run_cli(main: Callable[[], int | None] | str, bound_stop: bool = False,
+            plain_refcounts: bool = False) -> NoReturn:
     """Run a script's ``main``; report an InputError as one line with exit code 2, and a Ctrl-C
     that reaches it (during start-up, say) as exit code 130 without a traceback.
 
     ``main`` may be named as ``"module:function"``, imported here, so that a Ctrl-C while the
-    command's libraries load is a clean stop too. ``bound_stop``: the command ends within 5 s of
-    Ctrl-C or SIGTERM, whatever it is doing (``shutdown.watch_for_stop``).
+    command's libraries load is a clean stop too. For a command that owns its process:
+    ``bound_stop``, it ends within 5 s of Ctrl-C or SIGTERM, whatever it is doing
+    (``shutdown.watch_for_stop``); ``plain_refcounts``, numba's runtime is built with plain reference
+    counts before anything compiles (``core.refcounts``).
     """
     try:
         if bound_stop:
             from social_foraging.shutdown import watch_for_stop
             watch_for_stop()
+        if plain_refcounts:
+            from social_foraging.core.refcounts import use_plain_refcounts
+            use_plain_refcounts()
         if isinstance(main, str):
             import importlib
             module, function = main.split(":")

@@ -84,4 +84,4 @@ def main(argv: list[str] | None = None) -> int:
 
 def entry_point() -> None:
     """The console script: bad input is one line and exit code 2; Ctrl-C ends it within 5 s."""
-    run_cli(lambda: main(sys.argv[1:]), bound_stop=True)
+    run_cli(lambda: main(sys.argv[1:]), bound_stop=True, plain_refcounts=True)
