@@ -54,7 +54,7 @@ def classify(moved: float, linear: float, angular: float, busy: bool, period: fl
 
 
 class TickClasses:
-    """Observer of ``local_team.drive_team``: counts robot-ticks per class, overall and near home."""
+    """Observer of ``team.in_process.drive_team``: counts robot-ticks per class, overall and near home."""
 
     def __init__(self, scenario, agents, period: float) -> None:
         self.agents = agents
