@@ -38,6 +38,15 @@ PARK_SPACING_DIAMETERS = 3.0
 STARTED, COMPLETED, ABORTED = 0, 1, 2                 # ActionState status constants
 
 
+def parking_ring_radius(scenario: Scenario) -> float:
+    """Radius of the ring around home where idle robots park, one slot each, ``PARK_SPACING_DIAMETERS``
+    widest diameters apart, inside the field."""
+    widest = 2.0 * max(kind.radius for kind in scenario.robot_types.values())
+    spec = scenario.field
+    return min(max(spec.home_radius + 1.0, scenario.n_robots * PARK_SPACING_DIAMETERS * widest / (2.0 * math.pi)),
+               max(spec.home_radius + 1.0, min(spec.width, spec.height) / 2.0 - widest))
+
+
 @dataclass(frozen=True)
 class Observation:
     """What a robot sees at one tick."""
@@ -159,11 +168,7 @@ class RobotAgent:
         self.robot_id = int(robot_id)
         self.index = self.robot_id - 1
         self.kind = scenario.robot_types[scenario.robots[self.index].type]
-        widest = 2.0 * max(kind.radius for kind in scenario.robot_types.values())
-        field = scenario.field
-        self.park_radius = min(max(field.home_radius + 1.0,
-                                   scenario.n_robots * PARK_SPACING_DIAMETERS * widest / (2.0 * math.pi)),
-                               max(field.home_radius + 1.0, min(field.width, field.height) / 2.0 - widest))
+        self.park_radius = parking_ring_radius(scenario)
         self.rng = rng
         self.condition = condition or Condition.social_default()
         self.learn = bool(learn)
