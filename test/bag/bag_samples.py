@@ -3,10 +3,12 @@
 from __future__ import annotations
 
 import pathlib
+import shutil
 import struct
 
 from team_traffic import team_messages, topic_types
 
+from social_foraging.bag.bag_index import index_path
 from social_foraging.bag.definitions import type_description_hash
 from social_foraging.bag.reader import MCAP_MAGIC
 from social_foraging.bag.rosbag2_yaml import QosProfile
@@ -17,8 +19,13 @@ TRANSIENT_TOPICS = {"/world/trial", "/world/entities", "/world/markers"}
 
 
 def write_team_bag(path: pathlib.Path, trials: int = 2, robots: int = 2, steps: int = 60,
-                   chunk_size: int = 16 * 1024, scenario: pathlib.Path | None = None):
-    """Write the synthetic team traffic as the recorder would; returns the messages written."""
+                   chunk_size: int = 16 * 1024, scenario: pathlib.Path | None = None,
+                   index_copy: pathlib.Path | None = None):
+    """Write the synthetic team traffic as the recorder would; returns the messages written.
+
+    ``index_copy``: where to copy the bag's index (``<bag>.index``) as it is just before the close,
+    when it names every chunk (the close removes it).
+    """
     from rclpy.serialization import serialize_message
 
     writer = BagWriter.create(path, chunk_size=chunk_size)
@@ -39,6 +46,9 @@ def write_team_bag(path: pathlib.Path, trials: int = 2, robots: int = 2, steps: 
             writer.write_trial(TrialRecord(event.experiment, event.trial_index, event.start_time,
                                            item.sim_time_ns * 1e-9, event.completion_time,
                                            event.completed))
+    if index_copy is not None:
+        writer.flush()
+        shutil.copyfile(index_path(path), index_copy)
     writer.close()
     return written
 

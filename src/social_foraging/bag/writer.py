@@ -9,7 +9,9 @@ summary (schemas, channels, statistics, chunk and metadata indexes, summary offs
 Crash safety: a chunk is closed and handed to the operating system when it reaches
 ``chunk_size`` bytes or is older than ``max_chunk_age_s`` seconds of wall time, so a writer killed
 at any moment loses at most the chunk it was filling. Trial boundaries are metadata records named
-``TRIAL_METADATA_NAME``, written right after the trial's messages are flushed.
+``TRIAL_METADATA_NAME``, written right after the trial's messages are flushed. While the bag is
+open, ``<bag>.index`` (``social_foraging.bag.bag_index``) names every chunk and metadata record
+written so far with the summary records it needs, so that repairing a cut bag is a checked copy.
 """
 
 from __future__ import annotations
@@ -19,10 +21,15 @@ import time
 from dataclasses import dataclass
 from pathlib import Path
 
+import zlib
+
+from mcap.records import Channel, MetadataIndex, Schema
 from mcap.writer import CompressionType, Writer
 
 from social_foraging import __version__
+from social_foraging.bag.bag_index import BagIndexWriter, index_path
 from social_foraging.bag.definitions import MessageDefinition, message_definition
+from social_foraging.bag.mcap_records import chunk_unit
 from social_foraging.bag.rosbag2_yaml import (
     BagSummary,
     QosProfile,
@@ -98,6 +105,7 @@ class BagWriter:
         chunk_size: int,
         max_chunk_age_s: float,
         compression: CompressionType,
+        index: BagIndexWriter,
     ) -> None:
         self.path = path
         self._stream = stream
@@ -114,6 +122,9 @@ class BagWriter:
         self._last_log_time = 0
         self._message_count = 0
         self._closed = False
+        self._index = index
+        # Schemas and channels go into the chunk being filled: indexed with the chunk once written.
+        self._unindexed: tuple[list[Schema], list[Channel]] = ([], [])
 
     @classmethod
     def create(
@@ -144,8 +155,14 @@ class BagWriter:
             raise InputError(str(bag_path), "bag_path", "already exists; not overwriting") from None
         except OSError as exc:
             raise InputError(str(bag_path), "bag_path", exc.strerror or str(exc)) from None
+        try:
+            index = BagIndexWriter(index_path(bag_path))
+        except OSError as exc:
+            stream.close()
+            bag_path.unlink()
+            raise InputError(str(index_path(bag_path)), "bag_path", exc.strerror or str(exc)) from None
         return cls(bag_path, _UnbufferedStream(stream), chunk_size, max_chunk_age_s,
-                   codecs[compression])
+                   codecs[compression], index)
 
     @property
     def topics(self) -> dict[str, TopicSummary]:
@@ -160,18 +177,20 @@ class BagWriter:
         if topic.name in self._channels:
             return
         if topic.type not in self._schema_ids:
-            schema = definition or message_definition(topic.type)
-            self._schema_ids[topic.type] = self._writer.register_schema(
-                name=topic.type, encoding=schema.encoding, data=schema.text.encode("utf-8"))
-        self._channels[topic.name] = self._writer.register_channel(
-            topic=topic.name,
-            message_encoding=MESSAGE_ENCODING,
-            schema_id=self._schema_ids[topic.type],
-            metadata={
-                "offered_qos_profiles": qos_profiles_yaml(list(topic.qos_profiles)),
-                "topic_type_hash": topic.type_hash,
-            },
-        )
+            definition = definition or message_definition(topic.type)
+            schema = Schema(id=0, name=topic.type, encoding=definition.encoding,
+                            data=definition.text.encode("utf-8"))
+            schema.id = self._writer.register_schema(schema.name, schema.encoding, schema.data)
+            self._schema_ids[topic.type] = schema.id
+            self._unindexed[0].append(schema)
+        channel = Channel(id=0, topic=topic.name, message_encoding=MESSAGE_ENCODING,
+                          schema_id=self._schema_ids[topic.type], metadata={
+                              "offered_qos_profiles": qos_profiles_yaml(list(topic.qos_profiles)),
+                              "topic_type_hash": topic.type_hash})
+        channel.id = self._writer.register_channel(channel.topic, channel.message_encoding,
+                                                   channel.schema_id, channel.metadata)
+        self._channels[topic.name] = channel.id
+        self._unindexed[1].append(channel)
         self._topics[topic.name] = TopicSummary(
             name=topic.name, type=topic.type, qos_profiles=list(topic.qos_profiles),
             type_hash=topic.type_hash)
@@ -203,15 +222,24 @@ class BagWriter:
             self.flush()
 
     def flush(self) -> None:
-        """Close the open chunk now and hand it, with its message indexes, to the OS."""
-        self._writer.flush()
+        """Close the open chunk now and hand it, with its message indexes, to the OS; then index it."""
+        offset = self._stream.tell()
+        written = self._stream.capture(self._writer.flush)
         self._pending_bytes = 0
         self._chunk_opened_at = None
+        if written:  # the MCAP writer writes no chunk without messages
+            unit = chunk_unit(written, offset)
+            schemas, channels = self._unindexed
+            self._index.add_chunk(schemas, channels, unit.index, unit.crc)
+            self._unindexed = ([], [])
 
     def write_metadata(self, name: str, data: dict[str, str]) -> None:
-        """Write a metadata record after flushing every message written before it."""
+        """Write a metadata record after flushing every message written before it; then index it."""
         self.flush()
-        self._writer.add_metadata(name, data)
+        offset = self._stream.tell()
+        written = self._stream.capture(lambda: self._writer.add_metadata(name, data))
+        self._index.add_metadata(MetadataIndex(offset=offset, length=len(written), name=name),
+                                 zlib.crc32(written))
 
     def write_trial(self, trial: TrialRecord) -> None:
         """Mark a trial's boundaries with a ``social_foraging.trial`` metadata record."""
@@ -235,6 +263,7 @@ class BagWriter:
                             {"serialized_metadata": bag_metadata_yaml(summary)})
         self._writer.finish()
         self._stream.close()
+        self._index.remove()
 
 
 class _UnbufferedStream:
@@ -247,6 +276,7 @@ class _UnbufferedStream:
     def __init__(self, raw) -> None:
         self._raw = raw
         self._offset = 0
+        self._captured: list[bytes] | None = None
 
     def write(self, data: bytes) -> int:
         view = memoryview(data)
@@ -254,7 +284,18 @@ class _UnbufferedStream:
             written = self._raw.write(view)
             view = view[written:]
         self._offset += len(data)
+        if self._captured is not None:
+            self._captured.append(bytes(data))
         return len(data)
+
+    def capture(self, action) -> bytes:
+        """Run ``action`` and return every byte it wrote (what the bag's index describes)."""
+        self._captured = []
+        try:
+            action()
+            return b"".join(self._captured)
+        finally:
+            self._captured = None
 
     def tell(self) -> int:
         return self._offset
