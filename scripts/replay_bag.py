@@ -25,6 +25,7 @@ from pathlib import Path
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "src"))
 
 from social_foraging.bag.reader import read_bag  # noqa: E402
+from social_foraging.bag.repair import cut_bag_notice  # noqa: E402
 from social_foraging.bag.replay import ReplayPlan, make_plan, message_class  # noqa: E402
 from social_foraging.errors import InputError, run_cli  # noqa: E402
 
@@ -79,7 +80,10 @@ def main() -> int:
     args = parser.parse_args()
     if args.delay < 0:
         raise InputError("command line", "--delay", "must not be negative")
-    plan = make_plan(read_bag(args.bag), args.topics, args.rate, args.start_trial)
+    contents = read_bag(args.bag)
+    if not contents.complete:
+        print(cut_bag_notice(args.bag, contents.chunks_read, contents.chunks_damaged), file=sys.stderr)
+    plan = make_plan(contents, args.topics, args.rate, args.start_trial)
 
     import rclpy
     from rclpy.node import Node

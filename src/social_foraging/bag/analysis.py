@@ -15,6 +15,10 @@ Definitions, matching what ``run_team.py`` prints:
 
 Messages are assigned to a trial by their header stamp (sim time), between the trial's START
 stamp and END stamp.
+
+Loss: the recorder's ``social_foraging.loss`` records (``social_foraging.bag.loss``), per topic the
+messages received and missed: the totals of the whole recording, or, in a bag cut before its close,
+the sums over its finished trials.
 """
 
 from __future__ import annotations
@@ -31,6 +35,7 @@ from typing import Any
 
 import yaml
 
+from social_foraging.bag.loss import LOSS_METADATA_NAME, SCOPE_TOTAL, parse_loss_metadata, summed
 from social_foraging.bag.reader import BagContents, read_bag
 from social_foraging.bag.recording import EVENT_END, EVENT_START
 from social_foraging.bag.writer import SCENARIO_METADATA_NAME
@@ -82,6 +87,7 @@ class BagAnalysis:
     field_map: FieldMap | None = None
     trajectories: dict[int, dict[int, list[tuple[float, float]]]] = field(default_factory=dict)
     entity_positions: dict[int, list[tuple[float, float]]] = field(default_factory=dict)
+    loss: dict[str, Any] | None = None
 
     def to_json(self) -> dict[str, Any]:
         """The report as plain JSON types."""
@@ -92,7 +98,36 @@ class BagAnalysis:
             "chunks_damaged": self.chunks_damaged,
             "trials": self.trials,
             "incomplete_trials": self.incomplete_trials,
+            "loss": self.loss,
         }
+
+
+def recorder_loss(contents: BagContents) -> dict[str, Any] | None:
+    """Per-topic received and missed counts from the recorder's loss records; None if it wrote none.
+
+    ``scope`` is ``whole recording`` (the totals written at the close) or ``finished trials`` (a bag
+    cut before it: the sums of the per-trial records); ``trials`` has each trial's own counts.
+    """
+    records = []
+    for data in contents.metadata_named(LOSS_METADATA_NAME):
+        try:
+            records.append(parse_loss_metadata(data))
+        except (KeyError, ValueError, TypeError):
+            continue
+    if not records:
+        return None
+    totals = [record for record in records if record.scope == SCOPE_TOTAL]
+    per_trial = [record for record in records if record.scope != SCOPE_TOTAL]
+    topics = summed(totals[-1:]) if totals else summed(per_trial)
+
+    def plain(counts):
+        return {topic: {"received": c.received, "missed": c.missed} for topic, c in counts.items()}
+
+    return {
+        "scope": "whole recording" if totals else "finished trials",
+        "topics": plain(topics),
+        "trials": {str(record.trial_index): plain(record.topics) for record in per_trial},
+    }
 
 
 def trial_windows(contents: BagContents) -> list[TrialWindow]:
@@ -156,7 +191,7 @@ def analyze(contents: BagContents) -> BagAnalysis:
     """Analyse every trial readable from a bag (see the module docstring for the definitions)."""
     result = BagAnalysis(bag=str(contents.path), complete_file=contents.complete,
                          chunks_read=contents.chunks_read, chunks_damaged=contents.chunks_damaged,
-                         field_map=scenario_field(contents))
+                         field_map=scenario_field(contents), loss=recorder_loss(contents))
     windows = trial_windows(contents)
     robots = _robot_topics(contents)
     poses = {rid: [(_seconds(m.header.stamp), m.pose.position.x, m.pose.position.y)

@@ -49,7 +49,7 @@ class BagContents:
     path: Path
     profile: str
     library: str
-    complete: bool
+    complete: bool  # the file ends in its footer and magic (False: cut short, or bytes after it)
     schemas: dict[int, Schema] = field(default_factory=dict)
     channels: dict[int, Channel] = field(default_factory=dict)
     metadata: list[tuple[str, dict[str, str]]] = field(default_factory=list)
@@ -169,7 +169,10 @@ def read_bag(path: str | os.PathLike[str],
             raise InputError(str(bag_path), "", "not an MCAP file (bad magic)")
         valid_end, complete = _complete_prefix(handle, size)
         if complete:
-            valid_end = min(size, valid_end + len(MCAP_MAGIC))  # the reader checks the end magic
+            # Whole only if the end magic closes the file: other readers look for the footer there.
+            handle.seek(valid_end)
+            complete = valid_end + len(MCAP_MAGIC) == size and handle.read(len(MCAP_MAGIC)) == MCAP_MAGIC
+            valid_end = min(size, valid_end + len(MCAP_MAGIC))  # the stream reader checks the magic
         handle.seek(len(MCAP_MAGIC))
         reader = StreamReader(_Prefix(handle, valid_end - len(MCAP_MAGIC)), skip_magic=True,
                               emit_chunks=True)

@@ -100,10 +100,11 @@ def default_target(source: Path) -> Path:
     return source.with_name(source.stem + REPAIRED_SUFFIX)
 
 
-def cut_bag_notice(path: Path) -> str:
-    """The one line the bag tools print when they read a bag that was cut short."""
-    return (f"note: {path} was cut short (its recorder did not close it), so only this project's "
-            f"reader opens it; `{REPAIR_COMMAND} {path}` writes a copy every MCAP reader opens")
+def cut_bag_notice(path: Path, chunks_read: int, chunks_damaged: int = 0) -> str:
+    """The one line the bag tools print when they read a bag that is not a whole MCAP file."""
+    damaged = f", skipped {chunks_damaged} damaged" if chunks_damaged else ""
+    return (f"note: {path} was cut short (not closed by its recorder); read {chunks_read} complete "
+            f"chunks{damaged}; for other MCAP readers, repair it: {REPAIR_COMMAND} {path}")
 
 
 def repair_note(bag: Path) -> str:

@@ -20,9 +20,13 @@ Times written per message (nanoseconds):
   *system* clock (as rosbag2 records ``send_timestamp``), not sim time.
 - sequence = the publisher's publication sequence number (mod 2**32).
 
+Loss: per topic, the messages received and those missed (gaps in the publishers' sequence numbers,
+``social_foraging.bag.loss``) go into a ``social_foraging.loss`` metadata record with each finished
+trial's record, and the totals into one more at the close.
+
 SIGINT/SIGTERM or a ROS shutdown close the file cleanly (rosbag2 metadata and summary); a SIGKILL
 loses at most the chunk being filled (chunks close at ``chunk_size`` bytes or after
-``max_chunk_age_s`` seconds).
+``max_chunk_age_s`` seconds), and ``scripts/repair_bag.py`` turns what is left into a whole bag.
 """
 
 from __future__ import annotations
@@ -45,6 +49,7 @@ from social_foraging.bag.definitions import (
     message_definition,
     type_description_hash,
 )
+from social_foraging.bag.loss import LOSS_METADATA_NAME, LossLedger
 from social_foraging.bag.recording import (
     TRIAL_EVENT_TYPE,
     TrialTracker,
@@ -124,6 +129,7 @@ class Recorder(LeanNode):
         self._subscriptions_by_topic = {}
         self._unrecordable: set[str] = set()
         self._trials: TrialTracker | None = None
+        self._loss = LossLedger()
         self._clock = self.get_clock()
         # Wall-clock timers: discovery and chunk ageing must run before any /clock arrives.
         steady = Clock(clock_type=ClockType.STEADY_TIME)
@@ -158,6 +164,7 @@ class Recorder(LeanNode):
         offers = [offered_qos(endpoint) for endpoint in publishers]
         type_hash = str(publishers[0].topic_type_hash) or type_description_hash(type_name)
         self._writer.add_topic(TopicInfo(name, type_name, tuple(offers), type_hash), definition)
+        self._loss.add_topic(name)
         if type_name == TRIAL_EVENT_TYPE:
             self._trials = TrialTracker(definition)
         requested = adapt_request_to_offers(offers)
@@ -179,19 +186,23 @@ class Recorder(LeanNode):
         self.get_logger().info(f"recording {name} [{type_name}]")
 
     def _write(self, topic: str, data: bytes, info: dict, is_trial_topic: bool) -> None:
+        sequence = int(info.get("publication_sequence_number") or 0)
         self._writer.write(
             topic, data,
             log_time_ns=self._clock.now().nanoseconds,
             publish_time_ns=int(info.get("source_timestamp") or 0),
-            sequence=int(info.get("publication_sequence_number") or 0) % _SEQUENCE_MODULUS,
+            sequence=sequence % _SEQUENCE_MODULUS,
         )
+        self._loss.on_message(topic, sequence, self._subscriptions_by_topic[topic].get_publisher_count)
         if is_trial_topic and self._trials is not None:
             trial = self._trials.on_event(data)
             if trial is not None:
                 self._writer.write_trial(trial)
+                self._writer.write_metadata(LOSS_METADATA_NAME, self._loss.trial_metadata(trial.trial_index))
 
     def close(self) -> None:
-        """Finish the bag (metadata record and summary) and report the per-topic counts."""
+        """Finish the bag (loss totals, rosbag2 metadata record, summary); report the per-topic counts."""
+        self._writer.write_metadata(LOSS_METADATA_NAME, self._loss.total_metadata())
         self._writer.close()
         counts = ", ".join(f"{t.name}: {t.message_count}" for t in self._writer.topics.values())
         # The ROS context may already be shut down here, so no node logger (it publishes /rosout).
