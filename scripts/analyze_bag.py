@@ -30,7 +30,9 @@ def _print_loss(loss: dict) -> None:
     topics = loss["topics"]
     received = sum(t["received"] for t in topics.values())
     missed = sum(t["missed"] for t in topics.values())
-    print(f"recorder loss ({loss['scope']}): {missed} missed, {received} received on {len(topics)} topics")
+    plural = "" if len(topics) == 1 else "s"
+    print(f"recorder loss ({loss['scope']}): {missed} missed, {received} received on {len(topics)} "
+          f"topic{plural}")
     for name, counts in topics.items():
         if counts["missed"]:
             print(f"  {name}: {counts['missed']} missed, {counts['received']} received")

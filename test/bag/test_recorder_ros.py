@@ -1,7 +1,9 @@
-"""The recorder node over real DDS: no loss, readable by foreign readers, clean and crash stops.
+"""The recorder node over real DDS: no loss, readable by foreign readers, clean and crash stops,
+a killed recorder's bag repaired for every reader, and the loss it counts.
 
 The peer process ``team_traffic.py`` publishes the team's topics with the team's QoS
-(social_foraging.nodes.qos) and writes how many messages it published on each topic.
+(social_foraging.nodes.qos) and writes how many messages it published on each topic;
+``burst_publisher.py`` makes the recorder miss messages.
 """
 
 from __future__ import annotations
@@ -15,19 +17,25 @@ import time
 import pytest
 import yaml
 from bag_samples import complete_chunks
+from foreign_readers import counts, mcap_decoded, node_read, rosbags_decoded
 from mcap.reader import make_reader
 from mcap_ros2.decoder import DecoderFactory
 from ros_processes import REPO, ros_env, start, start_recorder, stop, wait_for
 from rosbags.highlevel import AnyReader
 from team_traffic import completion_time, topic_types
 
+from social_foraging.bag.analysis import recorder_loss
+from social_foraging.bag.bag_index import index_path
 from social_foraging.bag.definitions import type_description_hash
 from social_foraging.bag.reader import read_bag
+from social_foraging.bag.repair import repair_bag
 from social_foraging.bag.rosbag2_yaml import parse_qos_profiles_yaml
 from social_foraging.errors import InputError
 
 pytestmark = pytest.mark.ros
 TRAFFIC = str(REPO / "test" / "bag" / "team_traffic.py")
+BURST = str(REPO / "test" / "bag" / "burst_publisher.py")
+ANALYZE = str(REPO / "scripts" / "analyze_bag.py")
 
 
 def _record(tmp_path, domain_id, *, trials, robots, steps, rate, stop_signal=signal.SIGINT):
@@ -99,6 +107,12 @@ def test_no_message_lost_and_foreign_readers_decode_everything(tmp_path, domain_
     bag_metadata = yaml.safe_load(metadata["rosbag2"]["serialized_metadata"])
     assert bag_metadata["message_count"] == summary.statistics.message_count
 
+    loss = recorder_loss(contents)
+    assert loss["scope"] == "whole recording"
+    for topic, count in published["counts"].items():
+        assert loss["topics"][topic] == {"received": count, "missed": 0}, topic
+    assert sorted(loss["trials"]) == [str(k) for k in range(trials)]
+
     trials_read = contents.trial_records()
     assert [t.trial_index for t in trials_read] == list(range(trials))
     assert [t.completion_time for t in trials_read] == pytest.approx(
@@ -123,7 +137,7 @@ def test_sigterm_closes_the_bag_cleanly(tmp_path, domain_id):
         assert make_reader(handle).get_summary().statistics.message_count == len(contents.messages)
 
 
-def test_sigkill_mid_run_leaves_every_complete_chunk_readable(tmp_path, domain_id):
+def test_sigkill_mid_trial_keeps_every_complete_chunk_and_repairs_for_every_reader(tmp_path, domain_id):
     bag = tmp_path / "killed.mcap"
     recorder = start_recorder(bag, domain_id, tmp_path / "recorder.log", "max_chunk_age_s:=0.2")
     traffic = start([TRAFFIC, str(tmp_path / "counts.json"), "--trials", "6", "--robots", "2",
@@ -148,6 +162,32 @@ def test_sigkill_mid_run_leaves_every_complete_chunk_readable(tmp_path, domain_i
     assert len(report["trials"]) >= 2
     for trial in report["trials"]:
         assert trial["completion_time"] == pytest.approx(completion_time(trial["trial_index"], 150))
+    assert "scripts/repair_bag.py" in run.stdout
+    assert report["loss"]["scope"] == "finished trials"
+    assert sorted(report["loss"]["trials"]) == [str(t["trial_index"]) for t in report["trials"]]
+    assert all(c["missed"] == 0 for c in report["loss"]["topics"].values())
+    _repaired_bag_reads_in_every_reader(bag, contents, tmp_path)
+
+
+def _repaired_bag_reads_in_every_reader(bag, contents, tmp_path):
+    """The killed recorder's bag, repaired by its index, in rosbags, mcap and @mcap/core."""
+    assert index_path(bag).exists()
+    repaired = repair_bag(bag)
+    assert repaired.indexed_units > 0 and repaired.trials == [t.trial_index for t in contents.trial_records()]
+    scan_copy = tmp_path / "scan" / bag.name
+    scan_copy.parent.mkdir()
+    scan_copy.write_bytes(bag.read_bytes())
+    assert repair_bag(scan_copy).target.read_bytes() == repaired.target.read_bytes()
+    # The chunks the tolerant reader read, less one if the kill cut its message indexes off.
+    assert repaired.chunks in (contents.chunks_read, contents.chunks_read - 1)
+    expected = counts([(m.topic,) for m in read_bag(repaired.target).messages])
+    assert sum(expected.values()) == repaired.messages <= len(contents.messages)
+    assert counts(rosbags_decoded(repaired.target)) == expected
+    assert counts(mcap_decoded(repaired.target)) == expected
+    foxglove = node_read(repaired.target)
+    assert foxglove["counts"] == expected
+    assert [pair for pair in foxglove["trialEvents"] if pair[1] == 1] == [[k, 1] for k in repaired.trials]
+    assert foxglove["metadata"][-1] == "rosbag2"
 
 
 def _trials_on_disk(bag):
@@ -186,3 +226,34 @@ def test_recorder_bad_input_is_one_line_exit_2(tmp_path, domain_id, params, fiel
     assert code == 2, log
     assert field in log and "Traceback" not in log
     assert (bag.read_bytes() == b"precious") if not params else not bag.exists()
+
+
+def test_recorder_counts_the_messages_it_missed(tmp_path, domain_id):
+    bag = tmp_path / "lossy.mcap"
+    recorder = start_recorder(bag, domain_id, tmp_path / "recorder.log", "topics:=[/burst]",
+                              "qos_depth:=1", "max_chunk_age_s:=0.1")
+    try:
+        burst = subprocess.run(
+            [sys.executable, BURST, str(tmp_path / "published.json"), "--recorder-pid",
+             str(recorder.pid), "--bag", str(bag)],
+            env=ros_env(domain_id), capture_output=True, text=True, timeout=180)
+        assert burst.returncode == 0, burst.stderr
+    finally:
+        recorder.send_signal(signal.SIGCONT)
+        code = stop(recorder)
+    assert code == 0, (tmp_path / "recorder.log").read_text()
+    published = json.loads((tmp_path / "published.json").read_text())["published"]
+    contents = read_bag(bag)
+    sequences = [m.sequence for m in contents.messages_on("/burst")]
+    gaps = sum(b - a - 1 for a, b in zip(sequences, sequences[1:]))
+    assert sequences[-1] == published  # DDS numbers a publisher's messages from 1
+    assert gaps > 0 and len(sequences) + gaps == published
+    loss = recorder_loss(contents)
+    assert loss["scope"] == "whole recording"
+    assert loss["topics"] == {"/burst": {"received": len(sequences), "missed": gaps}}
+    run = subprocess.run([sys.executable, ANALYZE, str(bag), "--out", str(tmp_path / "report")],
+                         capture_output=True, text=True, timeout=120)
+    assert run.returncode == 0, run.stderr
+    assert (f"recorder loss (whole recording): {gaps} missed, {len(sequences)} received on 1 topic\n"
+            in run.stdout)
+    assert f"\n  /burst: {gaps} missed, {len(sequences)} received\n" in run.stdout
