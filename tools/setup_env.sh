@@ -117,6 +117,19 @@ if [ "$(cat "$IF_STAMP" 2>/dev/null)" != "$IF_HASH" ] || ! "$VPY" -c 'import soc
     || die "the interfaces were built but do not import (full log: $LOG)"
   echo "$IF_HASH" > "$IF_STAMP"
 fi
+# --- The JavaScript MCAP readers of the bag tests (test/bag/js, pinned by its package-lock.json) ----
+# Only where node and npm exist; elsewhere those tests skip, naming what is missing.
+JS_DIR="$ROOT/test/bag/js"
+JS_STAMP="$JS_DIR/node_modules/.stamp-npm-ci"   # inside node_modules: removing it redoes the step
+if command -v node >/dev/null 2>&1 && command -v npm >/dev/null 2>&1; then
+  JS_HASH="$(digest "$JS_DIR/package-lock.json")"
+  if [ "$(cat "$JS_STAMP" 2>/dev/null)" != "$JS_HASH" ]; then
+    say "installing the JavaScript MCAP readers of the bag tests (npm ci in test/bag/js)"
+    (cd "$JS_DIR" && npm ci --no-audit --no-fund --loglevel=error >/dev/null) \
+      || die "npm ci failed in test/bag/js (see the npm output above)"
+    echo "$JS_HASH" > "$JS_STAMP"
+  fi
+fi
 # --- nftables for the simulated-hosts tests (scripts/run_hosts.py --loss), where this set-up may install it --
 # Only as root with apt; elsewhere those tests skip, naming what is missing.
 if [ "$(id -u)" = 0 ] && ! command -v nft >/dev/null 2>&1 && command -v apt-get >/dev/null 2>&1; then

@@ -2,12 +2,14 @@
 
     python burst_publisher.py OUT.json --recorder-pid PID --bag BAG [--burst N]
 
-It publishes a message (again if need be) until the recorder has written one to BAG, then stops the
-recorder (SIGSTOP), publishes N messages, lets it go on (SIGCONT) and publishes a last one. The
-recorder subscribes with a queue of one message (``qos_depth:=1``), so DDS delivers the burst into
-a queue that keeps only the newest sample while the recorder takes them one by one: the samples it
-replaces are lost, as on a recorder that cannot keep up. Once the last message is in the bag it
-writes how many it published to OUT.json.
+Two best-effort publishers (so two gids) share ``/burst``; each message's ``data`` is
+``PUBLISHER_STRIDE * publisher + k`` for the publisher's k-th message (k from 0). Each publishes
+(again if need be) until the recorder has written one of its messages to BAG; then the recorder is
+stopped (SIGSTOP), both publish N messages in turn, and the recorder goes on (SIGCONT). The
+recorder subscribes with a queue of one message (``qos_depth:=1``): what its transport could not
+hold while it was stopped, and what DDS delivered into that queue faster than it takes them, is
+lost, as on a recorder that cannot keep up. Then each publishes until one more of its messages is in
+the bag, and it writes how many each publisher published to OUT.json.
 """
 
 from __future__ import annotations
@@ -19,7 +21,6 @@ import signal
 import time
 
 import rclpy
-from rclpy.duration import Duration
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from std_msgs.msg import UInt32
 
@@ -27,14 +28,21 @@ from social_foraging.bag.reader import read_bag
 from social_foraging.errors import InputError
 
 TOPIC = "/burst"
+PUBLISHER_STRIDE = 1_000_000
 
 
-def _recorded(bag: str) -> list[int]:
-    """Sequence numbers of the /burst messages in the bag so far."""
+def recorded(bag: str) -> dict[int, list[int]]:
+    """Publisher -> the k of each of its /burst messages in the bag so far (file order)."""
     try:
-        return [m.sequence for m in read_bag(bag, [TOPIC]).messages_on(TOPIC)]
+        contents = read_bag(bag, [TOPIC])
     except InputError:  # not even the header written yet
-        return []
+        return {}
+    decode = contents.decoder(TOPIC) if contents.messages_on(TOPIC) else None
+    found: dict[int, list[int]] = {}
+    for message in contents.messages_on(TOPIC):
+        publisher, k = divmod(decode(message.data).data, PUBLISHER_STRIDE)
+        found.setdefault(publisher, []).append(k)
+    return found
 
 
 def _wait(condition, timeout: float, what: str) -> None:
@@ -45,11 +53,14 @@ def _wait(condition, timeout: float, what: str) -> None:
         time.sleep(0.05)
 
 
-def _wait_briefly(condition) -> None:
-    """Wait up to 2 s (a few chunk ages) for ``condition``."""
-    deadline = time.monotonic() + 2.0
-    while not condition() and time.monotonic() < deadline:
+def _wait_briefly(condition) -> bool:
+    """Wait up to 1 s (several chunk ages) for ``condition``; whether it came true."""
+    deadline = time.monotonic() + 1.0
+    while not condition():
+        if time.monotonic() > deadline:
+            return False
         time.sleep(0.05)
+    return True
 
 
 def main() -> None:
@@ -57,35 +68,41 @@ def main() -> None:
     parser.add_argument("out")
     parser.add_argument("--recorder-pid", type=int, required=True)
     parser.add_argument("--bag", required=True)
-    parser.add_argument("--burst", type=int, default=2000)
+    parser.add_argument("--burst", type=int, default=1000)
     args = parser.parse_args()
     rclpy.init()
     node = rclpy.create_node("burst_publisher")
-    # The writer keeps every sample until acknowledged: whatever is lost is lost at the recorder.
-    publisher = node.create_publisher(UInt32, TOPIC, QoSProfile(
-        history=HistoryPolicy.KEEP_LAST, depth=args.burst + 10,
-        reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.VOLATILE))
-    _wait(lambda: publisher.get_subscription_count() > 0, 30, "the recorder's subscription")
-    published = 0
-    # A first message, again until one is in the bag (the subscription may match a moment late).
-    while not _recorded(args.bag):
-        if published == 30:
-            raise SystemExit("burst_publisher: the recorder wrote none of 30 messages")
-        publisher.publish(UInt32(data=published))
-        published += 1
-        publisher.wait_for_all_acked(Duration(seconds=2))
-        _wait_briefly(lambda: _recorded(args.bag))
+    qos = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=args.burst,
+                     reliability=ReliabilityPolicy.BEST_EFFORT, durability=DurabilityPolicy.VOLATILE)
+    publishers = [node.create_publisher(UInt32, TOPIC, qos) for _ in range(2)]
+    published = [0, 0]
+
+    def publish(index: int) -> None:
+        publishers[index].publish(UInt32(data=PUBLISHER_STRIDE * index + published[index]))
+        published[index] += 1
+
+    def publish_until_recorded(index: int) -> None:
+        # Again until the message is in the bag: best effort may drop any of them, and the
+        # recorder's subscription may match its publisher a moment after the publisher matched it.
+        for _ in range(30):
+            publish(index)
+            if _wait_briefly(lambda: published[index] - 1 in recorded(args.bag).get(index, [])):
+                return
+        raise SystemExit(f"burst_publisher: the recorder wrote none of 30 messages of {index}")
+
+    _wait(lambda: all(p.get_subscription_count() > 0 for p in publishers), 30,
+          "the recorder's subscription")
+    for index in range(2):
+        publish_until_recorded(index)
     os.kill(args.recorder_pid, signal.SIGSTOP)
     try:
         for _ in range(args.burst):
-            publisher.publish(UInt32(data=published))
-            published += 1
+            publish(0)
+            publish(1)
     finally:
         os.kill(args.recorder_pid, signal.SIGCONT)
-    publisher.publish(UInt32(data=published))
-    published += 1
-    publisher.wait_for_all_acked(Duration(seconds=60))
-    _wait(lambda: published in _recorded(args.bag), 60, "the last message in the bag")
+    for index in range(2):
+        publish_until_recorded(index)
     with open(args.out, "w", encoding="utf-8") as handle:
         json.dump({"published": published}, handle)
     node.destroy_node()

@@ -17,6 +17,7 @@ import time
 import pytest
 import yaml
 from bag_samples import complete_chunks
+from burst_publisher import recorded
 from foreign_readers import counts, mcap_decoded, node_read, rosbags_decoded
 from mcap.reader import make_reader
 from mcap_ros2.decoder import DecoderFactory
@@ -244,16 +245,20 @@ def test_recorder_counts_the_messages_it_missed(tmp_path, domain_id):
     assert code == 0, (tmp_path / "recorder.log").read_text()
     published = json.loads((tmp_path / "published.json").read_text())["published"]
     contents = read_bag(bag)
-    sequences = [m.sequence for m in contents.messages_on("/burst")]
-    gaps = sum(b - a - 1 for a, b in zip(sequences, sequences[1:]))
-    assert sequences[-1] == published  # DDS numbers a publisher's messages from 1
-    assert gaps > 0 and len(sequences) + gaps == published
+    # Each publisher's messages say whose they are and their number: its gaps, worked out here.
+    taken = recorded(bag)
+    assert sorted(taken) == [0, 1]
+    received = sum(len(ks) for ks in taken.values())
+    gaps = sum(b - a - 1 for ks in taken.values() for a, b in zip(ks, ks[1:]))
+    for publisher, ks in taken.items():
+        assert ks == sorted(ks) and ks[-1] == published[publisher] - 1
+    assert gaps > 0 and received == len(contents.messages_on("/burst"))
     loss = recorder_loss(contents)
     assert loss["scope"] == "whole recording"
-    assert loss["topics"] == {"/burst": {"received": len(sequences), "missed": gaps}}
+    assert loss["topics"] == {"/burst": {"received": received, "missed": gaps}}
     run = subprocess.run([sys.executable, ANALYZE, str(bag), "--out", str(tmp_path / "report")],
                          capture_output=True, text=True, timeout=120)
     assert run.returncode == 0, run.stderr
-    assert (f"recorder loss (whole recording): {gaps} missed, {len(sequences)} received on 1 topic\n"
+    assert (f"recorder loss (whole recording): {gaps} missed, {received} received on 1 topic\n"
             in run.stdout)
-    assert f"\n  /burst: {gaps} missed, {len(sequences)} received\n" in run.stdout
+    assert f"\n  /burst: {gaps} missed, {received} received\n" in run.stdout

@@ -1,14 +1,11 @@
 """Per-topic loss of a recording: messages received, and messages missed (gaps in the publishers'
 sequence numbers), stored in the bag as ``social_foraging.loss`` metadata records.
 
-Every DDS publisher numbers its samples 1, 2, 3, ...; a sample the recorder never took leaves a gap.
-Jazzy's rclpy passes the sequence number with a message but not the publisher's gid, so the
-publishers of one topic are told apart by their sequence streams: a sample continues the stream
-whose last number is the closest below its own, or starts a stream of its own when it would leave a
-gap while the topic has more publishers than streams (a publisher that was already sending when
-the recorder subscribed). With one publisher per topic, as every topic of the team has, the count
-is exact. Samples published before the recorder subscribed, and samples lost after the last one it
-took, leave no gap and are not counted.
+Every DDS publisher numbers its samples 1, 2, 3, ...; a sample the recorder never took leaves a gap
+in its publisher's numbers. The recorder tells publishers apart by their gid (taken with each
+message, ``social_foraging.nodes.raw_take``), so the count is exact per publisher. Samples published
+before the recorder subscribed, and samples lost after the last one it took from a publisher, leave
+no gap and are not counted.
 
 One record per finished trial holds the counts since the previous record (so a cut bag keeps those
 of its finished trials); one record at the end holds the totals of the whole recording.
@@ -18,7 +15,7 @@ from __future__ import annotations
 
 import json
 from dataclasses import dataclass
-from typing import Callable, Iterable
+from typing import Iterable
 
 LOSS_METADATA_NAME = "social_foraging.loss"
 SCOPE_TRIAL = "trial"
@@ -39,28 +36,16 @@ class TopicLoss:
 
 
 class SequenceGaps:
-    """The sequence streams of one topic's publishers, with the gaps each new sample leaves."""
+    """The last sequence number taken from each publisher of one topic."""
 
     def __init__(self) -> None:
-        self._streams: list[int] = []  # last sequence number of each stream, least recent first
+        self._last: dict[bytes, int] = {}
 
-    def observe(self, sequence: int, publishers: Callable[[], int]) -> int:
-        """Take one sample's sequence number; return how many samples before it were missed.
-
-        ``publishers()`` is the topic's current publisher count (asked only when a gap appears).
-        """
-        below = [k for k, last in enumerate(self._streams) if last < sequence]
-        if below:
-            closest = max(below, key=self._streams.__getitem__)
-            gap = sequence - self._streams[closest] - 1
-            if gap == 0 or len(self._streams) >= publishers():
-                del self._streams[closest]
-                self._streams.append(sequence)
-                return gap
-        self._streams.append(sequence)
-        if len(self._streams) > max(1, publishers()):
-            del self._streams[0]  # a publisher that left (or restarted with a new numbering)
-        return 0
+    def observe(self, publisher: bytes, sequence: int) -> int:
+        """Take one sample; return how many samples of its publisher before it were missed."""
+        last = self._last.get(publisher)
+        self._last[publisher] = max(sequence, last or 0)
+        return sequence - last - 1 if last is not None and sequence > last else 0
 
 
 class LossLedger:
@@ -77,10 +62,11 @@ class LossLedger:
         self._since_record.setdefault(topic, TopicLoss())
         self._total.setdefault(topic, TopicLoss())
 
-    def on_message(self, topic: str, sequence: int, publishers: Callable[[], int]) -> None:
-        """Count one received message; ``sequence`` 0 (none given) counts it without a gap check."""
+    def on_message(self, topic: str, publisher: bytes, sequence: int) -> None:
+        """Count one message of ``publisher`` (its gid); ``sequence`` 0 (none given) counts it
+        without a gap check."""
         self.add_topic(topic)
-        missed = self._gaps[topic].observe(sequence, publishers) if sequence > 0 else 0
+        missed = self._gaps[topic].observe(publisher, sequence) if sequence > 0 else 0
         for counts in (self._since_record[topic], self._total[topic]):
             counts.received += 1
             counts.missed += missed

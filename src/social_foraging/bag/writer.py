@@ -29,6 +29,7 @@ from mcap.writer import CompressionType, Writer
 from social_foraging import __version__
 from social_foraging.bag.bag_index import BagIndexWriter, index_path
 from social_foraging.bag.definitions import MessageDefinition, message_definition
+from social_foraging.bag.loss import LOSS_METADATA_NAME, LossLedger
 from social_foraging.bag.mcap_records import chunk_unit
 from social_foraging.bag.rosbag2_yaml import (
     BagSummary,
@@ -241,15 +242,21 @@ class BagWriter:
         self._index.add_metadata(MetadataIndex(offset=offset, length=len(written), name=name),
                                  zlib.crc32(written))
 
-    def write_trial(self, trial: TrialRecord) -> None:
-        """Mark a trial's boundaries with a ``social_foraging.trial`` metadata record."""
+    def write_trial(self, trial: TrialRecord, loss: LossLedger | None = None) -> None:
+        """Mark a trial's boundaries with a ``social_foraging.trial`` metadata record, followed by
+        the ledger's ``social_foraging.loss`` record of the trial (counts since the previous one)."""
         self.write_metadata(TRIAL_METADATA_NAME, trial.to_metadata())
+        if loss is not None:
+            self.write_metadata(LOSS_METADATA_NAME, loss.trial_metadata(trial.trial_index))
 
-    def close(self, custom_data: dict[str, str] | None = None) -> None:
-        """Write the ``rosbag2`` metadata record and the summary, then close the file."""
+    def close(self, custom_data: dict[str, str] | None = None, loss: LossLedger | None = None) -> None:
+        """Write the ledger's loss totals, the ``rosbag2`` metadata record and the summary, then
+        close the file."""
         if self._closed:
             return
         self._closed = True
+        if loss is not None:
+            self.write_metadata(LOSS_METADATA_NAME, loss.total_metadata())
         start = self._first_log_time or 0
         summary = BagSummary(
             file_name=self.path.name,

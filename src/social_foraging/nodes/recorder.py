@@ -6,7 +6,8 @@ Run::
         -p bag_path:=bags/run.mcap [-p topics:=[/clock,/world/trial]] [-p scenario_path:=FILE]
 
 Like ``ros2 bag record -a`` it discovers topics while it runs (hidden topics excluded), and
-subscribes to each with serialized (raw) callbacks and the QoS that matches all its publishers.
+subscribes to each with serialized (raw) callbacks and the QoS that matches all its publishers;
+its executor takes each message with its publisher's gid (``social_foraging.nodes.raw_take``).
 
 Parameters: ``bag_path`` (default ``bags/recording_<UTC time>.mcap``; an existing file is never
 overwritten), ``topics`` (default: all), ``scenario_path`` (stored in the bag for the analysis's
@@ -20,7 +21,7 @@ Times written per message (nanoseconds):
   *system* clock (as rosbag2 records ``send_timestamp``), not sim time.
 - sequence = the publisher's publication sequence number (mod 2**32).
 
-Loss: per topic, the messages received and those missed (gaps in the publishers' sequence numbers,
+Loss: per topic, the messages received and those missed (gaps in each publisher's sequence numbers,
 ``social_foraging.bag.loss``) go into a ``social_foraging.loss`` metadata record with each finished
 trial's record, and the totals into one more at the close.
 
@@ -38,7 +39,7 @@ from pathlib import Path
 
 import rclpy
 from rclpy.clock import Clock, ClockType
-from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
+from rclpy.executors import ExternalShutdownException
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from rclpy.signals import SignalHandlerOptions
 from rclpy.topic_endpoint_info import TopicEndpointInfo
@@ -49,7 +50,7 @@ from social_foraging.bag.definitions import (
     message_definition,
     type_description_hash,
 )
-from social_foraging.bag.loss import LOSS_METADATA_NAME, LossLedger
+from social_foraging.bag.loss import LossLedger
 from social_foraging.bag.recording import (
     TRIAL_EVENT_TYPE,
     TrialTracker,
@@ -72,6 +73,7 @@ from social_foraging.bag.writer import (
 )
 from social_foraging.errors import InputError, run_cli
 from social_foraging.nodes.lean_node import LeanNode
+from social_foraging.nodes.raw_take import GidTakingExecutor
 
 _SEQUENCE_MODULUS = 1 << 32
 
@@ -193,17 +195,15 @@ class Recorder(LeanNode):
             publish_time_ns=int(info.get("source_timestamp") or 0),
             sequence=sequence % _SEQUENCE_MODULUS,
         )
-        self._loss.on_message(topic, sequence, self._subscriptions_by_topic[topic].get_publisher_count)
+        self._loss.on_message(topic, info["publisher_gid"], sequence)
         if is_trial_topic and self._trials is not None:
             trial = self._trials.on_event(data)
             if trial is not None:
-                self._writer.write_trial(trial)
-                self._writer.write_metadata(LOSS_METADATA_NAME, self._loss.trial_metadata(trial.trial_index))
+                self._writer.write_trial(trial, self._loss)
 
     def close(self) -> None:
         """Finish the bag (loss totals, rosbag2 metadata record, summary); report the per-topic counts."""
-        self._writer.write_metadata(LOSS_METADATA_NAME, self._loss.total_metadata())
-        self._writer.close()
+        self._writer.close(loss=self._loss)
         counts = ", ".join(f"{t.name}: {t.message_count}" for t in self._writer.topics.values())
         # The ROS context may already be shut down here, so no node logger (it publishes /rosout).
         print(f"recorder: closed {self._writer.path} ({counts})", file=sys.stderr, flush=True)
@@ -228,7 +228,7 @@ def main() -> int:
     recorder = None
     try:
         recorder = Recorder()
-        executor = SingleThreadedExecutor()
+        executor = GidTakingExecutor()
         executor.add_node(recorder)
         try:
             executor.spin()
