@@ -21,6 +21,7 @@ from foreign_readers import counts, mcap_decoded, mcap_raw, node_read, rosbags_d
 from mcap.reader import make_reader
 from mcap.records import Chunk, Message
 from mcap.stream_reader import StreamReader, breakup_chunk
+from ros_processes import ros_env
 from rosbags.highlevel import AnyReader
 from team_traffic import EXPERIMENT
 
@@ -209,7 +210,7 @@ def test_writer_index_names_every_unit_and_goes_with_the_close(tmp_path):
     indexed_chunks = [u.chunk_index for u in units if u.chunk_index is not None]
     assert indexed_chunks == summary.chunk_indexes
     assert [u.metadata_index for u in units if u.metadata_index is not None] == \
-        summary.metadata_indexes[:-1]  # all but the rosbag2 record, written at the close
+        summary.metadata_indexes[:-2]  # all but the loss totals and the rosbag2 record of the close
     assert {c.id: c for u in units for c in u.channels} == summary.channels
     assert {s.id: s for u in units for s in u.schemas} == summary.schemas
 
@@ -261,3 +262,16 @@ def test_bag_with_nothing_but_its_header_repairs_to_an_empty_bag(tmp_path):
     report = repair_bag(path)
     assert report.messages == 0 and report.chunks == 0
     assert mcap_raw(report.target) == [] and rosbags_decoded(report.target) == []
+
+
+@pytest.mark.ros
+def test_replay_bag_points_a_cut_bag_to_the_repair(layout, tmp_path, domain_id):
+    cut = _bag(tmp_path / "cut", layout.data[: len(layout.data) // 4])
+    run = subprocess.run([sys.executable, str(REPO / "scripts" / "replay_bag.py"), str(cut),
+                          "--rate", "100", "--delay", "0"], env=ros_env(domain_id),
+                         capture_output=True, text=True, timeout=120)
+    assert run.returncode == 0, run.stderr
+    notes = [line for line in run.stderr.splitlines() if line.startswith("note:")]
+    assert len(notes) == 1 and "cut short" in notes[0]
+    assert f"scripts/repair_bag.py {cut}" in notes[0]
+    assert f"replayed {len(read_bag(cut).messages)} messages" in run.stdout
