@@ -4,8 +4,9 @@ rclpy's take gives a raw subscription's callback the message info as a dict of t
 and the two sequence numbers; the rmw message info it reads also holds the publisher's gid, which
 is what tells a topic's publishers apart when counting the gaps in their sequence numbers. This
 executor takes the messages of raw subscriptions itself, through the same ``rcl`` call
-(``rcl_take_serialized_message``), and adds ``publisher_gid`` (16 bytes, as in
-``TopicEndpointInfo.endpoint_gid``) to the dict. The layouts below are those of ``rmw`` on Jazzy.
+(``rcl_take_serialized_message``), and gives the callback a dict of the two timestamps, the
+publication sequence number and ``publisher_gid`` (16 bytes, as in
+``TopicEndpointInfo.endpoint_gid``). The layouts below are those of ``rmw`` on Jazzy.
 """
 
 from __future__ import annotations
@@ -74,7 +75,6 @@ class _SerializedTake:
             "source_timestamp": info.source_timestamp,
             "received_timestamp": info.received_timestamp,
             "publication_sequence_number": info.publication_sequence_number,
-            "reception_sequence_number": info.reception_sequence_number or None,
             "publisher_gid": bytes(info.publisher_gid.data),
         }
 
