@@ -1,67 +1,7 @@
 #!/usr/bin/env python3
-"""Analyse a recorded team run, trial by trial, into JSON and PNG plots.
+"""Analyse a recorded team run, trial by trial: ``social-foraging bag analyze`` (see ``--help``)."""
 
-    python scripts/analyze_bag.py BAG [--out DIR]
-
-Per trial: completion time, each robot's role timeline, action counts, conflicts avoided, aborted
-actions and distance travelled (definitions: social_foraging.bag.analysis); then the recorder's
-loss (messages missed and received, per topic with a miss). Writes
-DIR/analysis.json, DIR/completion_times.png and, for the first and last trial,
-DIR/trajectories_trial_<k>.png and DIR/roles_trial_<k>.png; DIR defaults to ``<BAG stem>_analysis``
-beside the bag. A bag cut short by a crash is read up to its last complete chunk; the trials it
-holds are reported, with a note naming the repair (scripts/repair_bag.py) that makes it readable by
-other MCAP readers. A missing or unreadable bag: one line on stderr, exit code 2.
-"""
-
-from __future__ import annotations
-
-import argparse
-import sys
-from pathlib import Path
-
-sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "src"))
-
-from social_foraging.bag.analysis import analyze_bag, write_report  # noqa: E402
-from social_foraging.bag.repair import cut_bag_notice  # noqa: E402
-from social_foraging.errors import run_cli  # noqa: E402
-
-
-def _print_loss(loss: dict) -> None:
-    topics = loss["topics"]
-    received = sum(t["received"] for t in topics.values())
-    missed = sum(t["missed"] for t in topics.values())
-    plural = "" if len(topics) == 1 else "s"
-    print(f"recorder loss ({loss['scope']}): {missed} missed, {received} received on {len(topics)} "
-          f"topic{plural}")
-    for name, counts in topics.items():
-        if counts["missed"]:
-            print(f"  {name}: {counts['missed']} missed, {counts['received']} received")
-
-
-def main() -> int:
-    """Analyse the bag and print one line per trial."""
-    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    parser.add_argument("bag", type=Path, help="MCAP file written by the recorder (or ros2 bag)")
-    parser.add_argument("--out", type=Path, help="output directory (default <BAG stem>_analysis)")
-    args = parser.parse_args()
-    analysis = analyze_bag(args.bag)
-    out_dir = args.out or args.bag.with_name(f"{args.bag.stem}_analysis")
-    written = write_report(analysis, out_dir)
-    if not analysis.complete_file:
-        print(cut_bag_notice(args.bag, analysis.chunks_read, analysis.chunks_damaged))
-    print(f"{'trial':>5} {'done':>4} {'completion s':>12} {'conflicts avoided':>17} {'aborted':>7} "
-          f"{'distance m':>10}")
-    for trial in analysis.trials:
-        print(f"{trial['trial_index']:>5} {'yes' if trial['completed'] else 'NO':>4} "
-              f"{trial['completion_time']:>12.2f} {trial['conflicts_avoided']:>17} "
-              f"{trial['aborted_actions']:>7} {trial['distance_m']:>10.1f}")
-    for trial in analysis.incomplete_trials:
-        print(f"{trial['trial_index']:>5}  cut short (started at {trial['start_time']:.2f} s)")
-    if analysis.loss is not None:
-        _print_loss(analysis.loss)
-    print(f"wrote {', '.join(str(p) for p in written)}")
-    return 0
-
+from social_foraging.errors import run_cli
 
 if __name__ == "__main__":
-    run_cli(main)
+    run_cli("social_foraging.cli.bag_analyze:main")

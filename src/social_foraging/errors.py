@@ -6,6 +6,7 @@ line naming the file and the field, with exit code 2, never a traceback.
 
 from __future__ import annotations
 
+import os
 import sys
 from typing import Callable, NoReturn
 
@@ -61,4 +62,8 @@ def run_cli(main: Callable[[], int | None] | str, bound_stop: bool = False,
         fail(str(exc))
     except KeyboardInterrupt:
         raise SystemExit(EXIT_INTERRUPTED) from None
+    except BrokenPipeError:
+        # The reader of our output went away (``| head``): not an error of ours.
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+        raise SystemExit(0) from None
     raise SystemExit(0 if code is None else code)

@@ -79,6 +79,18 @@ def test_recorder_killed_the_team_finishes_and_the_bag_reads_to_its_last_chunk(f
     assert stopped[0].startswith(f"recording stopped at t={last:.1f} s"), (stopped[0], last)
     trials = {m.trial_index for _, m in contents.decoded("/world/trial")}
     assert 0 in trials
+    # run_team repaired the bag by itself: a copy that readers we did not write open and decode whole.
+    repaired = bag.with_name(f"{bag.stem}.repaired.mcap")
+    assert f"recording was cut; repaired copy written to {repaired}" in out, out
+    from mcap.reader import make_reader
+    from mcap_ros2.decoder import DecoderFactory
+    from rosbags.highlevel import AnyReader
+    with AnyReader([repaired]) as reader:
+        by_rosbags = [reader.deserialize(raw, c.msgtype) for c, _, raw in reader.messages()]
+    with open(repaired, "rb") as handle:
+        by_mcap = list(make_reader(handle, decoder_factories=[DecoderFactory()]).iter_decoded_messages())
+    assert len(by_rosbags) == len(by_mcap) == len(contents.messages) > 0
+    assert bag.exists() and bag.stat().st_size > 0          # the cut original is kept beside it
     analysis = subprocess.run([sys.executable, str(REPO / "scripts" / "analyze_bag.py"), str(bag), "--out",
                                str(tmp_path / "report")], capture_output=True, text=True, timeout=120)
     assert analysis.returncode == 0, analysis.stderr

@@ -21,7 +21,10 @@ COMMANDS = {
     "hosts": "hosts",
     "scenarios": "scenarios",
 }
-GROUPS: dict[str, tuple[str, dict[str, str]]] = {}
+GROUPS = {
+    "bag": ("recorded trials (MCAP bags): analyse, replay, repair",
+            {"analyze": "bag_analyze", "replay": "bag_replay", "repair": "bag_repair"}),
+}
 
 
 class OneLineParser(argparse.ArgumentParser):

@@ -95,6 +95,8 @@ def run_team(options: TeamOptions, say=print, launcher: Launcher | None = None,
         (result.notes if name in group.signalled else result.problems).append(line)
     if record and result.exit_codes.get("recorder") not in (0, None):
         result.notes.append(recording_stopped(bag, result.exit_codes["recorder"]))
+        from social_foraging.bag.repair import repair_note
+        result.notes.append(repair_note(bag))      # a copy every MCAP reader opens, the original kept
     collect(result, scenario, options, placement, policy, run_dir, robot_names)
     started = (read_json(run_dir / "world.json") or {}).get("stepping_started_at", 0.0)
     result.startup_seconds = max(0.0, started - spawned_at) if started else 0.0

@@ -1,0 +1,119 @@
+"""``social-foraging bag replay`` (``scripts/replay_bag.py``): a recorded bag republished with its timing."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+import time
+from pathlib import Path
+
+from social_foraging.errors import InputError
+
+DESCRIPTION = """Republish a recorded bag with its original timing, /clock included.
+
+Messages go out in log-time order, spaced by their recorded log times divided by R, so
+'ros2 topic echo', RViz and Foxglove (with use_sim_time) see the trial again. --topics
+limits the topics (/clock is always replayed when recorded); --start-trial K starts at the
+START event of trial K; --loop repeats until Ctrl-C. Each topic is offered with the QoS of its
+first recorded publisher (reliability, durability) and a deep queue. Types come from the bag's
+schemas; publishing needs the type installed (its schema is compared with the installed one and a
+mismatch is reported). Bad input: one line on stderr, exit code 2."""
+EXAMPLE = "social-foraging bag replay bags/run.mcap --rate 2 --start-trial 1"
+
+QUEUE_DEPTH = 1000
+
+
+def _publishers(node, plan, bag: Path) -> dict:
+    from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+
+    from social_foraging.bag.replay import message_class
+
+    publishers = {}
+    for name, topic in plan.topics.items():
+        try:
+            cls = message_class(topic.type)
+        except (ImportError, AttributeError, ValueError):
+            raise InputError(str(bag), name, f"type {topic.type} is not installed") from None
+        if not topic.definition_matches:
+            print(f"warning: {name}: the bag's definition of {topic.type} differs from the "
+                  "installed one", file=sys.stderr)
+        qos = QoSProfile(
+            history=HistoryPolicy.KEEP_LAST, depth=QUEUE_DEPTH,
+            reliability=ReliabilityPolicy.BEST_EFFORT if topic.offer.reliability == "best_effort"
+            else ReliabilityPolicy.RELIABLE,
+            durability=DurabilityPolicy.TRANSIENT_LOCAL
+            if topic.offer.durability == "transient_local" else DurabilityPolicy.VOLATILE)
+        publishers[name] = node.create_publisher(cls, name, qos)
+    return publishers
+
+
+def _play(plan, publishers: dict, progress) -> None:
+    started = time.monotonic()
+    for message, offset in zip(plan.messages, plan.wall_offsets_s):
+        delay = started + offset - time.monotonic()
+        if delay > 0:
+            time.sleep(delay)
+        publishers[message.topic].publish(message.data)
+        progress.update(1)
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    """BAG [--rate R] [--topics T ...] [--start-trial K] [--loop] [--delay S]."""
+    parser.add_argument("bag", type=Path)
+    parser.add_argument("--rate", type=float, default=1.0, help="playback speed factor (default 1)")
+    parser.add_argument("--topics", nargs="+", help="topics to replay (default: all)")
+    parser.add_argument("--start-trial", type=int, help="start at the START event of this trial")
+    parser.add_argument("--loop", action="store_true", help="repeat until interrupted")
+    parser.add_argument("--delay", type=float, default=1.0,
+                        help="wall seconds to wait after creating the publishers (discovery)")
+
+
+def run(args: argparse.Namespace) -> int:
+    """Build the replay plan, publish it (repeatedly with --loop)."""
+    from social_foraging.bag.reader import read_bag
+    from social_foraging.bag.repair import cut_bag_notice
+    from social_foraging.bag.replay import make_plan
+    if args.delay < 0:
+        raise InputError("command line", "--delay", "must not be negative")
+    contents = read_bag(args.bag)
+    if not contents.complete:
+        print(cut_bag_notice(args.bag, contents.chunks_read, contents.chunks_damaged), file=sys.stderr)
+    plan = make_plan(contents, args.topics, args.rate, args.start_trial)
+    _publish(plan, args)
+    print(f"replayed {len(plan.messages)} messages on {len(plan.topics)} topics")
+    return 0
+
+
+def _publish(plan, args: argparse.Namespace) -> None:
+    """Publish the plan over ROS (until Ctrl-C with --loop)."""
+    import rclpy
+    from rclpy.node import Node
+    from rclpy.signals import SignalHandlerOptions
+    from tqdm import tqdm
+
+    # Ctrl-C stays a KeyboardInterrupt: the context must outlive the publish in progress.
+    rclpy.init(signal_handler_options=SignalHandlerOptions.NO)
+    node = Node("bag_replay")
+    try:
+        publishers = _publishers(node, plan, args.bag)
+        time.sleep(args.delay)
+        while True:
+            with tqdm(total=len(plan.messages), unit="msg", desc="replay") as progress:
+                _play(plan, publishers, progress)
+            if not args.loop:
+                break
+        time.sleep(0.5)  # reliable samples still in flight reach slow subscribers
+    except KeyboardInterrupt:
+        pass
+    finally:
+        # The DDS participant goes here, not at interpreter exit (where nothing could report a hang);
+        # a teardown that blocks after Ctrl-C is ended by the stop watchdog, stacks on stderr.
+        node.destroy_node()
+        rclpy.try_shutdown()
+        rclpy.get_default_context().destroy()
+
+
+def main(argv: list[str] | None = None) -> int:
+    """``python scripts/replay_bag.py BAG [options]``."""
+    from social_foraging.cli import run_command
+    return run_command(__name__, "replay_bag.py", argv)
