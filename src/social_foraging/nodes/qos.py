@@ -38,3 +38,8 @@ EVENT_LOG = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=100, reliability=R
 # /world/markers: for RViz/Foxglove; reliable so RViz's default subscription matches, depth 1.
 VISUALIZATION = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1, reliability=ReliabilityPolicy.RELIABLE,
                            durability=DurabilityPolicy.TRANSIENT_LOCAL)
+
+# /world/tick as a watcher (the view) reads it: best effort, so the world never waits for, nor resends
+# to, a reader outside the handshake; a tick lost costs the watcher one frame, never the team.
+WATCH = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=5, reliability=ReliabilityPolicy.BEST_EFFORT,
+                   durability=DurabilityPolicy.VOLATILE)

@@ -9,6 +9,7 @@ from pathlib import Path
 from social_foraging.core.trainer import CONDITIONS
 from social_foraging.nodes.executors import EXECUTORS
 from social_foraging.resources import results_dir, scenario_path
+from social_foraging.view.port import DEFAULT_PORT as DEFAULT_VIEW_PORT
 
 DEFAULT_SCENARIO = "scenario_2"
 POSE_SOURCES = ("team_poses", "pose_topics")
@@ -41,6 +42,7 @@ class TeamOptions:
     results: Path | None = None                   # policy cache and run directories (default ./results)
     run_dir: Path | None = None
     progress: bool = True
+    view: int | None = None                        # port of the live Foxglove view (None = no view)
 
     def scenario_file(self) -> Path:
         """The scenario's file: a shipped one by name, or the path given."""
@@ -87,6 +89,9 @@ def add_team_arguments(parser: argparse.ArgumentParser) -> None:
                         help="directory of the policy cache and the run directories (default ./results)")
     parser.add_argument("--run-dir", type=Path, help="directory for parameter files, logs and summaries")
     parser.add_argument("--no-progress", action="store_true", help="no progress bar")
+    parser.add_argument("--view", type=int, nargs="?", const=DEFAULT_VIEW_PORT, metavar="PORT",
+                        help="serve the team live to Foxglove on ws://localhost:PORT (default port "
+                             f"{DEFAULT_VIEW_PORT}; needs the 'view' extra)")
 
 
 def team_options(args: argparse.Namespace) -> TeamOptions:
@@ -98,4 +103,4 @@ def team_options(args: argparse.Namespace) -> TeamOptions:
                        step_timeout=args.step_timeout, world_silence_timeout=args.world_silence_timeout,
                        executor=args.executor, domain_id=args.domain_id,
                        robots_per_process=args.robots_per_process, pose_source=args.pose_source,
-                       results=args.results, run_dir=args.run_dir, progress=not args.no_progress)
+                       results=args.results, run_dir=args.run_dir, progress=not args.no_progress, view=args.view)

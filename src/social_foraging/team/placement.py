@@ -9,7 +9,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Protocol
 
-EXECUTABLES = ("world_sim", "robot", "recorder")   # social_foraging.nodes.<name>, lib/social_foraging/<name>
+EXECUTABLES = ("world_sim", "robot", "recorder", "view")   # social_foraging.nodes.<name>, lib/social_foraging/<name>
 
 
 @dataclass(frozen=True)
@@ -67,6 +67,12 @@ def recorder_process(bag: Path, scenario_file: Path, topics: list[str]) -> NodeP
     return NodeProcess("recorder", "recorder", params_file=False,
                        parameters={"use_sim_time": True, "bag_path": str(bag),
                                    "scenario_path": str(Path(scenario_file).resolve()), "topics": list(topics)})
+
+
+def view_process(scenario_file: Path, port: int) -> NodeProcess:
+    """The live view: a Foxglove WebSocket server on ``port`` (``nodes/view.py``)."""
+    return NodeProcess("view", "view", params_file=False,
+                       parameters={"scenario_file": str(Path(scenario_file).resolve()), "port": int(port)})
 
 
 class Launcher(Protocol):

@@ -24,6 +24,7 @@ from social_foraging.scenario_file import load_scenario
 from social_foraging.core.trainer import CONDITIONS
 from social_foraging.team.options import POSE_SOURCES, TeamOptions
 from social_foraging.team.policy import ensure_policy
+from social_foraging.view.port import check_port, check_view_installed
 
 
 def validate(options: TeamOptions) -> Scenario:
@@ -49,16 +50,20 @@ def validate(options: TeamOptions) -> Scenario:
     for name, ok, problem in checks:
         if not ok:
             raise InputError("command line", name, problem)
+    if options.view is not None:
+        check_view_installed()
+        check_port(options.view)
     if options.record and options.bag is not None and Path(options.bag).exists():
         # The recorder would refuse it only after the team started; say so before anything runs.
         raise InputError("command line", "--bag", f"{options.bag} already exists (a bag is never overwritten)")
     return scenario
 
 
-def recorded_topics(scenario: Scenario) -> list[str]:
+def recorded_topics(scenario: Scenario, view: bool = False) -> list[str]:
     """What the bag keeps: every topic of the team except the lockstep handshake (/world/tick and
-    /robot_N/step_ack say nothing about the trial and would be a third of the messages)."""
-    topics = ["/clock", "/world/entities", "/world/trial", "/world/markers"]
+    /robot_N/step_ack say nothing about the trial and would be a third of the messages); with the view,
+    its markers too (the scene, roles and targets included, for a bag opened in Foxglove or RViz)."""
+    topics = ["/clock", "/world/entities", "/world/trial", "/world/markers"] + (["/view/markers"] if view else [])
     for robot in scenario.robots:
         topics += [f"/robot_{robot.id}/{name}" for name in ("pose", "cmd_vel", "gripper", "role", "action")]
     return topics
@@ -146,7 +151,7 @@ def prepare_team(options: TeamOptions, say=print) -> TeamPlan:
     scenario_path = options.scenario_file()
     team_params = run_dir / "team_params.yaml"
     write_text_atomic(team_params, yaml.safe_dump(team_parameter_document(
-        world_parameters(scenario_path, options, run_dir, recorded_topics(scenario) if options.record else ()),
+        world_parameters(scenario_path, options, run_dir, recorded_topics(scenario, options.view is not None) if options.record else ()),
         {r.id: robot_parameters(scenario, scenario_path, r.id, options, policy_path, run_dir)
          for r in scenario.robots}), sort_keys=False))
     return TeamPlan(scenario, placement, policy_path, trained, policy, run_dir, stamp, options.record, team_params)

@@ -16,7 +16,7 @@ from social_foraging.experiments.atomic_write import write_text_atomic
 from social_foraging.resources import bags_dir
 from social_foraging.team.options import TeamOptions
 from social_foraging.team.placement import (Launcher, NodeProcess, recorder_process, robot_process_groups,
-                                            robot_processes, world_process)
+                                            robot_processes, view_process, world_process)
 from social_foraging.team.plan import TeamPlan, prepare_team, recorded_topics
 from social_foraging.team.processes import SHM_DIR, ProcessGroup, child_env, claim_domain, remove_stale_shm_segments
 from social_foraging.team.report import (TeamResult, collect, crash_description, exit_description, read_json,
@@ -57,8 +57,13 @@ def run_team(options: TeamOptions, say=print, launcher: Launcher | None = None,
     try:
         if record:
             bag.parent.mkdir(parents=True, exist_ok=True)
-            _start(group, recorder_process(bag, scenario_path, recorded_topics(scenario)), team_params)
+            _start(group, recorder_process(bag, scenario_path, recorded_topics(scenario, options.view is not None)),
+                   team_params)
             say(f"recording to {bag}")
+        if options.view is not None:
+            # Before the world, so that its markers' publisher is there when the recorder is waited for.
+            _start(group, view_process(scenario_path, options.view), team_params)
+            say(f"view: open ws://localhost:{options.view} in Foxglove (Open connection)")
         spawned_at = time.time()
         for process in robot_processes([r.id for r in scenario.robots], options.robots_per_process):
             _start(group, process, team_params)
