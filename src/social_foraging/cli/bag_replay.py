@@ -8,6 +8,7 @@ import time
 from pathlib import Path
 
 from social_foraging.errors import InputError
+from social_foraging.view.port import DEFAULT_PORT as DEFAULT_VIEW_PORT
 
 DESCRIPTION = """Republish a recorded bag with its original timing, /clock included.
 
@@ -17,7 +18,10 @@ limits the topics (/clock is always replayed when recorded); --start-trial K sta
 START event of trial K; --loop repeats until Ctrl-C. Each topic is offered with the QoS of its
 first recorded publisher (reliability, durability) and a deep queue. Types come from the bag's
 schemas; publishing needs the type installed (its schema is compared with the installed one and a
-mismatch is reported). Bad input: one line on stderr, exit code 2."""
+mismatch is reported). With --view [PORT] it publishes nothing over ROS: it reads the bag directly and
+serves the team's scene, role, action and trial records to Foxglove on ws://localhost:PORT (default
+8765), as the live view does, once a client subscribes to the scene; --rate and --start-trial pace and
+seek it, --loop repeats it (needs the 'view' extra). Bad input: one line on stderr, exit code 2."""
 EXAMPLE = "social-foraging bag replay bags/run.mcap --rate 2 --start-trial 1"
 
 QUEUE_DEPTH = 1000
@@ -66,6 +70,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--loop", action="store_true", help="repeat until interrupted")
     parser.add_argument("--delay", type=float, default=1.0,
                         help="wall seconds to wait after creating the publishers (discovery)")
+    parser.add_argument("--view", type=int, nargs="?", const=DEFAULT_VIEW_PORT, metavar="PORT",
+                        help=f"serve the bag to Foxglove on ws://localhost:PORT instead (default {DEFAULT_VIEW_PORT}); "
+                             "no ROS")
 
 
 def run(args: argparse.Namespace) -> int:
@@ -75,12 +82,44 @@ def run(args: argparse.Namespace) -> int:
     from social_foraging.bag.replay import make_plan
     if args.delay < 0:
         raise InputError("command line", "--delay", "must not be negative")
+    if args.view is not None:
+        return _serve_view(args)
     contents = read_bag(args.bag)
     if not contents.complete:
         print(cut_bag_notice(args.bag, contents.chunks_read, contents.chunks_damaged), file=sys.stderr)
     plan = make_plan(contents, args.topics, args.rate, args.start_trial)
     _publish(plan, args)
     print(f"replayed {len(plan.messages)} messages on {len(plan.topics)} topics")
+    return 0
+
+
+def _serve_view(args: argparse.Namespace) -> int:
+    """The bag's scene through the live view's Foxglove server, once a client subscribes to it."""
+    from tqdm import tqdm
+
+    from social_foraging.view.port import check_port, check_view_installed
+    if not args.rate > 0:
+        raise InputError("command line", "--rate", f"must be positive, got {args.rate}")
+    check_view_installed()
+    check_port(args.view)
+    from social_foraging.view.bag_source import BagTimeline, read_scene_bag, serve_bag
+    from social_foraging.view.server import ViewServer
+    timeline = BagTimeline(read_scene_bag(args.bag))
+    if args.start_trial is not None:
+        timeline.trial(args.start_trial, "--start-trial")
+    server = ViewServer(args.view, sorted(timeline.layout.robots))
+    try:
+        print(f"view: open ws://localhost:{server.port} in Foxglove (Open connection); waiting for it", flush=True)
+        while not server.wants_scene():
+            time.sleep(0.1)
+        with tqdm(unit="tick", desc="replay", file=sys.stderr) as progress:
+            sent = serve_bag(timeline, server, args.rate, args.start_trial, args.loop, progress)
+        time.sleep(0.5)          # the last scenes are still on their way to the client
+    except KeyboardInterrupt:
+        sent = 0
+    finally:
+        server.close()
+    print(f"served {sent} scenes of {args.bag} on ws://localhost:{args.view}")
     return 0
 
 

@@ -48,12 +48,10 @@ from social_foraging.nodes.lean_node import LeanNode
 from social_foraging.nodes.executors import EXECUTORS, check_executor
 from social_foraging.nodes.spin import make_executor, spin_until
 from social_foraging.scenario_file import load_scenario_parameter
-from social_foraging.world.entity_view import CARRIED, CLUSTERED, SINGLE
+from social_foraging.view.palette import AFFILIATION_COLORS, ENTITY_COLORS, NO_ROLE_COLOR, STOPPED_COLOR
+from social_foraging.world.entity_view import CARRIED
 from social_foraging.world.sequencer import TickFrame, TrialEventFrame, WorldSequencer
 
-AFFILIATION_COLORS = {"blue": (0.2, 0.4, 1.0), "red": (1.0, 0.25, 0.2), "yellow": (1.0, 0.85, 0.1),
-                      "green": (0.2, 0.8, 0.3)}
-ENTITY_COLORS = {SINGLE: (0.1, 0.8, 0.2), CLUSTERED: (1.0, 0.6, 0.0), CARRIED: (0.7, 0.2, 0.9)}
 WARN_PERIOD = 2.0   # s between repeats of the same warning
 RUN_END_ACK_TIMEOUT = 2.0   # wall s the world waits for every subscriber to have the end of the run
 
@@ -370,7 +368,9 @@ class WorldSim(LeanNode):
             self._write_summary()
 
     def _markers(self, frame: TickFrame) -> MarkerArray:
-        """Field outline, home disc, robots colored by affiliation (grey once stopped), entities by state."""
+        """Field outline, home disc, robots colored by affiliation (grey once stopped), entities by state, in
+        the view's palette. Roles, labels and targets are the view's (``/view/markers``): the world does not
+        know them."""
         markers = []
 
         def marker(ns: str, mid: int, kind: int) -> Marker:
@@ -401,16 +401,17 @@ class WorldSim(LeanNode):
             radius = self.world.robots[rid].spec.radius
             body.scale.x = body.scale.y = 2.0 * radius
             body.scale.z = 0.2
-            color = AFFILIATION_COLORS.get(self.affiliation[rid], (0.6, 0.6, 0.6))
-            body.color.r, body.color.g, body.color.b = color if rid in frame.active_ids else (0.3, 0.3, 0.3)
+            color = AFFILIATION_COLORS.get(self.affiliation[rid], NO_ROLE_COLOR) if rid in frame.active_ids \
+                else STOPPED_COLOR
+            body.color.r, body.color.g, body.color.b = color[:3]
             markers.append(body)
         dots = marker("entities", 0, Marker.SPHERE_LIST)
         dots.scale.x = dots.scale.y = dots.scale.z = 2.0 * self.scenario.entities.radius
         for view in self.world.entity_views():
             if view.state in ENTITY_COLORS:
                 dots.points.append(Point(x=view.x, y=view.y, z=0.3 if view.state == CARRIED else 0.1))
-                r, g, b = ENTITY_COLORS[view.state]
-                dots.colors.append(ColorRGBA(r=r, g=g, b=b, a=1.0))
+                r, g, b, a = ENTITY_COLORS[view.state]
+                dots.colors.append(ColorRGBA(r=r, g=g, b=b, a=a))
         markers.append(dots)
         return MarkerArray(markers=markers)
 

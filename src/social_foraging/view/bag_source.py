@@ -16,7 +16,7 @@ from typing import Callable, Iterator
 
 import yaml
 
-from social_foraging.bag.analysis import TrialWindow, trial_windows
+from social_foraging.bag.analysis import TrialWindow, is_analysed_topic, trial_windows
 from social_foraging.bag.reader import BagContents, read_bag
 from social_foraging.bag.writer import SCENARIO_METADATA_NAME
 from social_foraging.core.scenario import validate_scenario
@@ -30,14 +30,9 @@ ROBOT_TOPIC = re.compile(r"^/robot_(\d+)/(pose|role|action)$")
 KIND_ORDER = {"trial": 0, "entities": 1, "role": 2, "action": 3, "pose": 4}   # within one stamp
 
 
-def is_scene_topic(topic: str) -> bool:
-    """Topics the scene is folded from (the others are not kept in memory)."""
-    return topic in (TRIAL_TOPIC, ENTITIES_TOPIC) or ROBOT_TOPIC.match(topic) is not None
-
-
 def read_scene_bag(path: str | Path) -> BagContents:
-    """A bag's scene topics (InputError for a missing or unreadable file)."""
-    return read_bag(path, is_scene_topic)
+    """A bag's scene topics, the analysis's own (InputError for a missing or unreadable file)."""
+    return read_bag(path, is_analysed_topic)
 
 
 def bag_layout(contents: BagContents) -> SceneLayout:

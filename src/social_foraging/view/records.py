@@ -1,47 +1,49 @@
 """The team's role, action and trial records as JSON for Foxglove's panels (Plot, Raw Messages, State
-Transitions): the fields of RoleState, ActionState and TrialEvent, plus values keyed by name where a
-plot wants a path (``/robot_1/role.q.picker``, ``.temperature``, ``/robot_1/action.last_reward``).
+Transitions).
 
-Messages are any objects with the fields of their ``.msg`` (rclpy's or a bag's decoded ones).
+Each record keeps its ``.msg`` field names (``header.stamp``, ``role_q_values``, ``temperature``,
+``last_reward``, ``completion_time`` ...), so one message path plots the live view, the bag's replayed view
+and the bag itself opened in Foxglove (``/robot_1/role.role_q_values[0]``); it adds values keyed by
+name (``q.picker``, ``probabilities.sweeper``) and the status or event by name (``status_name``,
+``event_name``). Messages are any objects with the fields of their ``.msg`` (rclpy's or a bag's).
 """
 
 from __future__ import annotations
 
-from social_foraging.view.scene import NS_PER_S, stamp_of
-
 ACTION_STATUS = ("started", "completed", "aborted")
 TRIAL_EVENTS = ("start", "end", "run_end")
 
-_TIME = {"type": "object", "properties": {"sec": {"type": "integer"}, "nsec": {"type": "integer"}}}
-_NUMBERS = {"type": "object", "additionalProperties": {"type": "number"}}
+_INT, _NUM, _STR, _BOOL = ({"type": t} for t in ("integer", "number", "string", "boolean"))
+_HEADER = {"type": "object", "properties": {
+    "stamp": {"type": "object", "properties": {"sec": _INT, "nanosec": _INT}}, "frame_id": _STR}}
+_NUMBERS = {"type": "object", "additionalProperties": _NUM}
+
+
+def _array(item: dict) -> dict:
+    return {"type": "array", "items": item}
 
 
 def _schema(title: str, properties: dict) -> dict:
-    return {"title": title, "type": "object", "properties": {"timestamp": _TIME, **properties}}
+    return {"title": title, "type": "object", "properties": {"header": _HEADER, **properties}}
 
 
-ROLE_SCHEMA = _schema("social_foraging.RoleState", {
-    "robot_id": {"type": "integer"}, "robot_type": {"type": "string"}, "rank": {"type": "integer"},
-    "role": {"type": "string"}, "q": _NUMBERS, "probabilities": _NUMBERS, "temperature": {"type": "number"},
-    "singles": {"type": "integer"}, "clusters": {"type": "integer"}, "active_p2": {"type": "integer"},
-    "active_s_p1": {"type": "integer"}, "higher_rank_competing": {"type": "boolean"},
-    "state_index": {"type": "integer"}})
-ACTION_SCHEMA = _schema("social_foraging.ActionState", {
-    "robot_id": {"type": "integer"}, "role": {"type": "string"}, "action": {"type": "string"},
-    "target_ids": {"type": "array", "items": {"type": "integer"}}, "episode_index": {"type": "integer"},
-    "trial_index": {"type": "integer"}, "status": {"type": "string", "enum": list(ACTION_STATUS)},
-    "last_reward": {"type": "number"}, "filtered_by_higher_rank": {"type": "boolean"},
-    "aborted_by_higher_rank": {"type": "boolean"}})
-TRIAL_SCHEMA = _schema("social_foraging.TrialEvent", {
-    "experiment": {"type": "string"}, "trial_index": {"type": "integer"},
-    "event": {"type": "string", "enum": list(TRIAL_EVENTS)}, "start_time": {"type": "number"},
-    "completion_time": {"type": "number"}, "completed": {"type": "boolean"},
-    "active_robot_ids": {"type": "array", "items": {"type": "integer"}}})
+ROLE_SCHEMA = _schema("social_foraging_interfaces/msg/RoleState", {
+    "robot_id": _INT, "robot_type": _STR, "rank": _INT, "role": _STR, "role_names": _array(_STR),
+    "role_q_values": _array(_NUM), "role_probabilities": _array(_NUM), "temperature": _NUM, "singles": _INT,
+    "clusters": _INT, "active_p2": _INT, "active_s_p1": _INT, "higher_rank_competing": _BOOL, "state_index": _INT,
+    "q": _NUMBERS, "probabilities": _NUMBERS})
+ACTION_SCHEMA = _schema("social_foraging_interfaces/msg/ActionState", {
+    "robot_id": _INT, "role": _STR, "action": _STR, "target_ids": _array(_INT), "episode_index": _INT,
+    "trial_index": _INT, "status": _INT, "last_reward": _NUM, "filtered_by_higher_rank": _BOOL,
+    "aborted_by_higher_rank": _BOOL, "status_name": {"type": "string", "enum": list(ACTION_STATUS)}})
+TRIAL_SCHEMA = _schema("social_foraging_interfaces/msg/TrialEvent", {
+    "experiment": _STR, "trial_index": _INT, "event": _INT, "start_time": _NUM, "completion_time": _NUM,
+    "completed": _BOOL, "active_robot_ids": _array(_INT), "event_name": {"type": "string", "enum": list(TRIAL_EVENTS)}})
 
 
-def _timestamp(header) -> dict:
-    stamp = stamp_of(header)
-    return {"sec": stamp // NS_PER_S, "nsec": stamp % NS_PER_S}
+def _header(header) -> dict:
+    return {"stamp": {"sec": int(header.stamp.sec), "nanosec": int(header.stamp.nanosec)},
+            "frame_id": str(header.frame_id)}
 
 
 def _name(names: tuple[str, ...], index: int) -> str:
@@ -49,30 +51,34 @@ def _name(names: tuple[str, ...], index: int) -> str:
 
 
 def role_record(role) -> dict:
-    """A RoleState as JSON: Q-values and probabilities keyed by role name."""
+    """A RoleState as JSON, with its Q-values and probabilities also keyed by role name."""
     names = [str(n) for n in role.role_names]
-    return {"timestamp": _timestamp(role.header), "robot_id": int(role.robot_id), "robot_type": str(role.robot_type),
-            "rank": int(role.rank), "role": str(role.role),
-            "q": {n: float(v) for n, v in zip(names, role.role_q_values)},
-            "probabilities": {n: float(v) for n, v in zip(names, role.role_probabilities)},
-            "temperature": float(role.temperature), "singles": int(role.singles), "clusters": int(role.clusters),
-            "active_p2": int(role.active_p2), "active_s_p1": int(role.active_s_p1),
-            "higher_rank_competing": bool(role.higher_rank_competing), "state_index": int(role.state_index)}
+    q = [float(v) for v in role.role_q_values]
+    probabilities = [float(v) for v in role.role_probabilities]
+    return {"header": _header(role.header), "robot_id": int(role.robot_id), "robot_type": str(role.robot_type),
+            "rank": int(role.rank), "role": str(role.role), "role_names": names, "role_q_values": q,
+            "role_probabilities": probabilities, "temperature": float(role.temperature),
+            "singles": int(role.singles), "clusters": int(role.clusters), "active_p2": int(role.active_p2),
+            "active_s_p1": int(role.active_s_p1), "higher_rank_competing": bool(role.higher_rank_competing),
+            "state_index": int(role.state_index), "q": dict(zip(names, q)),
+            "probabilities": dict(zip(names, probabilities))}
 
 
 def action_record(action) -> dict:
-    """An ActionState as JSON, its status by name."""
-    return {"timestamp": _timestamp(action.header), "robot_id": int(action.robot_id), "role": str(action.role),
+    """An ActionState as JSON, with its status also by name."""
+    return {"header": _header(action.header), "robot_id": int(action.robot_id), "role": str(action.role),
             "action": str(action.action), "target_ids": [int(t) for t in action.target_ids],
             "episode_index": int(action.episode_index), "trial_index": int(action.trial_index),
-            "status": _name(ACTION_STATUS, int(action.status)), "last_reward": float(action.last_reward),
+            "status": int(action.status), "last_reward": float(action.last_reward),
             "filtered_by_higher_rank": bool(action.filtered_by_higher_rank),
-            "aborted_by_higher_rank": bool(action.aborted_by_higher_rank)}
+            "aborted_by_higher_rank": bool(action.aborted_by_higher_rank),
+            "status_name": _name(ACTION_STATUS, int(action.status))}
 
 
 def trial_record(event) -> dict:
-    """A TrialEvent as JSON, its event by name."""
-    return {"timestamp": _timestamp(event.header), "experiment": str(event.experiment),
-            "trial_index": int(event.trial_index), "event": _name(TRIAL_EVENTS, int(event.event)),
-            "start_time": float(event.start_time), "completion_time": float(event.completion_time),
-            "completed": bool(event.completed), "active_robot_ids": [int(r) for r in event.active_robot_ids]}
+    """A TrialEvent as JSON, with its event also by name."""
+    return {"header": _header(event.header), "experiment": str(event.experiment),
+            "trial_index": int(event.trial_index), "event": int(event.event), "start_time": float(event.start_time),
+            "completion_time": float(event.completion_time), "completed": bool(event.completed),
+            "active_robot_ids": [int(r) for r in event.active_robot_ids],
+            "event_name": _name(TRIAL_EVENTS, int(event.event))}
