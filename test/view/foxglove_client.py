@@ -34,7 +34,8 @@ class FoxgloveClient:
         end = time.monotonic() + deadline
         while True:
             try:
-                self.socket = connect(f"ws://127.0.0.1:{port}", subprotocols=list(SUBPROTOCOLS), open_timeout=5)
+                self.socket = connect(f"ws://127.0.0.1:{port}", subprotocols=list(SUBPROTOCOLS), open_timeout=5,
+                                      legacy=True)   # one connection, not the reconnecting iterator
                 break
             except OSError:
                 if time.monotonic() > end:
