@@ -71,8 +71,9 @@ def test_ids_not_consecutive(tmp_path):
     expect_error(tmp_path, raw, "robots", "robot ids must be 1..5")
 
 
-@pytest.mark.parametrize("count,fragment", [(-3, "must be >= 1"), (0, "must be >= 1"), (2.5, "expected an integer"),
-                                             (5000, "do not fit")])
+@pytest.mark.parametrize("count,fragment", [(-3, "must be in [1, 500]"), (0, "must be in [1, 500], got 0"),
+                                             (2.5, "expected an integer in [1, 500]"), (501, "got 501"),
+                                             (10 ** 400, "must be in [1, 500]"), (400, "do not fit")])
 def test_bad_entity_counts(tmp_path, count, fragment):
     raw = raw_scenario()
     raw["entities"]["count"] = count
@@ -112,7 +113,7 @@ def test_ranks_not_a_permutation(tmp_path):
 def test_negative_speed(tmp_path):
     raw = raw_scenario()
     raw["robot_types"]["S_P1"]["speed"] = -0.6
-    expect_error(tmp_path, raw, "robot_types.S_P1.speed", "must be > 0")
+    expect_error(tmp_path, raw, "robot_types.S_P1.speed", "must be in [0.05, 2] m/s, got -0.6")
 
 
 def test_alpha_out_of_range(tmp_path):

@@ -8,7 +8,10 @@ A scenario names the field, the entities, the robot types, the robots with their
 
 from __future__ import annotations
 
+import hashlib
+import json
 import math
+import re
 from dataclasses import dataclass
 from types import MappingProxyType
 from typing import Any, Mapping
@@ -147,6 +150,81 @@ def schedule_value(initial: float, final: float, decay_trials: int, trial_index:
     return initial * (final / initial) ** (trial_index / decay_trials)
 
 
+@dataclass(frozen=True)
+class Range:
+    """The interval a number of a scenario file must lie in; ``open_low`` / ``open_high`` exclude a bound,
+    ``why`` is said with a refusal where the reason is not plain."""
+
+    low: float
+    high: float
+    unit: str = ""
+    open_low: bool = False
+    open_high: bool = False
+    why: str = ""
+
+    def holds(self, value) -> bool:
+        """``value`` lies in the interval (NaN never does; a huge int is compared exactly, never converted)."""
+        above = value > self.low if self.open_low else value >= self.low
+        below = value < self.high if self.open_high else value <= self.high
+        return bool(above and below)
+
+    def problem(self, value) -> str:
+        """The refusal of ``value``: ``must be in [0.05, 2] m/s, got 1e+12``."""
+        why = f" ({self.why})" if self.why else ""
+        return f"must be {'' if self.low == self.high else 'in '}{self}{why}, got {value!r}"
+
+    def __str__(self) -> str:
+        if self.low == self.high:
+            text = f"{self.low:g}"
+        else:
+            text = f"{'(' if self.open_low else '['}{self.low:g}, {self.high:g}{')' if self.open_high else ']'}"
+        return f"{text} {self.unit}" if self.unit else text
+
+
+_SPEED = Range(0.05, 2.0, "m/s")
+_HANDLING = Range(0.0, 60.0, "s")
+_TEMPERATURE = Range(1e-3, 1e3)
+_PROBABILITY = Range(0.0, 1.0)
+_DECAY = Range(0, 10 ** 8, "trials")
+_AT_LEAST_ONE = Range(1, math.inf)     # ids and ranks: 1..m, checked as a whole (a permutation)
+# The range of every number of a scenario file, by field (``<type>``, ``<role>``, ``<feature>`` and
+# ``[i][j]`` stand for any of them). docs/model.md "Scenario file: ranges" gives the reason of each.
+RANGES: Mapping[str, Range] = MappingProxyType({
+    "field.width": Range(2.0, 200.0, "m"),
+    "field.height": Range(2.0, 200.0, "m"),
+    "field.home.x": Range(0.0, 0.0, "m", why="the home disc is at the map origin"),
+    "field.home.y": Range(0.0, 0.0, "m", why="the home disc is at the map origin"),
+    "field.home.radius": Range(0.5, 50.0, "m"),
+    "entities.count": Range(1, 500),
+    "entities.radius": Range(0.01, 0.5, "m"),
+    "entities.min_spacing": Range(0.02, 10.0, "m"),
+    "entities.cluster_distance": Range(0.02, 2.0, "m"),
+    "robot_types.<type>.radius": Range(0.1, 1.0, "m"),
+    "robot_types.<type>.speed": _SPEED,
+    "robot_types.<type>.carry_speed": _SPEED,
+    "robot_types.<type>.sweep_speed": _SPEED,
+    "robot_types.<type>.grip_time": _HANDLING,
+    "robot_types.<type>.release_time": _HANDLING,
+    "robots": Range(1, 100, "robots"),
+    "social.role_weights.<role>.<feature>": Range(0.0, 100.0),
+    "social.affiliation[i][j]": Range(0, 1),
+    "social.kinship[i][j]": Range(0.0, 1.0),
+    "social.leader_reward_weight": Range(0.0, 1.0, open_high=True, why="so rewards stay non-positive"),
+    "social.leader_radius": Range(0.0, 300.0, "m", open_low=True),
+    "learning.alpha": Range(0.0, 1.0, open_low=True, why="Table I"),
+    "learning.gamma": Range(0.0, 1.0, open_high=True, why="the fresh path value -T_max / (1 - gamma) is finite"),
+    "learning.temporal_weight": Range(0.0, 1e-5, why="eq. 8: w * eta must stay below the Q differences"),
+    "learning.temperature.initial": _TEMPERATURE,
+    "learning.temperature.final": _TEMPERATURE,
+    "learning.temperature.decay_trials": _DECAY,
+    "learning.exploration.initial": _PROBABILITY,
+    "learning.exploration.final": _PROBABILITY,
+    "learning.exploration.decay_trials": _DECAY,
+})
+# The name names files (policy cache, run directories, bags): no path separators, no leading dot.
+NAME_PATTERN = re.compile(r"[A-Za-z0-9][A-Za-z0-9_.-]{0,63}")
+
+
 class _Reader:
     """Typed access to one mapping of the raw scenario, naming fields in errors."""
 
@@ -178,19 +256,18 @@ class _Reader:
     def sub(self, key: str) -> "_Reader":
         return _Reader(self.source, self.get(key), self.name(key))
 
-    def number(self, key: str, *, minimum: float | None = None, positive: bool = False,
-               default: float | None = None) -> float:
+    def number(self, key: str, rule: str | None = None, default: float | None = None) -> float:
+        """The number at ``key`` in ``RANGES[rule]`` (``rule`` defaults to the field's own name)."""
         if default is not None and key not in self.raw:
             return float(default)
-        value = self.get(key)
-        return check_number(self.source, self.name(key), value, minimum=minimum, positive=positive)
+        return check_number(self.source, self.name(key), self.get(key), RANGES[rule or self.name(key)])
 
-    def integer(self, key: str, *, minimum: int | None = None) -> int:
+    def integer(self, key: str, allowed: Range) -> int:
         value = self.get(key)
         if isinstance(value, bool) or not isinstance(value, int):
-            raise InputError(self.source, self.name(key), f"expected an integer, got {value!r}")
-        if minimum is not None and value < minimum:
-            raise InputError(self.source, self.name(key), f"must be >= {minimum}, got {value}")
+            raise InputError(self.source, self.name(key), f"expected an integer in {allowed}, got {value!r}")
+        if not allowed.holds(value):
+            raise InputError(self.source, self.name(key), allowed.problem(value))
         return int(value)
 
     def boolean(self, key: str) -> bool:
@@ -208,22 +285,16 @@ class _Reader:
         return value
 
 
-def check_number(source: str, field: str, value: Any, *, minimum: float | None = None,
-                 positive: bool = False) -> float:
-    """Return ``value`` as a finite float or raise InputError naming ``field``."""
+def check_number(source: str, field: str, value: Any, allowed: Range) -> float:
+    """Return ``value`` as a float in ``allowed`` or raise InputError naming ``field`` and the range."""
     if isinstance(value, bool) or not isinstance(value, (int, float)):
-        raise InputError(source, field, f"expected a number, got {value!r}")
-    number = float(value)
-    if not math.isfinite(number):
-        raise InputError(source, field, f"must be finite, got {value!r}")
-    if positive and number <= 0.0:
-        raise InputError(source, field, f"must be > 0, got {value!r}")
-    if minimum is not None and number < minimum:
-        raise InputError(source, field, f"must be >= {minimum}, got {value!r}")
-    return number
+        raise InputError(source, field, f"expected a number in {allowed}, got {value!r}")
+    if not allowed.holds(value):
+        raise InputError(source, field, allowed.problem(value))
+    return float(value)
 
 
-def _matrix(source: str, field: str, raw: Any, m: int) -> tuple[tuple[float, ...], ...]:
+def _matrix(source: str, field: str, raw: Any, m: int, rule: str) -> tuple[tuple[float, ...], ...]:
     if not isinstance(raw, list) or len(raw) != m:
         got = len(raw) if isinstance(raw, list) else type(raw).__name__
         raise InputError(source, field, f"expected {m} rows (one per robot), got {got}")
@@ -232,31 +303,33 @@ def _matrix(source: str, field: str, raw: Any, m: int) -> tuple[tuple[float, ...
         if not isinstance(row, list) or len(row) != m:
             got = len(row) if isinstance(row, list) else type(row).__name__
             raise InputError(source, f"{field}[{i}]", f"expected {m} columns (one per robot), got {got}")
-        rows.append(tuple(check_number(source, f"{field}[{i}][{j}]", v) for j, v in enumerate(row)))
+        rows.append(tuple(check_number(source, f"{field}[{i}][{j}]", v, RANGES[rule]) for j, v in enumerate(row)))
+    for i, row in enumerate(rows):
+        for j, v in enumerate(row):
+            if v != rows[j][i]:
+                raise InputError(source, f"{field}[{i}][{j}]", "matrix must be symmetric")
     return tuple(rows)
 
 
 def _schedule(reader: _Reader, key: str) -> ScheduleSpec:
     sub = reader.sub(key)
     sub.only("initial", "final", "decay_trials")
-    initial = sub.number("initial", minimum=0.0)
-    final = sub.number("final", minimum=0.0)
-    decay = sub.integer("decay_trials", minimum=0)
+    initial = sub.number("initial")
+    final = sub.number("final")
+    decay = sub.integer("decay_trials", RANGES[sub.name("decay_trials")])
     return ScheduleSpec(initial, final, decay)
 
 
 def _field(root: _Reader) -> FieldSpec:
     field = root.sub("field")
     field.only("width", "height", "home")
-    width = field.number("width", positive=True)
-    height = field.number("height", positive=True)
+    width = field.number("width")
+    height = field.number("height")
     home = field.sub("home")
     home.only("x", "y", "radius")
     home_x = home.number("x")
     home_y = home.number("y")
-    home_radius = home.number("radius", positive=True)
-    if abs(home_x) > 1e-9 or abs(home_y) > 1e-9:
-        raise InputError(root.source, "field.home", "the home disc must be at the map origin (x = y = 0)")
+    home_radius = home.number("radius")
     if 2.0 * home_radius >= min(width, height):
         raise InputError(root.source, "field.home.radius", "home disc does not fit inside the field")
     return FieldSpec(width, height, home_x, home_y, home_radius)
@@ -265,10 +338,10 @@ def _field(root: _Reader) -> FieldSpec:
 def _entities(root: _Reader, field: FieldSpec) -> EntitySpec:
     ent = root.sub("entities")
     ent.only("count", "radius", "min_spacing", "cluster_distance")
-    count = ent.integer("count", minimum=1)
-    radius = ent.number("radius", positive=True)
-    min_spacing = ent.number("min_spacing", positive=True)
-    cluster_distance = ent.number("cluster_distance", positive=True)
+    count = ent.integer("count", RANGES["entities.count"])
+    radius = ent.number("radius")
+    min_spacing = ent.number("min_spacing")
+    cluster_distance = ent.number("cluster_distance")
     if cluster_distance < 2.0 * radius:
         raise InputError(root.source, "entities.cluster_distance",
                          f"must be >= 2 * radius = {2.0 * radius} (entities cannot overlap)")
@@ -284,67 +357,71 @@ def _entities(root: _Reader, field: FieldSpec) -> EntitySpec:
     return EntitySpec(count, radius, min_spacing, cluster_distance)
 
 
+def _robot_type(root: _Reader, types_reader: _Reader, name) -> RobotTypeSpec:
+    if name not in KNOWN_ROBOT_TYPES:
+        raise InputError(root.source, f"robot_types.{name}",
+                         f"unknown robot type '{name}' (known: {', '.join(KNOWN_ROBOT_TYPES)})")
+    spec = types_reader.sub(name)
+    spec.only("capacity", "can_sweep", "radius", "speed", "carry_speed", "sweep_speed", "grip_time",
+              "release_time")
+    expected_capacity = 2 if name == "P2" else 1
+    capacity = spec.integer("capacity", Range(1, 2))
+    if capacity != expected_capacity:
+        raise InputError(root.source, spec.name("capacity"),
+                         f"{name} carries {expected_capacity} (paper Sec. III.B), got {capacity}")
+    can_sweep = spec.boolean("can_sweep")
+    if can_sweep != (name == "S_P1"):
+        raise InputError(root.source, spec.name("can_sweep"),
+                         f"only S_P1 can sweep (paper Sec. III.B); {name} has can_sweep={can_sweep}")
+
+    def number(key: str, default: float | None = None) -> float:
+        return spec.number(key, f"robot_types.<type>.{key}", default)
+
+    speed = number("speed")
+    return RobotTypeSpec(
+        name=name, capacity=capacity, can_sweep=can_sweep, radius=number("radius"), speed=speed,
+        carry_speed=number("carry_speed"), sweep_speed=number("sweep_speed", None if can_sweep else speed),
+        grip_time=number("grip_time"), release_time=number("release_time"))
+
+
 def _robot_types(root: _Reader) -> dict[str, RobotTypeSpec]:
     types_reader = root.sub("robot_types")
-    result: dict[str, RobotTypeSpec] = {}
-    for name in types_reader.raw:
-        if name not in KNOWN_ROBOT_TYPES:
-            raise InputError(root.source, f"robot_types.{name}",
-                             f"unknown robot type '{name}' (known: {', '.join(KNOWN_ROBOT_TYPES)})")
-        spec = types_reader.sub(name)
-        spec.only("capacity", "can_sweep", "radius", "speed", "carry_speed", "sweep_speed", "grip_time",
-                  "release_time")
-        capacity = spec.integer("capacity", minimum=1)
-        expected_capacity = 2 if name == "P2" else 1
-        if capacity != expected_capacity:
-            raise InputError(root.source, spec.name("capacity"),
-                             f"{name} carries {expected_capacity} (paper Sec. III.B), got {capacity}")
-        can_sweep = spec.boolean("can_sweep")
-        if can_sweep != (name == "S_P1"):
-            raise InputError(root.source, spec.name("can_sweep"),
-                             f"only S_P1 can sweep (paper Sec. III.B); {name} has can_sweep={can_sweep}")
-        speed = spec.number("speed", positive=True)
-        sweep_speed = spec.number("sweep_speed", positive=True) if can_sweep else spec.number(
-            "sweep_speed", positive=True, default=speed)
-        result[name] = RobotTypeSpec(
-            name=name, capacity=capacity, can_sweep=can_sweep,
-            radius=spec.number("radius", positive=True), speed=speed,
-            carry_speed=spec.number("carry_speed", positive=True), sweep_speed=sweep_speed,
-            grip_time=spec.number("grip_time", minimum=0.0),
-            release_time=spec.number("release_time", minimum=0.0))
+    result = {name: _robot_type(root, types_reader, name) for name in types_reader.raw}
     if not result:
         raise InputError(root.source, "robot_types", "no robot type defined")
     return result
 
 
-def _robots(root: _Reader, types: Mapping[str, RobotTypeSpec], features: tuple[str, ...]) -> tuple[RobotSpec, ...]:
-    raw = root.get("robots")
-    if not isinstance(raw, list) or not raw:
-        raise InputError(root.source, "robots", "expected a non-empty list of robots")
+def _robot(root: _Reader, item: Any, i: int, types: Mapping[str, RobotTypeSpec],
+           features: tuple[str, ...]) -> RobotSpec:
+    robot = _Reader(root.source, item, f"robots[{i}]")
+    robot.only("id", "type", "affiliation", "physical_rank")
+    robot_id = robot.integer("id", _AT_LEAST_ONE)
+    type_name = robot.get("type")
+    if not isinstance(type_name, str) or type_name not in types:
+        known = ", ".join(sorted(types)) if types else "none"
+        raise InputError(root.source, robot.name("type"), f"unknown robot type {type_name!r} (known: {known})")
+    affiliation = robot.text("affiliation")
+    ranks_reader = robot.sub("physical_rank")
+    ranks = {feature: ranks_reader.integer(feature, _AT_LEAST_ONE) for feature in features}
+    for key in ranks_reader.raw:
+        if key not in features:
+            raise InputError(root.source, ranks_reader.name(key),
+                             f"feature '{key}' is not in social.features ({', '.join(features)})")
+    return RobotSpec(robot_id, type_name, affiliation, MappingProxyType(ranks))
+
+
+def _robots(root: _Reader, raw: list, types: Mapping[str, RobotTypeSpec],
+            features: tuple[str, ...]) -> tuple[RobotSpec, ...]:
+    m = len(raw)
     robots = []
     seen: set[int] = set()
     for i, item in enumerate(raw):
-        robot = _Reader(root.source, item, f"robots[{i}]")
-        robot.only("id", "type", "affiliation", "physical_rank")
-        robot_id = robot.integer("id", minimum=1)
-        if robot_id in seen:
-            raise InputError(root.source, robot.name("id"), f"duplicate robot id {robot_id}")
-        seen.add(robot_id)
-        type_name = robot.get("type")
-        if type_name not in types:
-            known = ", ".join(sorted(types)) if types else "none"
-            raise InputError(root.source, robot.name("type"), f"unknown robot type '{type_name}' (known: {known})")
-        affiliation = robot.text("affiliation")
-        ranks_reader = robot.sub("physical_rank")
-        ranks = {}
-        for feature in features:
-            ranks[feature] = ranks_reader.integer(feature, minimum=1)
-        for key in ranks_reader.raw:
-            if key not in features:
-                raise InputError(root.source, ranks_reader.name(key),
-                                 f"feature '{key}' is not in social.features ({', '.join(features)})")
-        robots.append(RobotSpec(robot_id, type_name, affiliation, MappingProxyType(ranks)))
-    m = len(robots)
+        robot = _robot(root, item, i, types, features)
+        if robot.id in seen:
+            raise InputError(root.source, f"robots[{i}].id", f"duplicate robot id {robot.id}")
+        seen.add(robot.id)
+        robots.append(robot)
     robots.sort(key=lambda r: r.id)
     if [r.id for r in robots] != list(range(1, m + 1)):
         raise InputError(root.source, "robots", f"robot ids must be 1..{m}, got {sorted(seen)}")
@@ -353,26 +430,15 @@ def _robots(root: _Reader, types: Mapping[str, RobotTypeSpec], features: tuple[s
         if ranks != list(range(1, m + 1)):
             raise InputError(root.source, f"robots[*].physical_rank.{feature}",
                              f"ranks must be a permutation of 1..{m}, got {ranks}")
-    if not any(types[r.type].capacity >= 1 for r in robots):
-        raise InputError(root.source, "robots", "no robot can carry entities")
     return tuple(robots)
 
 
-def _social(root: _Reader, m: int) -> tuple[SocialSpec, tuple[str, ...]]:
-    social = root.sub("social")
-    social.only("features", "role_weights", "affiliation", "kinship", "leader_reward_weight", "leader_radius")
-    features_raw = social.get("features")
-    if (not isinstance(features_raw, list) or not features_raw
-            or not all(isinstance(f, str) and f for f in features_raw)):
-        raise InputError(root.source, "social.features", "expected a non-empty list of feature names")
-    if len(set(features_raw)) != len(features_raw):
-        raise InputError(root.source, "social.features", "duplicate feature name")
-    features = tuple(features_raw)
+def _role_weights(root: _Reader, social: _Reader, features: tuple[str, ...]) -> dict[str, Mapping[str, float]]:
     weights_reader = social.sub("role_weights")
     role_weights: dict[str, Mapping[str, float]] = {}
     for role in ROLE_NAMES:
         role_reader = weights_reader.sub(role)
-        weights = {f: role_reader.number(f, minimum=0.0) for f in features}
+        weights = {f: role_reader.number(f, "social.role_weights.<role>.<feature>") for f in features}
         for key in role_reader.raw:
             if key not in features:
                 raise InputError(root.source, role_reader.name(key),
@@ -383,78 +449,95 @@ def _social(root: _Reader, m: int) -> tuple[SocialSpec, tuple[str, ...]]:
     for key in weights_reader.raw:
         if key not in ROLE_NAMES:
             raise InputError(root.source, weights_reader.name(key), f"unknown role '{key}' (known: picker, sweeper)")
-    affiliation = _matrix(root.source, "social.affiliation", social.get("affiliation"), m)
+    return role_weights
+
+
+def _social(root: _Reader, m: int) -> SocialSpec:
+    social = root.sub("social")
+    social.only("features", "role_weights", "affiliation", "kinship", "leader_reward_weight", "leader_radius")
+    features_raw = social.get("features")
+    if (not isinstance(features_raw, list) or not features_raw
+            or not all(isinstance(f, str) and f for f in features_raw)):
+        raise InputError(root.source, "social.features", "expected a non-empty list of feature names")
+    if len(set(features_raw)) != len(features_raw):
+        raise InputError(root.source, "social.features", "duplicate feature name")
+    features = tuple(features_raw)
+    role_weights = _role_weights(root, social, features)
+    affiliation = _matrix(root.source, "social.affiliation", social.get("affiliation"), m,
+                          "social.affiliation[i][j]")
     for i, row in enumerate(affiliation):
         for j, v in enumerate(row):
             if v not in (0.0, 1.0):
                 raise InputError(root.source, f"social.affiliation[{i}][{j}]", f"must be 0 or 1, got {v:g}")
-            if v != affiliation[j][i]:
-                raise InputError(root.source, f"social.affiliation[{i}][{j}]", "matrix must be symmetric")
-        if row[i] != 1.0:
-            raise InputError(root.source, f"social.affiliation[{i}][{i}]", "a robot is affiliated with itself (1)")
-    kinship = _matrix(root.source, "social.kinship", social.get("kinship"), m)
-    for i, row in enumerate(kinship):
-        for j, v in enumerate(row):
-            if not 0.0 <= v <= 1.0:
-                raise InputError(root.source, f"social.kinship[{i}][{j}]", f"must be in [0, 1], got {v:g}")
-            if v != kinship[j][i]:
-                raise InputError(root.source, f"social.kinship[{i}][{j}]", "matrix must be symmetric")
-    leader_weight = social.number("leader_reward_weight", minimum=0.0, default=0.2)
-    if leader_weight >= 1.0:
-        raise InputError(root.source, "social.leader_reward_weight",
-                         f"must be < 1 so rewards stay non-positive, got {leader_weight:g}")
-    leader_radius = social.number("leader_radius", positive=True, default=3.0)
-    spec = SocialSpec(features, MappingProxyType(role_weights),
+    kinship = _matrix(root.source, "social.kinship", social.get("kinship"), m, "social.kinship[i][j]")
+    for i in range(m):
+        if kinship[i][i] != 1.0:
+            raise InputError(root.source, f"social.kinship[{i}][{i}]",
+                             f"a robot's kinship with itself is 1, got {kinship[i][i]:g}")
+    leader_weight = social.number("leader_reward_weight", default=0.2)
+    leader_radius = social.number("leader_radius", default=3.0)
+    return SocialSpec(features, MappingProxyType(role_weights),
                       tuple(tuple(int(v) for v in row) for row in affiliation), kinship,
                       leader_weight, leader_radius)
-    return spec, features
+
+
+def _check_affiliations(source: str, robots: tuple[RobotSpec, ...], social: SocialSpec) -> None:
+    """The affiliation matrix says what the robots' labels say: 1 exactly between robots of one coalition
+    (so it is symmetric, 1 on the diagonal, and its coalitions are the labels' groups)."""
+    for i, a in enumerate(robots):
+        for j, b in enumerate(robots):
+            same = int(a.affiliation == b.affiliation)
+            if social.affiliation[i][j] != same:
+                raise InputError(source, f"social.affiliation[{i}][{j}]",
+                                 f"must be {same}: robots {a.id} and {b.id} are '{a.affiliation}' and "
+                                 f"'{b.affiliation}' (rows and columns in robot id order)")
 
 
 def _learning(root: _Reader) -> LearningSpec:
     learning = root.sub("learning")
     learning.only("alpha", "gamma", "temporal_weight", "temperature", "exploration")
-    alpha = learning.number("alpha", positive=True)
-    if alpha > 1.0:
-        raise InputError(root.source, "learning.alpha", f"must be in (0, 1], got {alpha:g}")
-    gamma = learning.number("gamma", minimum=0.0)
-    if gamma >= 1.0:
-        raise InputError(root.source, "learning.gamma", f"must be in [0, 1), got {gamma:g}")
-    temporal_weight = learning.number("temporal_weight", minimum=0.0)
+    alpha = learning.number("alpha")
+    gamma = learning.number("gamma")
+    temporal_weight = learning.number("temporal_weight")
     temperature = _schedule(learning, "temperature")
-    if temperature.initial <= 0.0 or temperature.final <= 0.0:
-        raise InputError(root.source, "learning.temperature", "initial and final temperature must be > 0")
     if learning.has("exploration"):
         exploration = _schedule(learning, "exploration")
     else:
         exploration = ScheduleSpec(0.2, 0.01, temperature.decay_trials)
-    for key, value in (("initial", exploration.initial), ("final", exploration.final)):
-        if value > 1.0:
-            raise InputError(root.source, f"learning.exploration.{key}", f"a probability must be <= 1, got {value:g}")
     return LearningSpec(alpha, gamma, temporal_weight, temperature, exploration)
+
+
+def _name(root: _Reader) -> str:
+    name = root.text("name")
+    if not NAME_PATTERN.fullmatch(name):
+        raise InputError(root.source, "name", f"must be 1-64 letters, digits, '_', '-' or '.' (it names the "
+                                              f"policy and run files), not starting with '.', '-' or '_', got {name!r}")
+    return name
 
 
 def validate_scenario(raw: dict, source: str) -> Scenario:
     """Check a raw scenario mapping field by field and return a frozen ``Scenario``.
 
-    Raises ``InputError(source, field, problem)`` naming the first wrong field, e.g.
+    Every number must lie in its ``RANGES`` entry. Raises ``InputError(source, field, problem)``
+    naming the first wrong field, e.g.
     ``InputError(source, "robots[2].type", "unknown robot type 'X' (known: P2, S_P1)")``.
     """
     root = _Reader(source, raw, "")
     root.only("schema_version", "name", "description", "field", "entities", "robot_types", "robots", "social",
               "learning")
-    version = root.integer("schema_version", minimum=1)
-    if version != SCHEMA_VERSION:
-        raise InputError(source, "schema_version", f"unsupported version {version} (supported: {SCHEMA_VERSION})")
-    name = root.text("name")
+    version = root.integer("schema_version", Range(SCHEMA_VERSION, SCHEMA_VERSION))
+    name = _name(root)
     description = root.text("description", default=name)
     field = _field(root)
     entities = _entities(root, field)
     robot_types = _robot_types(root)
     robots_raw = root.get("robots")
-    if not isinstance(robots_raw, list) or not robots_raw:
-        raise InputError(source, "robots", "expected a non-empty list of robots")
-    social, features = _social(root, len(robots_raw))
-    robots = _robots(root, robot_types, features)
+    if not isinstance(robots_raw, list) or not RANGES["robots"].holds(len(robots_raw)):
+        raise InputError(source, "robots", f"expected a list of {RANGES['robots']}, got "
+                                           f"{len(robots_raw) if isinstance(robots_raw, list) else repr(robots_raw)}")
+    social = _social(root, len(robots_raw))
+    robots = _robots(root, robots_raw, robot_types, social.features)
+    _check_affiliations(source, robots, social)
     learning = _learning(root)
     _check_start_fits(source, field, robots, robot_types)
     return Scenario(version, name, description, field, entities, MappingProxyType(robot_types), robots,
@@ -473,6 +556,30 @@ def _check_start_fits(source: str, field: FieldSpec, robots, robot_types) -> Non
         raise InputError(source, "field.home.radius",
                          f"{m} robots do not fit side by side on the home rim: the radius must be at least "
                          f"{needed:.2f} m, got {field.home_radius:g}")
+
+
+def scenario_content(scenario: Scenario) -> dict:
+    """Everything of a scenario that the trainer, the robots and the world read, as plain JSON values:
+    not its name, description or schema version, nor anything of the file's formatting (defaults
+    filled in, numbers as floats or ints as validated)."""
+    def plain(value):
+        if hasattr(value, "__dataclass_fields__"):
+            return {f: plain(getattr(value, f)) for f in value.__dataclass_fields__}
+        if isinstance(value, Mapping):
+            return {str(k): plain(v) for k, v in value.items()}
+        if isinstance(value, (tuple, list)):
+            return [plain(v) for v in value]
+        return value
+
+    return {key: plain(getattr(scenario, key))
+            for key in ("field", "entities", "robot_types", "robots", "social", "learning")}
+
+
+def scenario_hash(scenario: Scenario) -> str:
+    """SHA-256 (hex) of ``scenario_content``: equal for two files that train and run the same, whatever
+    their names and layout; different after any change the trainer would see (a rank, a size, a rate)."""
+    text = json.dumps(scenario_content(scenario), sort_keys=True, separators=(",", ":"), allow_nan=False)
+    return hashlib.sha256(text.encode("utf-8")).hexdigest()
 
 
 def place_entities(scenario: Scenario, rng: np.random.Generator, max_attempts: int = 200_000) -> np.ndarray:
