@@ -1,6 +1,7 @@
 """Save and load learned tables as ``.npz`` (no pickle), with enough metadata to refuse a mismatch.
 
-Layout (schema 2, sparse): ``schema_version`` (int), ``scenario_name``, ``state_encoding``
+Layout (schema 2, sparse): ``schema_version`` (int), ``scenario_name``, ``scenario_hash`` (the
+``scenario.scenario_hash`` of the content trained on; absent in files saved before it was recorded), ``state_encoding``
 (``StateEncoding.describe()``), ``condition`` (JSON of the Condition switches), ``q_floor`` (the
 fresh path value), ``next_trial_index`` (trials learned, for the schedules), ``robot_ids`` (m,), and per
 robot only the states it decided in:
@@ -14,6 +15,7 @@ Writes are atomic (temporary file in the same directory, then ``os.replace``).
 
 from __future__ import annotations
 
+import hashlib
 import json
 import os
 import tempfile
@@ -23,10 +25,13 @@ from pathlib import Path
 
 import numpy as np
 
+from social_foraging.core import kernels
+from social_foraging.core._dual import kernel_source_stamp
 from social_foraging.core.abstract_state import StateEncoding, state_encoding
 from social_foraging.core.actions import N_ACTIONS, N_ROLES
 from social_foraging.core.q_table import (CHOSEN, ETA, PATH_Q, ROLE_Q, ROW_WIDTH, QTable,
                                           table_arrays, table_from_arrays)
+from social_foraging.core.scenario import scenario_hash
 from social_foraging.core.trainer import q_floor
 from social_foraging.errors import InputError
 
@@ -45,6 +50,7 @@ class PolicyTables:
     q_floor: float
     tables: dict[int, QTable]
     next_trial_index: int                # the trial after the tables' last learning trial (for the schedules)
+    scenario_hash: str | None = None     # of the scenario content trained on; None: saved before it was recorded
 
     @property
     def robot_ids(self) -> list[int]:
@@ -79,6 +85,8 @@ def save_policy(path: str | Path, tables: PolicyTables) -> None:
         "next_trial_index": np.array(int(tables.next_trial_index), dtype=np.int64),
         "robot_ids": np.asarray(tables.robot_ids, dtype=np.int64),
     }
+    if tables.scenario_hash is not None:
+        arrays["scenario_hash"] = np.array(tables.scenario_hash)
     for robot_id in tables.robot_ids:
         states, rows = table_arrays(tables.tables[robot_id].table)
         arrays[f"robot_{robot_id}/states"] = states
@@ -166,6 +174,7 @@ def _read(reader: _Reader, scenario_name, encoding, robot_ids) -> PolicyTables:
             raise InputError(source, "robot_ids", f"robot {robot_id} not in policy (robots: {stored})")
     if version == DENSE_SCHEMA_VERSION:
         return _read_dense(reader, name, described, condition, stored, wanted, encoding)
+    trained_on = str(reader.get("scenario_hash")) if "scenario_hash" in reader.names else None
     q_floor = float(reader.get("q_floor"))
     size = encoding.size if encoding is not None else None
     tables = {}
@@ -181,7 +190,7 @@ def _read(reader: _Reader, scenario_name, encoding, robot_ids) -> PolicyTables:
         rows[:, ETA:CHOSEN] = reader.table(prefix + "eta", (N_ACTIONS,), k)
         rows[:, CHOSEN] = reader.table(prefix + "chosen", (), k)
         tables[robot_id] = QTable(q_floor, table_from_arrays(states, rows))
-    return PolicyTables(name, described, condition, q_floor, tables, int(reader.get("next_trial_index")))
+    return PolicyTables(name, described, condition, q_floor, tables, int(reader.get("next_trial_index")), trained_on)
 
 
 def _read_dense(reader: _Reader, name, described, condition, stored, wanted, encoding) -> PolicyTables:
@@ -219,7 +228,38 @@ def tables_from_result(scenario, condition, result) -> PolicyTables:
     floor = q_floor(scenario)
     tables = {robot.id: QTable(floor, table) for robot, table in zip(scenario.robots, result.tables)}
     return PolicyTables(scenario.name, state_encoding(scenario).describe(), condition.as_dict(), floor, tables,
-                        latest_trial(tables.values()) + 1)
+                        latest_trial(tables.values()) + 1, scenario_hash(scenario))
+
+
+def check_trained_on(policy: PolicyTables, expected_hash: str, source: str, force: bool = False,
+                     force_option: str = "--force-policy") -> str | None:
+    """Whether ``policy`` was trained on the scenario content whose ``scenario_hash`` is ``expected_hash``.
+
+    None when it was. A policy of other content (the same name with other ranks, sizes or rates, or
+    another scenario altogether) is an InputError naming ``source``, unless ``force``: then the
+    warning line to show. A file that records no hash (saved before policies recorded it) is used with
+    a warning line.
+    """
+    if policy.scenario_hash is None:
+        return (f"{source}: the policy records no scenario hash (saved before policies recorded the scenario "
+                f"they were trained on); using it as it is")
+    if policy.scenario_hash == expected_hash:
+        return None
+    stale = (f"trained on other content of scenario '{policy.scenario_name}' (scenario hash "
+             f"{policy.scenario_hash[:12]}, the scenario run has {expected_hash[:12]})")
+    if not force:
+        raise InputError(source, "scenario_hash", f"{stale}: a stale or foreign policy; leave it out to train one "
+                                                  f"for this scenario, or give {force_option} to run it anyway")
+    return f"{source}: {stale}; running it anyway ({force_option})"
+
+
+def policy_cache_key(scenario) -> str:
+    """16 hex digits that a cached policy of ``scenario`` must match besides its name, seed, condition and
+    training length: the hash of the scenario's content and the kernels' source stamp (the trainer's code).
+    Not numba's reference-count style: it changes the speed of the kernels, never their results."""
+    kernels.fast()             # registers the kernel files whose sources the stamp covers
+    digest = hashlib.sha256(scenario_hash(scenario).encode() + kernel_source_stamp())
+    return digest.hexdigest()[:16]
 
 
 def latest_trial(tables) -> int:

@@ -37,9 +37,9 @@ from rclpy.executors import ExternalShutdownException
 from social_foraging_interfaces.msg import ActionState, EntityArray, GripperCommand, RoleState, StepAck, WorldTick
 
 from social_foraging.core.abstract_state import state_encoding
-from social_foraging.core.policy_table import PolicyTables, load_policy, save_policy
+from social_foraging.core.policy_table import PolicyTables, check_trained_on, load_policy, save_policy
 from social_foraging.core.q_table import PATH_Q
-from social_foraging.core.scenario import ScheduleSpec
+from social_foraging.core.scenario import ScheduleSpec, scenario_hash
 from social_foraging.core.trainer import Condition
 from social_foraging.errors import EXIT_BAD_INPUT, InputError
 from social_foraging.nodes import qos
@@ -81,6 +81,9 @@ class RobotNode(LeanNode):
         temperature_final = _declare(self, "temperature_final", 0.05, "Boltzmann temperature after the decay")
         temperature_decay = _declare(self, "temperature_decay_trials", 2000, "trials of the temperature decay")
         self.policy_file = _declare(self, "policy_file", "", "Q tables to start from ('' = fresh tables)")
+        team_hash = _declare(self, "scenario_hash", "", "scenario_hash of the scenario content the team runs "
+                                                        "(run_team writes it; '' = the scenario file's own)")
+        force_policy = _declare(self, "force_policy", False, "run a policy trained on other scenario content")
         self.learn = _declare(self, "learn", False, "keep learning online (else act on the tables as they are)")
         self.save_policy_file = _declare(self, "save_policy_file", "", "where to save this robot's tables ('' = no)")
         condition_name = _declare(self, "condition", "social", "social or non_social")
@@ -120,11 +123,19 @@ class RobotNode(LeanNode):
                                                     int(temperature_decay)))
         self.scenario = replace(scenario, learning=learning)
         self.condition = CONDITIONS[condition_name]()
+        self.scenario_hash = scenario_hash(scenario)
+        if team_hash and team_hash != self.scenario_hash:
+            raise InputError(source, "scenario_hash", f"{scenario_file} has scenario hash {self.scenario_hash[:12]}, "
+                                                      f"the team runs {team_hash[:12]} (the file changed)")
         table, trial_offset = None, 0
         if self.policy_file:
             # Only this robot's arrays are read from the team's file.
             policy = load_policy(self.policy_file, scenario_name=scenario.name, encoding=state_encoding(scenario),
                                  robot_ids=[self.robot_id])
+            warning = check_trained_on(policy, self.scenario_hash, self.policy_file, bool(force_policy),
+                                       "force_policy")
+            if warning:
+                self.get_logger().warning(warning)
             table = policy.robot(self.robot_id)
             trial_offset = policy.next_trial_index
         self.agent = RobotAgent(self.scenario, self.robot_id, np.random.default_rng([int(self.seed), self.robot_id]),
@@ -342,7 +353,7 @@ class RobotNode(LeanNode):
             table = self.agent.table
             tables = PolicyTables(self.scenario.name, self.agent.encoding.describe(), self.condition.as_dict(),
                                   float(table.fresh[PATH_Q]), {self.robot_id: table},
-                                  self.agent.trial_offset + max(self.agent.trial_index, 0) + 1)
+                                  self.agent.trial_offset + max(self.agent.trial_index, 0) + 1, self.scenario_hash)
             save_policy(self.save_policy_file, tables)
 
     def record_crash(self, exc: BaseException) -> None:
