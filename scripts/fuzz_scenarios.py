@@ -1,10 +1,11 @@
 #!/usr/bin/env python3
 """Fuzz the scenario files for longer than the suite does: many mutants, every fault listed.
 
-    python scripts/fuzz_scenarios.py [--examples 3000] [--seed 1] [--out FILE]
+    python scripts/fuzz_scenarios.py [--examples 3000] [--seed 1] [--base FILE ...] [--out FILE]
 
 Mutants are drawn as in ``test/test_scenario_fuzz.py`` (``social_foraging.scenario_fuzz``): the paper's
-three scenario files and the ten-robot team with 1-3 fields changed or deleted. Each must be refused
+three scenario files and the suite's ten-robot team (``--base`` names other files) with 1-3 fields
+changed or deleted. Each must be refused
 with one ``InputError`` line naming the file and the field, or train 10 trials and run one physical
 trial. A mutant that does neither is a fault; the run goes on and lists every fault at the end (the
 mutant and the exception's last line). ``--out`` gets the summary as JSON. Exit 0 with no fault, 1 with
@@ -21,13 +22,15 @@ import tempfile
 import traceback
 from pathlib import Path
 
-sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "src"))
+REPO = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(REPO / "src"))
+TEAM_10_40 = REPO / "test" / "fixtures" / "team_10_40.yaml"
 
 from social_foraging.errors import InputError, run_cli  # noqa: E402
 
 
-def fuzz(examples: int, seed: int, progress: bool = True) -> dict:
-    """Draw ``examples`` mutants with hypothesis seeded by ``seed``; the tally and the faults."""
+def fuzz(bases: tuple[Path, ...], examples: int, seed: int, progress: bool = True) -> dict:
+    """Draw ``examples`` mutants of ``bases`` with hypothesis seeded by ``seed``; the tally and the faults."""
     from hypothesis import HealthCheck, given, settings
     from hypothesis import seed as hypothesis_seed
     from tqdm import tqdm
@@ -40,7 +43,7 @@ def fuzz(examples: int, seed: int, progress: bool = True) -> dict:
     @hypothesis_seed(seed)
     @settings(max_examples=examples, deadline=None, database=None, derandomize=False,
               suppress_health_check=list(HealthCheck))
-    @given(mutant=mutants())
+    @given(mutant=mutants(bases))
     def one(mutant):
         bar.update(1)
         with tempfile.TemporaryDirectory() as directory:
@@ -67,12 +70,19 @@ def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--examples", type=int, default=3000, help="mutants to draw (default 3000)")
     parser.add_argument("--seed", type=int, default=1, help="hypothesis seed (the suite uses its derandomized draw)")
+    parser.add_argument("--base", type=Path, action="append",
+                        help="a scenario file to mutate (repeatable; default: the paper's three and team_10_40)")
     parser.add_argument("--out", type=Path, help="write the summary as JSON here")
     parser.add_argument("--no-progress", action="store_true", help="no progress bar")
     args = parser.parse_args()
     if args.examples < 1:
         raise InputError("command line", "--examples", "must be >= 1")
-    tally = fuzz(args.examples, args.seed, not args.no_progress)
+    from social_foraging.scenario_file import load_scenario
+    from social_foraging.scenario_fuzz import PAPER_SCENARIOS
+    bases = tuple(args.base) if args.base else PAPER_SCENARIOS + (TEAM_10_40,)
+    for base in bases:
+        load_scenario(base)            # a base must itself be valid, or every mutant tells nothing
+    tally = fuzz(bases, args.examples, args.seed, not args.no_progress)
     print(f"{tally['refused'] + tally['ran'] + len(tally['faults'])} mutants: {tally['refused']} refused in one "
           f"line, {tally['ran']} ran ({tally['completed']} completed their trial), {len(tally['faults'])} faults")
     for fault in tally["faults"]:

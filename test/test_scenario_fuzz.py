@@ -12,15 +12,18 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 
 from social_foraging.errors import InputError
-from social_foraging.scenario_fuzz import DELETE, Mutant, check_mutant, load_bases, mutants
 from social_foraging.scenario_file import load_scenario
+from social_foraging.scenario_fuzz import DELETE, PAPER_SCENARIOS, Mutant, check_mutant, load_bases, mutants
+
+# The paper's scenarios and a ten-robot team (six P2, four S_P1, 40 entities on a 28 m field).
+BASES = PAPER_SCENARIOS + (Path(__file__).resolve().parent / "fixtures" / "team_10_40.yaml",)
 
 TALLY = {"refused": 0, "ran": 0}
 
 
 @settings(max_examples=300, deadline=None, derandomize=True, database=None,
           suppress_health_check=[HealthCheck.too_slow, HealthCheck.data_too_large])
-@given(mutant=mutants())
+@given(mutant=mutants(BASES))
 def test_every_mutant_is_refused_in_one_line_or_runs(mutant):
     with tempfile.TemporaryDirectory() as directory:
         outcome = check_mutant(mutant, Path(directory))

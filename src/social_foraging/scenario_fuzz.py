@@ -6,10 +6,11 @@ A mutant is a base scenario file with one to three of its fields changed to a ho
 is drawn by walking down from the document's root, at each mapping or list stopping there or going
 into one of its entries, so that whole sections, single numbers and matrix rows are all drawn.
 
-``check_mutant`` writes the mutant as YAML and loads it. A refusal must be one ``InputError`` line
+The bases are the paper's three scenario files unless others are given (the suite and the script add
+a ten-robot team). ``check_mutant`` writes the mutant as YAML and loads it. A refusal must be one ``InputError`` line
 naming the file and a field. An accepted mutant trains ``TRAIN_TRIALS`` trials with the fast trainer,
 goes through a policy file and back, and runs one physical trial in process (pymunk world and robot
-agents, ``robot.local_team``), within ``TRIAL_TIMEOUT`` s of sim time. Any other exception is a fault
+agents, ``team.in_process``), within ``TRIAL_TIMEOUT`` s of sim time. Any other exception is a fault
 of the code, not of the file. The suite (``test/test_scenario_fuzz.py``) and the long run
 (``scripts/fuzz_scenarios.py``) draw mutants with hypothesis from ``mutants``.
 """
@@ -31,13 +32,11 @@ from social_foraging.core.policy_table import load_policy, save_policy, tables_f
 from social_foraging.core.scenario import RANGES, Range, place_entities
 from social_foraging.core.trainer import Condition, run_experiment
 from social_foraging.errors import InputError
-from social_foraging.robot.local_team import agents_acting_on, run_local_team
+from social_foraging.resources import shipped_scenario
+from social_foraging.team.in_process import agents_acting_on, run_local_team
 from social_foraging.scenario_file import load_scenario
 
-REPO = Path(__file__).resolve().parents[2]
-# The paper's three scenarios and a ten-robot team (six P2, four S_P1, 40 entities on a 28 m field).
-BASES = tuple(REPO / "config" / "scenarios" / f"scenario_{k}.yaml" for k in (1, 2, 3)) + (
-    REPO / "test" / "fixtures" / "team_10_40.yaml",)
+PAPER_SCENARIOS = tuple(shipped_scenario(f"scenario_{k}") for k in (1, 2, 3))
 DELETE = "<delete>"
 HOSTILE = (None, -1, 0, 1, 0.5, 1e308, -1e308, math.nan, math.inf, -math.inf, 10 ** 400, True, "text", "",
            [1, 2], [], {"a": 1}, {}, DELETE)
@@ -76,7 +75,7 @@ class Outcome:
 
 
 @functools.lru_cache(maxsize=None)
-def load_bases(paths: tuple[Path, ...] = BASES) -> dict[str, dict]:
+def load_bases(paths: tuple[Path, ...] = PAPER_SCENARIOS) -> dict[str, dict]:
     """Base name -> parsed document of each base file (read once; callers copy before they edit)."""
     return {Path(p).stem: yaml.safe_load(Path(p).read_text(encoding="utf-8")) for p in paths}
 
@@ -159,7 +158,7 @@ def _apply(raw: dict, path: tuple, value) -> None:
 
 
 @st.composite
-def mutants(draw, paths: tuple[Path, ...] = BASES) -> Mutant:
+def mutants(draw, paths: tuple[Path, ...] = PAPER_SCENARIOS) -> Mutant:
     """One of the base files ``paths`` with 1-3 fields changed (``_new_value``) or deleted."""
     bases = load_bases(paths)
     # A seeded generator for uniform choices: hypothesis' own draws favour the first options (the first keys of a file).
