@@ -22,6 +22,7 @@ class TeamOptions:
     trials: int = 3
     seed: int = 0
     policy: Path | None = None
+    force_policy: bool = False             # run --policy even when trained on other scenario content
     learn: bool = False
     lockstep: bool = True
     rtf: float = 20.0
@@ -58,6 +59,8 @@ def add_team_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--trials", type=int, default=3, help="trials to run (default 3)")
     parser.add_argument("--seed", type=int, default=0, help="experiment seed: placement and robots' generators")
     parser.add_argument("--policy", type=Path, help="Q tables (.npz from the trainer); default: train or reuse cache")
+    parser.add_argument("--force-policy", action="store_true",
+                        help="run --policy even when it was trained on other content of the scenario")
     parser.add_argument("--learn", action="store_true", help="keep learning online and save the tables at the end")
     mode = parser.add_mutually_exclusive_group()
     mode.add_argument("--lockstep", action="store_true", default=True, help="lockstep stepping (default)")
@@ -88,7 +91,8 @@ def add_team_arguments(parser: argparse.ArgumentParser) -> None:
 def team_options(args: argparse.Namespace) -> TeamOptions:
     """TeamOptions from parsed ``add_team_arguments`` options."""
     return TeamOptions(scenario=args.scenario, trials=args.trials, seed=args.seed, policy=args.policy,
-                       learn=args.learn, lockstep=args.rtf is None, rtf=args.rtf if args.rtf is not None else 20.0,
+                       force_policy=args.force_policy, learn=args.learn, lockstep=args.rtf is None,
+                       rtf=args.rtf if args.rtf is not None else 20.0,
                        record=not args.no_record, bag=args.bag, condition=args.condition,
                        train_trials=args.train_trials, control_period=args.control_period,
                        step_timeout=args.step_timeout, executor=args.executor, domain_id=args.domain_id,

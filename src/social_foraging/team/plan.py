@@ -15,7 +15,7 @@ import numpy as np
 import yaml
 
 from social_foraging.core.policy_table import PolicyTables
-from social_foraging.core.scenario import Scenario, experiment_placement
+from social_foraging.core.scenario import Scenario, experiment_placement, scenario_hash
 from social_foraging.core.social_structure import build_social_structure
 from social_foraging.errors import InputError
 from social_foraging.experiments.atomic_write import write_text_atomic
@@ -74,7 +74,8 @@ def robot_parameters(scenario: Scenario, scenario_path: Path, robot_id: int, opt
         "alpha": learning.alpha, "gamma": learning.gamma,
         "temperature_initial": learning.temperature.initial, "temperature_final": learning.temperature.final,
         "temperature_decay_trials": learning.temperature.decay_trials,
-        "policy_file": str(policy.resolve()), "learn": options.learn,
+        "policy_file": str(policy.resolve()), "scenario_hash": scenario_hash(scenario),
+        "force_policy": options.force_policy, "learn": options.learn,
         "save_policy_file": str(run_dir / f"policy_robot_{robot_id}.npz") if options.learn else "",
         "condition": options.condition, "seed": options.seed, "lockstep": options.lockstep,
         "control_period": options.control_period, "executor": options.executor,
