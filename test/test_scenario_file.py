@@ -177,3 +177,56 @@ def test_leader_weight_must_keep_rewards_non_positive(tmp_path):
     raw = raw_scenario()
     raw["social"]["leader_reward_weight"] = 1.0
     expect_error(tmp_path, raw, "social.leader_reward_weight", "non-positive")
+
+
+def test_docs_state_every_range():
+    # docs/model.md "Scenario file: ranges" lists each field with the range the validator states.
+    from social_foraging.core.scenario import RANGES
+    text = (Path(__file__).resolve().parents[1] / "docs" / "model.md").read_text(encoding="utf-8")
+    section = text.split("## Scenario file: ranges", 1)[1].split("\n## ", 1)[0]
+    cells = [line.split(" | ") for line in section.splitlines() if line.startswith("| ") and " | " in line]
+    for field, allowed in RANGES.items():
+        name = field.rsplit(".", 1)[-1]
+        assert any(f"{name}`" in row[0] and row[1].startswith(str(allowed)) for row in cells), (field, str(allowed))
+
+
+@pytest.mark.parametrize("path,value,fragment", [
+    (("field", "width"), 1e308, "field.width: must be in [2, 200] m, got 1e+308"),
+    (("robot_types", "S_P1", "speed"), 1e12, "robot_types.S_P1.speed: must be in [0.05, 2] m/s, got 1000000000000.0"),
+    (("learning", "temporal_weight"), 1e308, "learning.temporal_weight: must be in [0, 1e-05] (eq. 8"),
+    (("learning", "gamma"), 1.0, "learning.gamma: must be in [0, 1)"),
+    (("learning", "temperature", "final"), 0.0, "learning.temperature.final: must be in [0.001, 1000]"),
+    (("robot_types", "P2", "grip_time"), float("nan"), "robot_types.P2.grip_time: must be in [0, 60] s, got nan"),
+    (("entities", "radius"), float("inf"), "entities.radius: must be in [0.01, 0.5] m, got inf"),
+    (("social", "role_weights", "picker", "sensing"), 1e308, "social.role_weights.picker.sensing: must be in [0, 100]"),
+    (("field", "home", "x"), 1.0, "field.home.x: must be 0 m (the home disc is at the map origin), got 1.0"),
+    (("robots", 0, "type"), ["P2"], "robots[0].type: unknown robot type ['P2']"),
+    (("name",), "a/b", "name: must be 1-64 letters"),
+])
+def test_each_number_is_refused_outside_its_stated_range(tmp_path, path, value, fragment):
+    raw = raw_scenario()
+    parent = raw
+    for key in path[:-1]:
+        parent = parent[key]
+    parent[path[-1]] = value
+    path_ = write(tmp_path, raw)
+    with pytest.raises(InputError) as info:
+        load_scenario(path_)
+    assert f"{path_}: {fragment}" in str(info.value) and "\n" not in str(info.value)
+
+
+def test_affiliation_matrix_must_agree_with_the_robots_labels(tmp_path):
+    raw = raw_scenario()
+    # Robots 1 and 2 are 'blue' and 'red': a symmetric matrix that puts them in one coalition contradicts them.
+    raw["social"]["affiliation"][0][1] = raw["social"]["affiliation"][1][0] = 1
+    error = expect_error(tmp_path, raw, "social.affiliation[0][1]", "must be 0: robots 1 and 2 are 'blue' and 'red'")
+    raw = raw_scenario()
+    raw["robots"][1]["affiliation"] = "blue"       # now the matrix contradicts the relabelled robot
+    expect_error(tmp_path, raw, "social.affiliation[0][1]", "must be 1")
+    assert error.problem.endswith("(rows and columns in robot id order)")
+
+
+def test_kinship_with_oneself_is_one(tmp_path):
+    raw = raw_scenario()
+    raw["social"]["kinship"][2][2] = 0.5
+    expect_error(tmp_path, raw, "social.kinship[2][2]", "a robot's kinship with itself is 1")

@@ -6,36 +6,33 @@ from __future__ import annotations
 
 import copy
 import tempfile
+from collections import Counter
 from pathlib import Path
 
 import pytest
 from hypothesis import HealthCheck, given, settings
 
-from social_foraging.errors import InputError
 from social_foraging.scenario_file import load_scenario
 from social_foraging.scenario_fuzz import DELETE, PAPER_SCENARIOS, Mutant, check_mutant, load_bases, mutants
 
 # The paper's scenarios and a ten-robot team (six P2, four S_P1, 40 entities on a 28 m field).
 BASES = PAPER_SCENARIOS + (Path(__file__).resolve().parent / "fixtures" / "team_10_40.yaml",)
 
-TALLY = {"refused": 0, "ran": 0}
 
+def test_every_mutant_is_refused_in_one_line_or_runs():
+    tally = Counter()
 
-@settings(max_examples=300, deadline=None, derandomize=True, database=None,
-          suppress_health_check=[HealthCheck.too_slow, HealthCheck.data_too_large])
-@given(mutant=mutants(BASES))
-def test_every_mutant_is_refused_in_one_line_or_runs(mutant):
-    with tempfile.TemporaryDirectory() as directory:
-        outcome = check_mutant(mutant, Path(directory))
-    TALLY["refused" if outcome.refusal else "ran"] += 1
+    @settings(max_examples=300, deadline=None, derandomize=True, database=None,
+              suppress_health_check=[HealthCheck.too_slow, HealthCheck.data_too_large])
+    @given(mutant=mutants(BASES))
+    def one(mutant):
+        with tempfile.TemporaryDirectory() as directory:
+            outcome = check_mutant(mutant, Path(directory))
+        tally["refused" if outcome.refusal else "ran"] += 1
 
-
-def test_the_fuzzer_reached_both_outcomes():
-    # Runs after the fuzz test (file order): a fuzzer whose mutants were all refused (or all accepted)
-    # would test only half of the rule.
-    if not TALLY["refused"] + TALLY["ran"]:
-        pytest.skip("the fuzz test did not run in this session")
-    assert TALLY["refused"] >= 100 and TALLY["ran"] >= 10, TALLY
+    one()
+    # A fuzzer whose mutants were all refused (or all accepted) would test half of the rule.
+    assert tally["refused"] >= 100 and tally["ran"] >= 10, tally
 
 
 @pytest.mark.parametrize("edits,field", [
@@ -67,11 +64,11 @@ def test_the_issues_mutants_are_refused(tmp_path, edits, field):
 
 def test_an_accepted_mutant_runs_its_physical_trial(tmp_path):
     raw = copy.deepcopy(load_bases()["scenario_1"])
-    raw["robot_types"]["P2"]["speed"] = 1
+    raw["robot_types"]["P2"]["speed"] = 2          # the top of its range
     raw["entities"]["count"] = 1
-    outcome = check_mutant(Mutant("scenario_1", ((("robot_types", "P2", "speed"), 1),), raw), tmp_path)
+    outcome = check_mutant(Mutant("scenario_1", ((("robot_types", "P2", "speed"), 2),), raw), tmp_path)
     assert outcome.refusal is None and outcome.completed and 0 < outcome.completion_time < 300.0
-    assert load_scenario(tmp_path / "scenario_1_mutant.yaml").robot_types["P2"].speed == 1.0
-    with pytest.raises(InputError):
-        raw["robot_types"]["P2"]["speed"] = 2.5
-        check_mutant(Mutant("scenario_1", (), raw), tmp_path)
+    assert load_scenario(tmp_path / "scenario_1_mutant.yaml").robot_types["P2"].speed == 2.0
+    raw["robot_types"]["P2"]["speed"] = 2.5
+    outcome = check_mutant(Mutant("scenario_1", ((("robot_types", "P2", "speed"), 2.5),), raw), tmp_path)
+    assert outcome.refusal.endswith("robot_types.P2.speed: must be in [0.05, 2] m/s, got 2.5")
