@@ -18,6 +18,8 @@
     temperature_final: 0.05
     temperature_decay_trials: 2000
     policy_file: ''                  # Q tables from the trainer ('' = fresh tables)
+    scenario_hash: ''                # the scenario content the team runs ('' = the file's own; run_team writes it)
+    force_policy: false              # run a policy trained on other content of the scenario
     learn: false
     save_policy_file: ''
     condition: social

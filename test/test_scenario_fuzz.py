@@ -11,9 +11,10 @@ from pathlib import Path
 
 import pytest
 from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
 
 from social_foraging.scenario_file import load_scenario
-from social_foraging.scenario_fuzz import DELETE, PAPER_SCENARIOS, Mutant, check_mutant, load_bases, mutants
+from social_foraging.scenario_fuzz import DELETE, PAPER_SCENARIOS, Mutant, check_mutant, load_bases, mutate
 
 # The paper's scenarios and a ten-robot team (six P2, four S_P1, 40 entities on a 28 m field).
 BASES = PAPER_SCENARIOS + (Path(__file__).resolve().parent / "fixtures" / "team_10_40.yaml",)
@@ -24,10 +25,11 @@ def test_every_mutant_is_refused_in_one_line_or_runs():
 
     @settings(max_examples=300, deadline=None, derandomize=True, database=None,
               suppress_health_check=[HealthCheck.too_slow, HealthCheck.data_too_large])
-    @given(mutant=mutants(BASES))
-    def one(mutant):
+    # Hypothesis seeds each mutant's generator: its own draws favour the first options (a file's first keys).
+    @given(rnd=st.randoms(use_true_random=True))
+    def one(rnd):
         with tempfile.TemporaryDirectory() as directory:
-            outcome = check_mutant(mutant, Path(directory))
+            outcome = check_mutant(mutate(rnd, load_bases(BASES)), Path(directory))
         tally["refused" if outcome.refusal else "ran"] += 1
 
     one()

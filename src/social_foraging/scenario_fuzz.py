@@ -11,8 +11,9 @@ a ten-robot team). ``check_mutant`` writes the mutant as YAML and loads it. A re
 naming the file and a field. An accepted mutant trains ``TRAIN_TRIALS`` trials with the fast trainer,
 goes through a policy file and back, and runs one physical trial in process (pymunk world and robot
 agents, ``team.in_process``), within ``TRIAL_TIMEOUT`` s of sim time. Any other exception is a fault
-of the code, not of the file. The suite (``test/test_scenario_fuzz.py``) and the long run
-(``scripts/fuzz_scenarios.py``) draw mutants with hypothesis from ``mutants``.
+of the code, not of the file. The suite (``test/test_scenario_fuzz.py``, the generators drawn by
+hypothesis) and the long run (``scripts/fuzz_scenarios.py``, one generator per mutant) draw mutants
+with ``mutate``.
 """
 
 from __future__ import annotations
@@ -20,13 +21,13 @@ from __future__ import annotations
 import copy
 import functools
 import math
+import random
 import re
 from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 import yaml
-from hypothesis import strategies as st
 
 from social_foraging.core.policy_table import load_policy, save_policy, tables_from_result
 from social_foraging.core.scenario import RANGES, Range, place_entities
@@ -157,12 +158,8 @@ def _apply(raw: dict, path: tuple, value) -> None:
         parent[path[-1]] = copy.deepcopy(value)
 
 
-@st.composite
-def mutants(draw, paths: tuple[Path, ...] = PAPER_SCENARIOS) -> Mutant:
-    """One of the base files ``paths`` with 1-3 fields changed (``_new_value``) or deleted."""
-    bases = load_bases(paths)
-    # A seeded generator for uniform choices: hypothesis' own draws favour the first options (the first keys of a file).
-    rnd = draw(st.randoms(use_true_random=True))
+def mutate(rnd: random.Random, bases: dict[str, dict]) -> Mutant:
+    """One of ``bases`` (``load_bases``) with 1-3 fields changed (``_new_value``) or deleted, drawn from ``rnd``."""
     base = rnd.choice(sorted(bases))
     raw = copy.deepcopy(bases[base])
     edits = []
