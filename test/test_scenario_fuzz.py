@@ -10,7 +10,7 @@ from collections import Counter
 from pathlib import Path
 
 import pytest
-from hypothesis import HealthCheck, given, settings
+from hypothesis import HealthCheck, given, note, settings
 from hypothesis import strategies as st
 
 from social_foraging.scenario_file import load_scenario
@@ -28,8 +28,10 @@ def test_every_mutant_is_refused_in_one_line_or_runs():
     # Hypothesis seeds each mutant's generator: its own draws favour the first options (a file's first keys).
     @given(rnd=st.randoms(use_true_random=True))
     def one(rnd):
+        mutant = mutate(rnd, load_bases(BASES))
+        note(mutant.describe())          # printed with a failing example
         with tempfile.TemporaryDirectory() as directory:
-            outcome = check_mutant(mutate(rnd, load_bases(BASES)), Path(directory))
+            outcome = check_mutant(mutant, Path(directory))
         tally["refused" if outcome.refusal else "ran"] += 1
 
     one()

@@ -1,17 +1,18 @@
 """Mutants of scenario files, and the rule every mutant must follow: refused in one line, or it runs.
 
-A mutant is a base scenario file with one to three of its fields changed to a hostile value (null,
--1, 0, 1, 0.5, 1e308, NaN, inf, a huge integer, true, a string, a list, a mapping), halved or doubled
-(so that some mutants are valid and run), or deleted. A field
-is drawn by walking down from the document's root, at each mapping or list stopping there or going
-into one of its entries, so that whole sections, single numbers and matrix rows are all drawn.
+A mutant is a base scenario file with one to three of its fields deleted or changed: to a hostile
+value (null, -1, 0, 1, 0.5, 1e308, NaN, inf, a huge integer, true, a string, a list, a mapping), to
+half or twice its number, or to a bound of its range (``RANGES``), so that some mutants are valid and
+run, at the ranges' edges too. A field is drawn by walking down from the document's root, at each
+mapping or list stopping there or going into one of its entries, so that whole sections, single
+numbers and matrix rows are all drawn.
 
 The bases are the paper's three scenario files unless others are given (the suite and the script add
-a ten-robot team). ``check_mutant`` writes the mutant as YAML and loads it. A refusal must be one ``InputError`` line
-naming the file and a field. An accepted mutant trains ``TRAIN_TRIALS`` trials with the fast trainer,
-goes through a policy file and back, and runs one physical trial in process (pymunk world and robot
-agents, ``team.in_process``), within ``TRIAL_TIMEOUT`` s of sim time. Any other exception is a fault
-of the code, not of the file. The suite (``test/test_scenario_fuzz.py``, the generators drawn by
+a ten-robot team). ``check_mutant`` writes the mutant as YAML and loads it. A refusal must be one
+``InputError`` line naming the file and a field. An accepted mutant trains ``TRAIN_TRIALS`` trials
+with the fast trainer, goes through a policy file and back, and runs one physical trial in process
+(pymunk world and robot agents, ``team.in_process``), within ``TRIAL_TIMEOUT`` s of sim time. Any
+other exception is a fault of the code, not of the file. The suite (``test/test_scenario_fuzz.py``, the generators drawn by
 hypothesis) and the long run (``scripts/fuzz_scenarios.py``, one generator per mutant) draw mutants
 with ``mutate``.
 """
@@ -48,7 +49,7 @@ TRIAL_TIMEOUT = 300.0
 SEED = 0
 
 
-@dataclass(frozen=True, repr=False)
+@dataclass(frozen=True)
 class Mutant:
     """A base file's document with its edits applied: (path, value) pairs, value ``DELETE`` removing the field."""
 
@@ -58,12 +59,13 @@ class Mutant:
 
     def describe(self) -> str:
         """``scenario_2: robots[1].type = [1, 2]; learning deleted``."""
-        def name(path):
-            return "".join(f"[{k}]" if isinstance(k, int) else f".{k}" for k in path).lstrip(".")
-        return f"{self.base}: " + "; ".join(f"{name(p)} deleted" if v is DELETE else f"{name(p)} = {v!r}"
+        return f"{self.base}: " + "; ".join(f"{field_name(p)} deleted" if v is DELETE else f"{field_name(p)} = {v!r}"
                                             for p, v in self.edits)
 
-    __repr__ = describe     # what hypothesis prints of a failing example
+
+def field_name(path: tuple) -> str:
+    """The validator's name of the field at ``path``: ``robots[1].physical_rank.sensing``."""
+    return "".join(f"[{k}]" if isinstance(k, int) else f".{k}" for k in path).lstrip(".")
 
 
 @dataclass(frozen=True)
@@ -124,7 +126,7 @@ def _scaled(current, factor: float):
 
 def range_of(path: tuple) -> Range | None:
     """The ``RANGES`` entry of the field at ``path`` (None for a field without one)."""
-    name = "".join(f"[{k}]" if isinstance(k, int) else f".{k}" for k in path).lstrip(".")
+    name = field_name(path)
     for pattern, allowed in RANGES.items():
         regex = re.escape(pattern).replace(re.escape("[i][j]"), r"\[\d+\]\[\d+\]")
         if re.fullmatch(re.sub(r"<[a-z]+>", r"[^.\[]+", regex), name):
