@@ -12,6 +12,7 @@ from pathlib import Path
 
 from social_foraging.core.policy_table import PolicyTables
 from social_foraging.core.scenario import Scenario
+from social_foraging.experiments.atomic_write import write_text_atomic
 from social_foraging.resources import bags_dir
 from social_foraging.team.options import TeamOptions
 from social_foraging.team.placement import (Launcher, NodeProcess, recorder_process, robot_process_groups,
@@ -20,6 +21,9 @@ from social_foraging.team.plan import TeamPlan, prepare_team, recorded_topics
 from social_foraging.team.processes import SHM_DIR, ProcessGroup, child_env, claim_domain, remove_stale_shm_segments
 from social_foraging.team.report import (TeamResult, collect, crash_description, exit_description, read_json,
                                          recording_stopped)
+
+INTERRUPT_GRACE = 1.0        # s after Ctrl-C's SIGINT to the children before SIGTERM (SIGKILL 1 s later)
+ROBOTS_END_GRACE = 10.0      # wall s the robots have to exit by themselves once the world has ended its run
 
 
 def run_team(options: TeamOptions, say=print, launcher: Launcher | None = None,
@@ -32,7 +36,9 @@ def run_team(options: TeamOptions, say=print, launcher: Launcher | None = None,
     scenario, placement, policy, run_dir, team_params = (plan.scenario, plan.placement, plan.policy, plan.run_dir,
                                                          plan.team_params)
     stamp, record, scenario_path = plan.stamp, plan.record, options.scenario_file()
-    domain, domain_lock = claim_domain(options.domain_id)
+    # The kernels compile (or load from numba's cache) while the domain's discovery probe listens.
+    domain, domain_lock = claim_domain(options.domain_id, say=say,
+                                       meanwhile=lambda: warm_up_kernels(scenario, policy, placement))
     result = TeamResult(scenario=scenario, domain_id=domain, run_dir=run_dir, policy_path=plan.policy_path, trained=plan.trained)
     stale = remove_stale_shm_segments()
     if stale:
@@ -53,29 +59,34 @@ def run_team(options: TeamOptions, say=print, launcher: Launcher | None = None,
             bag.parent.mkdir(parents=True, exist_ok=True)
             _start(group, recorder_process(bag, scenario_path, recorded_topics(scenario)), team_params)
             say(f"recording to {bag}")
-        warm_up_kernels(scenario, policy, placement)
         spawned_at = time.time()
         for process in robot_processes([r.id for r in scenario.robots], options.robots_per_process):
             _start(group, process, team_params)
         world = _start(group, world_process(), team_params)
-        (run_dir / "processes.json").write_text(json.dumps(
+        write_text_atomic(run_dir / "processes.json", json.dumps(
             {"domain_id": domain, "process_group": group.pgid,
-             "pids": {name: child.pid for name, child in group.children.items()}}, indent=1), encoding="utf-8")
+             "pids": {name: child.pid for name, child in group.children.items()}}, indent=1))
         say(f"team of {scenario.n_robots} on ROS_DOMAIN_ID={domain} ({'lockstep' if options.lockstep else f'x{options.rtf:g}'}"
             f"), logs in {run_dir}")
         _wait_for_world(world, group, list(robot_groups), run_dir, options, interrupted, say)
         if interrupted["signal"] is not None:
             result.problems.append(f"interrupted by signal {interrupted['signal']}")
+        elif world.returncode in (0, 1):
+            # The world announced the end of its run: the robots end by themselves (as on other hosts).
+            group.wait_for_exit(list(robot_groups), ROBOTS_END_GRACE)
     finally:
-        group.stop([n for n in group.children if n != "recorder"])
-        if "recorder" in group.children:
-            group.stop(["recorder"])
+        if interrupted["signal"] is not None:
+            group.stop(list(group.children), grace=INTERRUPT_GRACE)    # all at once: within the 5 s promise
+        else:
+            group.stop([n for n in group.children if n != "recorder"])
+            if "recorder" in group.children:
+                group.stop(["recorder"])          # last, so the bag holds everything the team did
         group.stop_all()
         for s, handler in previous.items():
             signal.signal(s, handler)
         result.exit_codes = group.codes()
         domain_lock.close()
-    _record_exit_codes(run_dir, result.exit_codes)
+    _record_exit_codes(run_dir, result.exit_codes, group.signalled)
     for name, code in result.exit_codes.items():
         line = crash_description(name, code, run_dir, name in group.signalled)
         if line is None:
@@ -129,10 +140,12 @@ def _wait_for_world(world, group: ProcessGroup, robot_names, run_dir: Path, opti
     bar.close()
 
 
-def _record_exit_codes(run_dir: Path, codes: dict[str, int | None]) -> None:
-    """Add every child's real exit status to processes.json (what the summaries of a killed child lack)."""
+def _record_exit_codes(run_dir: Path, codes: dict[str, int | None], stopped: set[str]) -> None:
+    """Add every child's real exit status to processes.json (what the summaries of a killed child lack),
+    and which children run_team had to stop (the others ended by themselves)."""
     path = run_dir / "processes.json"
     info = read_json(path)
     if info is not None:
         info["exit_codes"] = codes
-        path.write_text(json.dumps(info, indent=1), encoding="utf-8")
+        info["stopped"] = sorted(stopped)
+        write_text_atomic(path, json.dumps(info, indent=1))
