@@ -4,4 +4,4 @@
 from social_foraging.errors import run_cli
 
 if __name__ == "__main__":
-    run_cli("social_foraging.cli.team:main", bound_stop=True)
+    run_cli("social_foraging.cli.team:main", bound_stop=True, plain_refcounts=True)

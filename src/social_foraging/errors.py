@@ -6,6 +6,7 @@ line naming the file and the field, with exit code 2, never a traceback.
 
 from __future__ import annotations
 
+import os
 import sys
 from typing import Callable, NoReturn
 
@@ -34,18 +35,24 @@ def fail(message: str) -> NoReturn:
     raise SystemExit(EXIT_BAD_INPUT)
 
 
-def run_cli(main: Callable[[], int | None] | str, bound_stop: bool = False) -> NoReturn:
+def run_cli(main: Callable[[], int | None] | str, bound_stop: bool = False,
+            plain_refcounts: bool = False) -> NoReturn:
     """Run a script's ``main``; report an InputError as one line with exit code 2, and a Ctrl-C
     that reaches it (during start-up, say) as exit code 130 without a traceback.
 
     ``main`` may be named as ``"module:function"``, imported here, so that a Ctrl-C while the
-    command's libraries load is a clean stop too. ``bound_stop``: the command ends within 5 s of
-    Ctrl-C or SIGTERM, whatever it is doing (``shutdown.watch_for_stop``).
+    command's libraries load is a clean stop too. For a command that owns its process:
+    ``bound_stop``, it ends within 5 s of Ctrl-C or SIGTERM, whatever it is doing
+    (``shutdown.watch_for_stop``); ``plain_refcounts``, numba's runtime is built with plain reference
+    counts before anything compiles (``core.refcounts``).
     """
     try:
         if bound_stop:
             from social_foraging.shutdown import watch_for_stop
             watch_for_stop()
+        if plain_refcounts:
+            from social_foraging.core.refcounts import use_plain_refcounts
+            use_plain_refcounts()
         if isinstance(main, str):
             import importlib
             module, function = main.split(":")
@@ -55,4 +62,8 @@ def run_cli(main: Callable[[], int | None] | str, bound_stop: bool = False) -> N
         fail(str(exc))
     except KeyboardInterrupt:
         raise SystemExit(EXIT_INTERRUPTED) from None
+    except BrokenPipeError:
+        # The reader of our output went away (``| head``): not an error of ours.
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+        raise SystemExit(0) from None
     raise SystemExit(0 if code is None else code)

@@ -43,6 +43,7 @@ from social_foraging_interfaces.msg import (ActionState, EntityArray, GripperCom
 from social_foraging.core.abstract_state import state_encoding
 from social_foraging.core.policy_table import PolicyTables, check_trained_on, load_policy, save_policy
 from social_foraging.core.q_table import PATH_Q
+from social_foraging.core.refcounts import use_plain_refcounts
 from social_foraging.core.scenario import ScheduleSpec, scenario_hash
 from social_foraging.core.trainer import CONDITIONS
 from social_foraging.errors import EXIT_BAD_INPUT, EXIT_CRASH, InputError
@@ -432,6 +433,7 @@ def main(args: list[str] | None = None) -> None:
     (as rclcpp components in a container do); they still learn about each other only from the world's
     topics.
     """
+    use_plain_refcounts()
     argv = sys.argv if args is None else args
     rclpy.init(args=argv)
     nodes: list[RobotNode] = []

@@ -39,6 +39,7 @@ from social_foraging_interfaces.msg import EntityArray, GripperCommand, StepAck,
 from std_msgs.msg import ColorRGBA
 from visualization_msgs.msg import Marker, MarkerArray
 
+from social_foraging.core.refcounts import use_plain_refcounts
 from social_foraging.core.scenario import experiment_placement
 from social_foraging.errors import EXIT_BAD_INPUT, EXIT_CRASH, InputError
 from social_foraging.nodes import qos
@@ -445,6 +446,7 @@ class WorldSim(LeanNode):
 
 def main(args: list[str] | None = None) -> None:
     """Run world_sim until its trials are done or it is shut down."""
+    use_plain_refcounts()
     rclpy.init(args=args)
     node = None
     code = 0
