@@ -72,8 +72,8 @@ def test_two_suites_claim_distinct_test_domains_and_hold_them():
 
 def test_a_claim_passes_by_a_domain_where_a_foreign_node_is_alive(tmp_path):
     """A ROS node that is not a team run's (a ros2 daemon, a user's tool) lives on a domain: run_team's
-    claim, which finds it with a discovery probe, takes the next one instead and says why."""
-    from social_foraging.team.processes import DOMAIN_RANGE, claim_domain, lock_domain, nodes_on_domain
+    claim, which finds its DDS participant by its discovery port, takes the next one instead and says why."""
+    from social_foraging.team.processes import DOMAIN_RANGE, claim_domain, lock_domain, participants_on_domain
     free = []
     for domain in DOMAIN_RANGE:
         lock = lock_domain(domain)
@@ -87,13 +87,15 @@ def test_a_claim_passes_by_a_domain_where_a_foreign_node_is_alive(tmp_path):
                                 "rclpy.spin(Node('foreign_tool'))"], env=ros_env(busy), start_new_session=True)
     try:
         deadline = time.monotonic() + 60
-        while "/foreign_tool" not in nodes_on_domain(busy):
+        while not participants_on_domain(busy):
             assert foreign.poll() is None and time.monotonic() < deadline, "the foreign node never came up"
+            time.sleep(0.1)
+        assert participants_on_domain(quiet) == 0
         said = []
         domain, lock = claim_domain(None, candidates=[busy, quiet], say=said.append)
         lock.close()
         assert domain == quiet
-        assert said and f"ROS_DOMAIN_ID={busy} is in use" in said[0] and "foreign_tool" in said[0]
+        assert said and f"ROS_DOMAIN_ID={busy} is in use on this host (1 DDS participant alive)" in said[0]
     finally:
         os.killpg(foreign.pid, signal.SIGKILL)
         foreign.wait(timeout=10)

@@ -17,14 +17,14 @@ import sys
 import tempfile
 import time
 from pathlib import Path
-from typing import Callable
 
 from social_foraging.errors import InputError
 from social_foraging.team.placement import Launcher
 
 DOMAIN_RANGE = range(40, 70)           # ids run_team claims by itself (the tests' own: 10-39 and 70-99)
-PROBE_SECONDS = 3.0                    # wall s a domain is listened to before it is claimed (seen: up to 2.3 s
-                                       # for a new participant to learn another's node names on this host)
+# The RTPS port map (DDSI-RTPS 2.x, 9.6.1.1): a participant's unicast discovery port on a domain.
+RTPS_PORT_BASE, RTPS_DOMAIN_GAIN, RTPS_PARTICIPANT_GAIN, RTPS_UNICAST_OFFSET = 7400, 250, 2, 10
+UDP_TABLES = ("/proc/net/udp", "/proc/net/udp6")
 LOCK_DIR = Path(tempfile.gettempdir())
 SHUTDOWN_GRACE = 2.0                  # s after SIGINT before SIGTERM, SIGKILL 1 s later: all end within 5 s
 REAPER_GRACE = 2.0                    # s after the reaper's SIGTERM before its SIGKILL (run_team died)
@@ -34,23 +34,18 @@ SHM_DIR = Path("/dev/shm")            # where Fast DDS keeps its shared-memory s
 DATA_SEGMENT = re.compile(r"fastrtps_[0-9a-f]{16}")   # one writer's segment, locked by it while it lives
 
 
-def claim_domain(requested: int | None, candidates: list[int] | None = None, say=print,
-                 meanwhile: Callable[[], None] | None = None):
+def claim_domain(requested: int | None, candidates: list[int] | None = None, say=print):
     """A ROS_DOMAIN_ID no other run_team on this machine holds, and the lock that holds it.
 
     A domain found by itself (none requested) must also be quiet: the ``flock`` claim says which
-    domains other team runs hold, and a short discovery probe passes by any domain on which a ROS
-    node of someone else (a ``ros2`` daemon, a user's tools) is alive, since those would join the
-    team's graph. A requested domain is the user's choice: it is only locked. ``meanwhile`` runs
-    (once) while the first probe listens, so the probe costs the run no start-up time.
+    domains other team runs hold, and a probe of the domain's discovery ports passes by any domain on
+    which a DDS participant of someone else (a ``ros2`` daemon, a user's tools) is alive, since those
+    would join the team's graph. A requested domain is the user's choice: it is only locked.
     """
-    pending = [meanwhile] if meanwhile is not None else []
     if requested is not None:
         handle = lock_domain(requested)
         if handle is None:
             raise InputError("command line", "--domain-id", f"{requested} is held by another run")
-        for work in pending:
-            work()
         return requested, handle
     if candidates is None:          # runs started together start their search at different ids
         start = os.getpid() % len(DOMAIN_RANGE)
@@ -59,11 +54,11 @@ def claim_domain(requested: int | None, candidates: list[int] | None = None, say
         handle = lock_domain(domain)
         if handle is None:
             continue
-        alive = nodes_on_domain(domain, meanwhile=pending.pop() if pending else None)
+        alive = participants_on_domain(domain)
         if not alive:
             return domain, handle
-        say(f"ROS_DOMAIN_ID={domain} is in use on this host ({', '.join(alive[:3])}{' ...' if len(alive) > 3 else ''})"
-            "; trying another")
+        say(f"ROS_DOMAIN_ID={domain} is in use on this host ({alive} DDS participant{'s' if alive > 1 else ''} "
+            "alive); trying another")
         handle.close()
     raise InputError("command line", "--domain-id", "no free ROS domain id (other runs or ROS nodes hold them all)")
 
@@ -79,21 +74,27 @@ def lock_domain(domain: int):
         return None
 
 
-def nodes_on_domain(domain: int, seconds: float = PROBE_SECONDS,
-                    meanwhile: Callable[[], None] | None = None) -> list[str]:
-    """The ROS nodes alive on ``domain`` on this host (``nodes/domain_probe.py`` in a child process, so
-    the team run itself never loads rclpy); ``meanwhile`` runs here while the probe listens."""
-    probe = subprocess.Popen([sys.executable, "-m", "social_foraging.nodes.domain_probe", str(domain), str(seconds)],
-                             env=child_env(domain), stdout=subprocess.PIPE, stderr=subprocess.DEVNULL, text=True)
-    try:
-        if meanwhile is not None:
-            meanwhile()
-        found, _ = probe.communicate(timeout=60 + seconds)
-    finally:
-        if probe.poll() is None:
-            probe.kill()
-            probe.wait()
-    return found.split()
+def participants_on_domain(domain: int, tables=UDP_TABLES) -> int:
+    """How many DDS participants are alive on ``domain`` in this host's network namespace.
+
+    Every RTPS participant (Fast DDS, Cyclone DDS, ...) binds its unicast discovery port on the
+    specification's port map, ``7400 + 250 * domain + 10 + 2 * participant_id``, for as long as it
+    lives; counting those bound ports sees a participant at once, where waiting to discover its
+    nodes takes seconds on a loaded host.
+    """
+    base = RTPS_PORT_BASE + RTPS_DOMAIN_GAIN * domain + RTPS_UNICAST_OFFSET
+    discovery_ports = range(base, base + RTPS_DOMAIN_GAIN - RTPS_UNICAST_OFFSET, RTPS_PARTICIPANT_GAIN)
+    bound = set()
+    for table in tables:
+        try:
+            lines = Path(table).read_text().splitlines()[1:]
+        except OSError:
+            continue
+        for line in lines:
+            port = int(line.split()[1].rsplit(":", 1)[1], 16)     # local_address is HEXIP:HEXPORT
+            if port in discovery_ports:
+                bound.add(port)
+    return len(bound)
 
 
 class ProcessGroup:

@@ -36,9 +36,7 @@ def run_team(options: TeamOptions, say=print, launcher: Launcher | None = None,
     scenario, placement, policy, run_dir, team_params = (plan.scenario, plan.placement, plan.policy, plan.run_dir,
                                                          plan.team_params)
     stamp, record, scenario_path = plan.stamp, plan.record, options.scenario_file()
-    # The kernels compile (or load from numba's cache) while the domain's discovery probe listens.
-    domain, domain_lock = claim_domain(options.domain_id, say=say,
-                                       meanwhile=lambda: warm_up_kernels(scenario, policy, placement))
+    domain, domain_lock = claim_domain(options.domain_id, say=say)
     result = TeamResult(scenario=scenario, domain_id=domain, run_dir=run_dir, policy_path=plan.policy_path, trained=plan.trained)
     stale = remove_stale_shm_segments()
     if stale:
@@ -59,6 +57,7 @@ def run_team(options: TeamOptions, say=print, launcher: Launcher | None = None,
             bag.parent.mkdir(parents=True, exist_ok=True)
             _start(group, recorder_process(bag, scenario_path, recorded_topics(scenario)), team_params)
             say(f"recording to {bag}")
+        warm_up_kernels(scenario, policy, placement)
         spawned_at = time.time()
         for process in robot_processes([r.id for r in scenario.robots], options.robots_per_process):
             _start(group, process, team_params)
