@@ -36,9 +36,7 @@ def run_team(options: TeamOptions, say=print, launcher: Launcher | None = None,
     scenario, placement, policy, run_dir, team_params = (plan.scenario, plan.placement, plan.policy, plan.run_dir,
                                                          plan.team_params)
     stamp, record, scenario_path = plan.stamp, plan.record, options.scenario_file()
-    # The kernels compile (or load from numba's cache) while the domain's discovery probe listens.
-    domain, domain_lock = claim_domain(options.domain_id, say=say,
-                                       meanwhile=lambda: warm_up_kernels(scenario, policy, placement))
+    domain, domain_lock = claim_domain(options.domain_id, say=say)
     result = TeamResult(scenario=scenario, domain_id=domain, run_dir=run_dir, policy_path=plan.policy_path, trained=plan.trained)
     stale = remove_stale_shm_segments()
     if stale:
@@ -64,6 +62,7 @@ def run_team(options: TeamOptions, say=print, launcher: Launcher | None = None,
             # Before the world, so that its markers' publisher is there when the recorder is waited for.
             _start(group, view_process(scenario_path, options.view), team_params)
             say(f"view: open ws://localhost:{options.view} in Foxglove (Open connection)")
+        warm_up_kernels(scenario, policy, placement)
         spawned_at = time.time()
         for process in robot_processes([r.id for r in scenario.robots], options.robots_per_process):
             _start(group, process, team_params)
