@@ -1,7 +1,7 @@
 """Launch the foraging team from one parameter file: world_sim, the robots and, optionally, the recorder.
 
     ros2 launch social_foraging team.launch.py params_file:=<run>/team_params.yaml \\
-        [robots_per_process:=1] [record:=true] [bag:=bags/<name>.mcap]
+        [robots_per_process:=1] [record:=true] [bag:=bags/<name>.mcap] [view:=8765]
 
 The parameter file comes from ``social-foraging team --params-only --run-dir <run>`` (or
 ``python scripts/run_team.py --params-only``), which trains or finds the policy and writes the file.
@@ -23,7 +23,7 @@ from launch.events import Shutdown
 from launch.substitutions import LaunchConfiguration
 from launch_ros.actions import Node
 
-from social_foraging.team.placement import recorder_process, robot_processes, world_process
+from social_foraging.team.placement import recorder_process, robot_processes, view_process, world_process
 
 PACKAGE = "social_foraging"
 
@@ -50,6 +50,7 @@ def _team(context):
     per_process = int(LaunchConfiguration("robots_per_process").perform(context))
     record = LaunchConfiguration("record").perform(context).lower() in ("true", "1", "yes")
     bag = LaunchConfiguration("bag").perform(context)
+    view = LaunchConfiguration("view").perform(context)
     with open(params_file, encoding="utf-8") as handle:
         document = yaml.safe_load(handle)
     world = document["/world_sim"]["ros__parameters"]
@@ -58,6 +59,8 @@ def _team(context):
         topics = [t for t in world.get("recorder_topics", "").split(",") if t]
         bag = bag or str(Path("bags") / f"{Path(world['scenario_file']).stem}_{time.strftime('%Y%m%d-%H%M%S')}.mcap")
         processes.append(recorder_process(Path(bag), Path(world["scenario_file"]), topics))
+    if view:
+        processes.append(view_process(Path(world["scenario_file"]), int(view)))
     processes += robot_processes(_robot_ids(document), per_process)
     processes.append(world_process(recorder_waited_for=record))
     return [_node(process, params_file) for process in processes]
@@ -71,6 +74,7 @@ def generate_launch_description() -> LaunchDescription:
                               description="robot nodes per process, sharing one DDS participant"),
         DeclareLaunchArgument("record", default_value="true", description="start the recorder"),
         DeclareLaunchArgument("bag", default_value="", description="bag file (default bags/<scenario>_<time>.mcap)"),
+        DeclareLaunchArgument("view", default_value="", description="port of the live Foxglove view ('' = none)"),
         OpaqueFunction(function=_team),
         # The run is over when world_sim exits: the robots end by themselves, the recorder on SIGINT
         # (it closes its bag), and with them the launch.

@@ -120,7 +120,7 @@ def test_the_launch_file_starts_run_teams_processes_from_the_one_parameter_file(
     assert keywords["ros_arguments"] == "process.ros_args(params_file, namespace=False)"
     assert "OnProcessExit" in LAUNCH.read_text()       # the launch ends with world_sim
     arguments = {ast.literal_eval(c.args[0]) for c in _calls(tree, "DeclareLaunchArgument")}
-    assert arguments == {"params_file", "robots_per_process", "record", "bag"}
+    assert arguments == {"params_file", "robots_per_process", "record", "bag", "view"}
 
 
 def test_run_teams_processes_are_the_installed_executables_in_their_namespaces(tmp_path):

@@ -38,6 +38,8 @@ def _check(args: argparse.Namespace) -> None:
         raise InputError("command line", "--loss", "must be a percentage in 0..100")
     if args.rate is not None:
         check_rate(args.rate)
+    if args.view is not None:
+        raise InputError("command line", "--view", "not on simulated hosts: watch a team run on this host (run_team --view)")
 
 
 def _stop_on_sigterm(signum, _frame):

@@ -10,11 +10,14 @@ handshake, and the world never waits for it), ``/world/entities``, ``/world/tria
 on. It folds them into a ``view.scene.TeamState`` and serves, on a Foxglove WebSocket server on
 localhost (``view.server``): the scene of the latest tick, at most ``max_rate`` times per wall second
 (0 = every tick) and only while a client subscribes to it, and every role, action and trial record.
-Every ``markers_period`` sim seconds, while someone subscribes (the recorder, RViz), it publishes the
-same scene as ``/view/markers`` (``nodes/markers.py``), which the bag then holds.
+Every ``markers_period`` sim seconds, but at most ``markers_rate`` times per wall second, while someone
+subscribes (the recorder, RViz), it publishes the same scene as ``/view/markers`` (``nodes/markers.py``),
+which the bag then holds: building a marker array costs about 2 ms of Python, which at the lockstep's
+50 ticks of sim time per wall second would take a tenth of a core from the team.
 
 Parameters: ``scenario_file`` (the field, the robots and their ranks), ``port`` (8765), ``max_rate``
-(30 scenes per wall s), ``markers_period`` (1.0 sim s), ``executor`` (``events``). A port that is taken
+(30 scenes per wall s), ``markers_period`` (1.0 sim s), ``markers_rate`` (2 per wall s), ``executor``
+(``events``). A port that is taken
 or out of range: one line, exit code 2.
 """
 
@@ -58,12 +61,14 @@ class TeamView(LeanNode):
         port = param("port", DEFAULT_PORT, "TCP port of the Foxglove WebSocket server on localhost")
         self.max_rate = float(param("max_rate", 30.0, "scenes per wall second at most (0 = every tick)"))
         self.markers_period = float(param("markers_period", 1.0, "sim s between /view/markers arrays"))
+        self.markers_rate = float(param("markers_rate", 2.0, "/view/markers arrays per wall second at most"))
         self.executor_kind = param("executor", "events", f"rclpy executor: {' or '.join(EXECUTORS)}")
         source = "view parameters"
         check_executor(source, self.executor_kind)
-        if not self.max_rate >= 0 or not self.markers_period > 0:
-            raise InputError(source, "max_rate" if not self.max_rate >= 0 else "markers_period",
-                             "must be >= 0 (max_rate) and > 0 (markers_period)")
+        for name, value, low in (("max_rate", self.max_rate, 0.0), ("markers_period", self.markers_period, 1e-9),
+                                 ("markers_rate", self.markers_rate, 1e-9)):
+            if not value >= low:
+                raise InputError(source, name, f"must be {'>= 0' if low == 0 else 'positive'}, got {value}")
         scenario = load_scenario_parameter(scenario_file)
         self.layout = SceneLayout.from_scenario(scenario)
         self.state = TeamState.for_layout(self.layout)
@@ -71,6 +76,7 @@ class TeamView(LeanNode):
         self.server = ViewServer(check_port(port, source, "port"), robot_ids, source=source, option="port")
         self.markers_pub = self.create_publisher(MarkerArray, MARKERS_TOPIC, qos.VISUALIZATION)
         self.last_scene_wall = 0.0
+        self.last_markers_wall = 0.0
         self.last_markers_ns: int | None = None
         self.create_subscription(WorldTick, "/world/tick", self._on_tick, qos.WATCH)
         self.create_subscription(EntityArray, "/world/entities", lambda m: apply_entities(self.state, m),
@@ -85,9 +91,10 @@ class TeamView(LeanNode):
         apply_tick(self.state, tick)
         now = time.monotonic()
         scene_due = self.server.wants_scene() and (self.max_rate == 0 or now - self.last_scene_wall >= 1 / self.max_rate)
-        markers_due = (self.markers_pub.get_subscription_count() > 0
+        markers_due = (now - self.last_markers_wall >= 1 / self.markers_rate
                        and (self.last_markers_ns is None
-                            or self.state.stamp_ns - self.last_markers_ns >= self.markers_period * 1e9))
+                            or self.state.stamp_ns - self.last_markers_ns >= self.markers_period * 1e9)
+                       and self.markers_pub.get_subscription_count() > 0)
         if not (scene_due or markers_due):
             return
         scene = build_scene(self.layout, self.state)
@@ -95,7 +102,7 @@ class TeamView(LeanNode):
             self.last_scene_wall = now
             self.server.publish_scene(scene)
         if markers_due:
-            self.last_markers_ns = scene.stamp_ns
+            self.last_markers_ns, self.last_markers_wall = scene.stamp_ns, now
             self.markers_pub.publish(scene_markers(scene))
 
     def _on_trial(self, event: TrialEvent) -> None:
