@@ -27,6 +27,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--trial", type=int, default=0, metavar="K", help="the trial of --video (default 0)")
     parser.add_argument("--speed", type=float, default=5.0, metavar="X",
                         help="sim seconds per second of --video (default 5)")
+    parser.add_argument("--video-width", type=int, default=640, metavar="PX",
+                        help="width of --video in pixels, a multiple of 16 (default 640)")
 
 
 def _print_loss(loss: dict) -> None:
@@ -50,7 +52,7 @@ def run(args: argparse.Namespace) -> int:
         from social_foraging.view.port import check_view_installed
         from social_foraging.view.video import check_video_options
         check_view_installed(option="--video")
-        check_video_options(args.video, args.speed)
+        check_video_options(args.video, args.speed, width=args.video_width)
     contents = read_bag(args.bag, is_analysed_topic)
     analysis = analyze(contents)
     out_dir = args.out or args.bag.with_name(f"{args.bag.stem}_analysis")
@@ -70,7 +72,7 @@ def run(args: argparse.Namespace) -> int:
     if args.video is not None:
         from social_foraging.view.bag_source import BagTimeline
         from social_foraging.view.video import write_video
-        frames = write_video(BagTimeline(contents), args.video, args.trial, args.speed)
+        frames = write_video(BagTimeline(contents), args.video, args.trial, args.speed, width=args.video_width)
         written.append(args.video)
         print(f"video: trial {args.trial}, {frames} frames at x{args.speed:g}")
     print(f"wrote {', '.join(str(p) for p in written)}")

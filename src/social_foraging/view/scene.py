@@ -135,6 +135,10 @@ class SceneLayout:
         return cls(f.width, f.height, f.home_x, f.home_y, f.home_radius, parking_ring_radius(scenario),
                    scenario.entities.radius, robots)
 
+    def text_size(self) -> float:
+        """Height of a label's line (m): readable on the field's whole width, whatever its size."""
+        return max(0.25, 0.025 * max(self.width, self.height))
+
     def bounds(self, margin: float = 0.5) -> tuple[float, float, float, float]:
         """(x min, x max, y min, y max) of the field plus ``margin``."""
         return (-self.width / 2 - margin, self.width / 2 + margin, -self.height / 2 - margin, self.height / 2 + margin)
@@ -298,7 +302,8 @@ def _robot_items(layout: SceneLayout, state: TeamState) -> list[Item]:
         items.append(Item(f"robot_{rid}", "robots",
                           discs=(Disc(x, y, look.radius, color, thickness=0.2),),
                           arrows=(Arrow(x, y, yaw, 2.0 * look.radius, TEXT_COLOR, z=0.21),),
-                          labels=(Label(x, y + look.radius + 0.15, robot_label(rid, look, robot), z=0.3),)))
+                          labels=(Label(x, y + look.radius + 0.15, robot_label(rid, look, robot),
+                                        size=layout.text_size(), z=0.3),)))
         ends = [state.entities[t][:2] for t in robot.targets if t in state.entities]
         if robot.active and ends:
             points = tuple(p for end in ends for p in ((x, y), end))
@@ -310,7 +315,8 @@ def _robot_items(layout: SceneLayout, state: TeamState) -> list[Item]:
 def _clock_item(layout: SceneLayout, state: TeamState, seconds: float) -> Item:
     text = f"trial {state.trial_index}  t = {seconds:6.1f} s" + ("" if state.trial_running else "  (between trials)")
     x0, _, _, y1 = layout.bounds(margin=0.0)
-    return Item("clock", "clock", labels=(Label(x0, y1 + 0.35, text, size=0.35),))
+    size = 1.3 * layout.text_size()
+    return Item("clock", "clock", labels=(Label(x0, y1 + 0.1, text, size=size),))
 
 
 def build_scene(layout: SceneLayout, state: TeamState) -> Scene:

@@ -16,7 +16,8 @@ import numpy as np
 
 from social_foraging.errors import InputError
 from social_foraging.view.bag_source import BagTimeline, frame_times
-from social_foraging.view.palette import BACKGROUND
+from social_foraging.view.palette import (BACKGROUND, ENTITY_COLORS, FIELD_COLOR, HOME_COLOR, NO_ROLE_COLOR, PARKING_COLOR,
+                                         ROLE_COLORS, STOPPED_COLOR, TEXT_COLOR)
 from social_foraging.view.scene import Scene, SceneLayout
 
 FORMATS = (".mp4", ".gif")
@@ -24,23 +25,27 @@ DEFAULT_FPS = 10.0
 DEFAULT_WIDTH = 640               # px; a multiple of 16, as H.264 encoders want
 MACRO_BLOCK = 16
 DPI = 100
+VIEW_MARGIN = 1.2                 # m around the field: room for the trial clock above it
+GIF_COLORS = 48                   # the scene has a dozen colours; the rest is anti-aliasing
 
 
-def check_video_options(path: Path, speed: float, fps: float = DEFAULT_FPS) -> None:
-    """InputError (one line) for a file type other than MP4 or GIF, a missing directory, or a bad speed."""
+def check_video_options(path: Path, speed: float, fps: float = DEFAULT_FPS, width: int = DEFAULT_WIDTH) -> None:
+    """InputError (one line) for a file type other than MP4 or GIF, a missing directory, a bad speed or width."""
     if path.suffix.lower() not in FORMATS:
         raise InputError("command line", "--video", f"{path}: must end in .mp4 or .gif")
     if not path.parent.is_dir():
         raise InputError("command line", "--video", f"{path.parent}: no such directory")
     if not (speed > 0 and np.isfinite(speed)):
         raise InputError("command line", "--speed", f"must be a positive number, got {speed}")
+    if not (isinstance(width, int) and width >= MACRO_BLOCK and width % MACRO_BLOCK == 0):
+        raise InputError("command line", "--video-width", f"must be a multiple of {MACRO_BLOCK} px, got {width}")
     if not (fps > 0 and np.isfinite(fps)):
         raise InputError("command line", "--fps", f"must be a positive number, got {fps}")
 
 
 def frame_size(layout: SceneLayout, width: int = DEFAULT_WIDTH) -> tuple[int, int]:
     """(width, height) in px of a frame: the field's aspect, both multiples of 16."""
-    x0, x1, y0, y1 = layout.bounds(margin=0.8)
+    x0, x1, y0, y1 = layout.bounds(margin=VIEW_MARGIN)
     height = round(width * (y1 - y0) / (x1 - x0) / MACRO_BLOCK) * MACRO_BLOCK
     return width, max(MACRO_BLOCK, height)
 
@@ -65,7 +70,7 @@ class _Canvas:
         ax = self.axes
         ax.clear()
         ax.set_facecolor(BACKGROUND)
-        x0, x1, y0, y1 = self.layout.bounds(margin=0.8)
+        x0, x1, y0, y1 = self.layout.bounds(margin=VIEW_MARGIN)
         ax.set_xlim(x0, x1)
         ax.set_ylim(y0, y1)
         ax.set_aspect("equal", adjustable="datalim")
@@ -115,9 +120,31 @@ def _write_mp4(frames, target: Path, fps: float) -> None:
             writer.append_data(frame)
 
 
+def _swatches(width: int, height: int = 32) -> np.ndarray:
+    """A strip with a block of each of the scene's colours, as drawn (blended over the background)."""
+    colors = [*ROLE_COLORS.values(), *ENTITY_COLORS.values(), NO_ROLE_COLOR, STOPPED_COLOR, HOME_COLOR, FIELD_COLOR,
+              PARKING_COLOR, TEXT_COLOR]
+    back = np.array(BACKGROUND[:3])
+    rgb = [np.array(c[:3]) * c[3] + back * (1 - c[3]) for c in colors]
+    block = max(1, width // len(rgb))
+    strip = np.repeat(np.array([np.round(255 * c) for c in rgb], dtype=np.uint8), block, axis=0)
+    strip = np.vstack([strip, np.tile(np.round(255 * back).astype(np.uint8), (width - len(strip), 1))])
+    return np.repeat(strip[np.newaxis], height, axis=0)
+
+
 def _write_gif(frames, target: Path, fps: float) -> None:
     from PIL import Image
-    images = [Image.fromarray(frame).quantize(colors=64, method=Image.Quantize.FASTOCTREE) for frame in frames]
+    # One palette for the whole film: unchanged pixels keep their index from frame to frame, so Pillow
+    # stores each frame as the rectangle that changed. It is the first frame's with every colour of the
+    # scene's palette beside it, so a colour that appears later (a sweeper, a carried entity) is in it.
+    palette = None
+    images = []
+    for frame in frames:
+        image = Image.fromarray(frame)
+        if palette is None:
+            palette = Image.fromarray(np.vstack([frame, _swatches(frame.shape[1])])).quantize(
+                colors=GIF_COLORS, method=Image.Quantize.MEDIANCUT)
+        images.append(image.quantize(palette=palette, dither=Image.Dither.NONE))
     images[0].save(target, format="GIF", save_all=True, append_images=images[1:], duration=round(1000 / fps),
                    loop=0, optimize=True, disposal=1)
 
@@ -127,7 +154,7 @@ def write_video(timeline: BagTimeline, path: Path, trial: int = 0, speed: float 
     """Render trial ``trial`` of the bag into ``path`` (.mp4 or .gif) at ``speed`` sim s per video s;
     the number of frames written."""
     from tqdm import tqdm
-    check_video_options(path, speed, fps)
+    check_video_options(path, speed, fps, width)
     window = timeline.trial(trial)
     if window.end is None:
         raise InputError(str(timeline.contents.path), "--trial", f"trial {trial} has no END in the bag (cut short)")
