@@ -42,6 +42,18 @@ def scenario_path(name_or_path: str | Path) -> Path:
     return shipped_scenario(text)
 
 
+def scenario_option(name_or_path: str | Path, option: str) -> Path:
+    """``scenario_path`` of a command-line option's value: an unknown name or a missing file is an
+    InputError naming the option."""
+    try:
+        path = scenario_path(name_or_path)
+    except InputError as exc:
+        raise InputError("command line", option, exc.problem) from None
+    if not path.is_file():
+        raise InputError("command line", option, f"no scenario file {path}")
+    return path
+
+
 def lossy_links_profile() -> Path:
     """Fast DDS reliability timing for a team across lossy links (heartbeats every 50 ms)."""
     return Path(str(_DATA / "fastdds_lossy_links.xml"))

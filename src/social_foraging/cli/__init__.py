@@ -20,6 +20,7 @@ COMMANDS = {
     "team": "team",
     "hosts": "hosts",
     "scenarios": "scenarios",
+    "soak": "soak",
 }
 GROUPS: dict[str, tuple[str, dict[str, str]]] = {}
 
