@@ -14,19 +14,13 @@ from __future__ import annotations
 
 import argparse
 import os
-import sys
 import time
-from pathlib import Path
 
 import numpy as np
 
-ROOT = Path(__file__).resolve().parents[1]
-sys.path.insert(0, str(ROOT / "src"))
-
-from social_foraging.core.refcounts import use_plain_refcounts  # noqa: E402
-from social_foraging.envs import foraging_v0, physical_v0  # noqa: E402
-from social_foraging.envs.policies import GreedyClosestPolicy, RandomPolicy, run_trial  # noqa: E402
-from social_foraging.errors import InputError, run_cli  # noqa: E402
+from social_foraging.envs import foraging_v0, physical_v0
+from social_foraging.envs.policies import GreedyClosestPolicy, RandomPolicy, run_trial
+from social_foraging.errors import InputError, run_cli
 
 
 class Clock:
@@ -83,7 +77,7 @@ def physical_rate(scenario: str, seconds: float) -> tuple[float, float, int]:
 
 
 def main() -> int:
-    use_plain_refcounts()
+    """Measure and print the environments' rates."""
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--scenario", default="scenario_2", help="scenario name or YAML path (default scenario_2)")
     parser.add_argument("--seconds", type=float, default=5.0, help="measuring time per figure (default 5)")
@@ -112,4 +106,4 @@ def main() -> int:
 
 
 if __name__ == "__main__":
-    run_cli(main)
+    run_cli(main, plain_refcounts=True)

@@ -18,12 +18,8 @@ import signal
 import subprocess
 import sys
 import time
-from pathlib import Path
 
-ROOT = Path(__file__).resolve().parents[1]
-sys.path.insert(0, str(ROOT / "src"))
-
-from social_foraging.errors import InputError, run_cli  # noqa: E402
+from social_foraging.errors import InputError, run_cli
 
 CONTROL_PERIOD = 0.25      # sim s per tick, run_team's default
 DISCOVERY_TIMEOUT = 60.0   # wall s for every echo to match the driver

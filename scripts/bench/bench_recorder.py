@@ -23,10 +23,9 @@ import tempfile
 import time
 from pathlib import Path
 
-sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "src"))
-
-from social_foraging.bag.reader import read_bag  # noqa: E402
-from social_foraging.errors import InputError, run_cli  # noqa: E402
+from social_foraging.bag.reader import read_bag
+from social_foraging.errors import InputError, run_cli
+from social_foraging.experiments.atomic_write import write_text_atomic
 
 
 def _recorder(bag: Path, topics: list[str], env: dict[str, str], log: Path) -> subprocess.Popen:
@@ -112,8 +111,6 @@ def main() -> int:
 
     env = dict(os.environ, ROS_DOMAIN_ID=str(args.domain_id),
                ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST")
-    env["PYTHONPATH"] = os.pathsep.join(
-        p for p in (str(Path(__file__).resolve().parents[1] / "src"), env.get("PYTHONPATH")) if p)
     rclpy.init(domain_id=args.domain_id)
     node = Node("bench_publisher")
     results = []
@@ -142,7 +139,7 @@ def main() -> int:
         else:
             print(f"size {size} B: drops at every rate tried")
     if args.json:
-        args.json.write_text(json.dumps(results, indent=2) + "\n")
+        write_text_atomic(args.json, json.dumps(results, indent=2) + "\n")
     return 0
 
 

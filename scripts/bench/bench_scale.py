@@ -28,11 +28,7 @@ from pathlib import Path
 import numpy as np
 from tqdm import tqdm
 
-ROOT = Path(__file__).resolve().parents[1]
-sys.path.insert(0, str(ROOT / "src"))
-
-from social_foraging.core.refcounts import use_plain_refcounts  # noqa: E402
-from social_foraging.errors import InputError, run_cli  # noqa: E402
+from social_foraging.errors import InputError, run_cli
 
 CONDITIONS = ("social", "non_social")
 
@@ -96,7 +92,7 @@ def _positive_list(text: str, name: str) -> list[int]:
 
 
 def main() -> int:
-    use_plain_refcounts()
+    """Train every configuration in a fresh process (or be that process) and print the table."""
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--robots", default="2 5 10 20 50", help="team sizes m (default '2 5 10 20 50')")
     parser.add_argument("--entities", default="20 50 100 200", help="entity counts n (default '20 50 100 200')")
@@ -146,4 +142,4 @@ def main() -> int:
 
 
 if __name__ == "__main__":
-    sys.exit(run_cli(main))
+    run_cli(main, plain_refcounts=True)

@@ -15,7 +15,7 @@ their means:
 - --compare-executors: the SingleThreadedExecutor against the EventsExecutor (nodes/spin.py).
 
 A sweep (``--robots``) runs one trial per team size m (scenario 2 for m = 5, else
-config/scenarios/team_<m>.yaml), recorder off and on, and prints per run the real-time factor, the
+the shipped team_<m>), recorder off and on, and prints per run the real-time factor, the
 team's CPU seconds, the peak of the summed RSS of all the team's processes (sampled every 0.2 s) and
 the start-up time (spawn to the world's first step); ``--plot`` draws them against m.
 """
@@ -26,20 +26,15 @@ import argparse
 import os
 import resource
 import statistics
-import sys
 from dataclasses import replace
 from pathlib import Path
 
-ROOT = Path(__file__).resolve().parents[1]
-sys.path.insert(0, str(ROOT / "src"))
-
-from social_foraging.core.refcounts import use_plain_refcounts  # noqa: E402
-from social_foraging.errors import run_cli  # noqa: E402
-from social_foraging.nodes.lean_node import QOS_EVENTS_ENV  # noqa: E402
-from social_foraging.nodes.executors import EXECUTORS  # noqa: E402
-from social_foraging.team.options import DEFAULT_SCENARIO, TeamOptions  # noqa: E402
-from social_foraging.team.report import TeamResult  # noqa: E402
-from social_foraging.team.run import run_team  # noqa: E402
+from social_foraging.errors import run_cli
+from social_foraging.nodes.lean_node import QOS_EVENTS_ENV
+from social_foraging.nodes.executors import EXECUTORS
+from social_foraging.team.options import DEFAULT_SCENARIO, TeamOptions
+from social_foraging.team.report import TeamResult
+from social_foraging.team.run import run_team
 
 # variant label -> (value of QOS_EVENTS_ENV in the team's processes, executor)
 COMPARISONS = {
@@ -108,10 +103,9 @@ def _descendants_rss_kb(root: int) -> int:
 
 def _sweep(args, options: TeamOptions) -> int:
     """One trial per team size, recorder off and on: the scaling table (and plot)."""
-    scenarios = ROOT / "config" / "scenarios"
     rows = []
     for m in args.robots:
-        scenario = scenarios / ("scenario_2.yaml" if m == 5 else f"team_{m}.yaml")
+        scenario = "scenario_2" if m == 5 else f"team_{m}"      # shipped scenarios, by name
         for record in (False, True):
             with _PeakMemory() as memory:
                 result, cpu = _run(replace(options, scenario=scenario, trials=1, record=record))
@@ -148,9 +142,8 @@ def _plot(rows, path: Path) -> None:
 
 def main() -> int:
     """Run the benchmark workload and print its figures."""
-    use_plain_refcounts()
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    parser.add_argument("--scenario", type=Path, default=DEFAULT_SCENARIO)
+    parser.add_argument("--scenario", type=Path, default=DEFAULT_SCENARIO, help="scenario name or YAML path (default scenario_2)")
     parser.add_argument("--trials", type=int, default=3)
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--record", action="store_true", help="also run the recorder (as run_team does by default)")
@@ -199,4 +192,4 @@ def main() -> int:
 
 
 if __name__ == "__main__":
-    run_cli(main)
+    run_cli(main, plain_refcounts=True)

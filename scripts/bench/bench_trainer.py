@@ -10,22 +10,17 @@ experiments x 10,000 trials on ``--workers`` cores, extrapolated from measured e
 from __future__ import annotations
 
 import argparse
-import sys
 import time
-from pathlib import Path
 
 import numpy as np
 
-ROOT = Path(__file__).resolve().parents[1]
-sys.path.insert(0, str(ROOT / "src"))
-
-from social_foraging.core import kernels  # noqa: E402
-from social_foraging.core.learners import tables_equal  # noqa: E402
-from social_foraging.core.refcounts import use_plain_refcounts  # noqa: E402
-from social_foraging.core.scenario import place_entities  # noqa: E402
-from social_foraging.core.trainer import Condition, run_experiment  # noqa: E402
-from social_foraging.errors import InputError, run_cli  # noqa: E402
-from social_foraging.scenario_file import load_scenario  # noqa: E402
+from social_foraging.core import kernels
+from social_foraging.core.learners import tables_equal
+from social_foraging.core.scenario import place_entities
+from social_foraging.core.trainer import Condition, run_experiment
+from social_foraging.errors import InputError, run_cli
+from social_foraging.resources import scenario_path, shipped_scenario
+from social_foraging.scenario_file import load_scenario
 
 CONDITIONS = (Condition.social_default(), Condition.non_social())
 STUDY_EXPERIMENTS = 200
@@ -40,10 +35,10 @@ def workload(scenario, placement, n_trials: int, fast: bool, seed: int):
 
 
 def main() -> int:
-    use_plain_refcounts()
+    """Time the fast and the plain path, check they agree, estimate the full study."""
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--scenario", default=str(ROOT / "config" / "scenarios" / "scenario_2.yaml"),
-                        help="scenario of the fast/plain workload (default scenario_2)")
+    parser.add_argument("--scenario", default="scenario_2",
+                        help="scenario name or YAML path of the fast/plain workload (default scenario_2)")
     parser.add_argument("--trials", type=int, default=100, help="trials per condition in the workload (default 100)")
     parser.add_argument("--sample-experiments", type=int, default=2,
                         help="experiments per scenario and condition measured for the study estimate (default 2)")
@@ -55,7 +50,7 @@ def main() -> int:
         raise InputError("--sample-experiments", "", f"must be >= 1, got {args.sample_experiments}")
     if args.workers < 1:
         raise InputError("--workers", "", f"must be >= 1, got {args.workers}")
-    scenario = load_scenario(args.scenario)
+    scenario = load_scenario(scenario_path(args.scenario))
     placement = place_entities(scenario, np.random.default_rng(2024))
 
     start = time.perf_counter()
@@ -88,7 +83,7 @@ def main() -> int:
 
     total_single_core = 0.0
     for number in (1, 2, 3):
-        study_scenario = load_scenario(ROOT / "config" / "scenarios" / f"scenario_{number}.yaml")
+        study_scenario = load_scenario(shipped_scenario(f"scenario_{number}"))
         for condition in CONDITIONS:
             start = time.perf_counter()
             for e in range(args.sample_experiments):
@@ -105,4 +100,4 @@ def main() -> int:
 
 
 if __name__ == "__main__":
-    run_cli(main)
+    run_cli(main, plain_refcounts=True)

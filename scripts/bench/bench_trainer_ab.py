@@ -20,15 +20,15 @@ import subprocess
 import sys
 from pathlib import Path
 
-ROOT = Path(__file__).resolve().parents[1]
-sys.path.insert(0, str(ROOT / "src"))
+from social_foraging.errors import InputError, run_cli
 
-from social_foraging.errors import InputError, run_cli  # noqa: E402
+THIS_CHECKOUT = Path(__file__).resolve().parents[2]      # scripts/bench/ is two below the root
 
+# Run with the checkout's src/ first on PYTHONPATH, so it imports that checkout's package, whichever is installed.
 WORKER = r"""
 import json, sys, time
 import numpy as np
-sys.path.insert(0, sys.argv[1] + "/src")
+import social_foraging
 try:
     from social_foraging.core.refcounts import use_plain_refcounts
 except ImportError:     # a checkout from before the choice: its core chose (plain or not) on import
@@ -52,26 +52,29 @@ for name, placement_seed, trials in items:
             run_experiment(scenario, condition, placement, trials, np.random.default_rng(7))
             best = min(best, time.process_time() - start)
         out[f"{name} {condition.label} x{trials}"] = best
-print(json.dumps(out))
+print(json.dumps({"package": social_foraging.__file__, "best": out}))
 """
 
 
 def run_round(checkout: Path, repeats: int, core: int) -> dict[str, float]:
     """One fresh process timing every item in ``checkout``."""
     command = [sys.executable, "-c", WORKER, str(checkout), str(repeats)]
-    if hasattr(os, "sched_setaffinity"):
-        result = subprocess.run(command, capture_output=True, text=True, preexec_fn=lambda: os.sched_setaffinity(0, {core}))
-    else:
-        result = subprocess.run(command, capture_output=True, text=True)
+    source = checkout / "src"
+    env = {**os.environ, "PYTHONPATH": os.pathsep.join(p for p in (str(source), os.environ.get("PYTHONPATH")) if p)}
+    pin = {"preexec_fn": lambda: os.sched_setaffinity(0, {core})} if hasattr(os, "sched_setaffinity") else {}
+    result = subprocess.run(command, capture_output=True, text=True, env=env, **pin)
     if result.returncode != 0:
         raise RuntimeError(f"{checkout}: worker failed: {result.stderr.strip().splitlines()[-1:]}")
-    return json.loads(result.stdout)
+    done = json.loads(result.stdout)
+    if source not in Path(done["package"]).resolve().parents:
+        raise RuntimeError(f"{checkout}: the worker imported {done['package']}, not this checkout's package")
+    return done["best"]
 
 
 def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("a", type=Path, help="checkout A (e.g. main)")
-    parser.add_argument("b", type=Path, nargs="?", default=ROOT, help="checkout B (default: this one)")
+    parser.add_argument("b", type=Path, nargs="?", default=THIS_CHECKOUT, help="checkout B (default: this one)")
     parser.add_argument("--rounds", type=int, default=4, help="alternating rounds (default 4)")
     parser.add_argument("--repeats", type=int, default=15, help="timings per item in a round, the best kept (default 15)")
     args = parser.parse_args()
