@@ -143,7 +143,8 @@ def _plot(rows, path: Path) -> None:
 def main() -> int:
     """Run the benchmark workload and print its figures."""
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    parser.add_argument("--scenario", type=Path, default=DEFAULT_SCENARIO, help="scenario name or YAML path (default scenario_2)")
+    parser.add_argument("--scenario", type=Path, default=DEFAULT_SCENARIO,
+                        help="scenario name or YAML path (default scenario_2)")
     parser.add_argument("--trials", type=int, default=3)
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--record", action="store_true", help="also run the recorder (as run_team does by default)")

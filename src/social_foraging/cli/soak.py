@@ -25,10 +25,12 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--seeds", type=int, default=20, help="seeds per scenario (default 20)")
     parser.add_argument("--first-seed", type=int, default=0, help="first seed (default 0)")
     parser.add_argument("--trials", type=int, default=500, help="trials per experiment (default 500)")
-    parser.add_argument("--random", type=int, default=0, help="random valid scenarios per scenario and seed (default 0)")
+    parser.add_argument("--random", type=int, default=0,
+                        help="random valid scenarios per scenario and seed (default 0)")
     parser.add_argument("--random-trials", type=int, default=50,
                         help="trials per random-scenario experiment (default 50)")
-    parser.add_argument("--train-trials", type=int, default=10000, help="fast-trainer trials per policy (default 10000)")
+    parser.add_argument("--train-trials", type=int, default=10000,
+                        help="fast-trainer trials per policy (default 10000)")
     parser.add_argument("--workers", type=int, default=1, help="processes (default 1)")
     parser.add_argument("--policy-dir", type=Path, default=None,
                         help="policy cache (default results/policies under the current directory)")

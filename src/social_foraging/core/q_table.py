@@ -11,7 +11,7 @@ eq. 6 bound.
 The table is a numba typed dict from the eq. 6 mixed-radix index (``abstract_state.encode_state``)
 to a float64 row. eta is stored as float64 in the row (trial indices are exact below 2^53), so
 one lookup serves both levels. Measured against open addressing and a state -> row-index dict
-(``scripts/bench_scale.py``), the lookup is a small share of a decision, which scans every entity.
+(``scripts/bench/bench_scale.py``), the lookup is a small share of a decision, which scans every entity.
 """
 
 from __future__ import annotations

@@ -3,7 +3,7 @@
 The Jazzy executor rebuilds its wait set from every entity of the node on every wake-up, in
 Python, and by default each publisher and subscription brings two event handlers (incompatible
 QoS, incompatible type). A robot then woke about seven times per control tick, so these handlers cost
-the team a sixth to a quarter of its real-time factor (``python scripts/bench_team.py --compare-qos-events``).
+the team a sixth to a quarter of its real-time factor (``python scripts/bench/bench_team.py --compare-qos-events``).
 A QoS mismatch is still reported by the other side (``ros2 topic echo``, RViz); the recorder
 matches its requests to what publishers offer. ``SOCIAL_FORAGING_QOS_EVENTS=1`` in a node's
 environment brings rclpy's default handlers back, for debugging a mismatch.

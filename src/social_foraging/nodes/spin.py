@@ -2,7 +2,7 @@
 
 The EventsExecutor (``rclpy.experimental``, in Jazzy's rclpy 7.1) dispatches from C++ and does not
 rebuild a wait set in Python on every wake-up, so a robot costs markedly less CPU per tick
-(``python scripts/bench_team.py --compare-executors``). It is experimental upstream; it is the
+(``python scripts/bench/bench_team.py --compare-executors``). It is experimental upstream; it is the
 default because the whole suite passes with it (the recorder's no-message-lost test included: the
 recorder itself keeps the SingleThreadedExecutor), and ``executor: single_threaded`` /
 ``run_team.py --executor single_threaded`` stays an option; lockstep gives the same trials with either
