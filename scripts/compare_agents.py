@@ -4,7 +4,7 @@
     python scripts/compare_agents.py                                   # scenario 2, 10 placements x 1,000 trials
     python scripts/compare_agents.py --scenario scenario_3 --experiments 20 --trials 2000
 
-The policies and the comparison are ``social_foraging.experiments.agent_comparison``. Writes
+The policies and the comparison are ``social_foraging.envs.agent_comparison``. Writes
 ``compare_agents.csv`` (every trial) and ``compare_agents.png`` (learning curves, or ``--plot PATH``)
 to ``--out``.
 """
@@ -19,7 +19,7 @@ from social_foraging.errors import run_cli
 
 def main() -> int:
     """Parse the command line, run the comparison and print its table."""
-    from social_foraging.experiments.agent_comparison import compare_agents
+    from social_foraging.envs.agent_comparison import compare_agents
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--scenario", default="scenario_2", help="scenario name or YAML path (default scenario_2)")
     parser.add_argument("--experiments", type=int, default=10, help="placements, each with fresh learners (default 10)")

@@ -5,7 +5,7 @@
     python scripts/physical_gap.py --robots 10 --condition non_social --trials 5 --plot docs/physical_gap.png
     python scripts/physical_gap.py --scenarios my_team.yaml --condition both
 
-The study and its robot-tick classes are ``social_foraging.experiments.physical_gap``.
+The study and its robot-tick classes are ``social_foraging.team.physical_gap``.
 """
 
 from __future__ import annotations
@@ -18,7 +18,7 @@ from social_foraging.errors import run_cli
 
 def main() -> int:
     """Parse the command line and print the study's table."""
-    from social_foraging.experiments.physical_gap import CONDITION_CHOICES, gap_study
+    from social_foraging.team.physical_gap import CONDITION_CHOICES, gap_study
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--robots", default="5,10,20", help="team sizes (the shipped team_<m> scenarios)")
     parser.add_argument("--scenarios", help="comma-separated scenario names or files instead of --robots")

@@ -40,7 +40,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 def run(args: argparse.Namespace) -> int:
     """Build the jobs, run them with a progress bar, print the summary; 1 when anything failed."""
-    from social_foraging.experiments.soak import run_soak, soak_jobs, summary_text
+    from social_foraging.team.soak import run_soak, soak_jobs, summary_text
     from social_foraging.resources import results_dir
     policy_dir = args.policy_dir if args.policy_dir is not None else results_dir() / "policies"
     out = args.out if args.out is not None else results_dir() / "soak" / "soak.json"

@@ -3,5 +3,5 @@
 ``foraging_v0``: the paper's abstract event-driven task (the trainer's simulator, decisions taken by
 the caller). ``physical_v0``: the same agents, spaces and rewards on the pymunk world, each decision
 executed by the go-to-goal controller tick by tick. ``policies`` holds baselines and the paper's
-learners driven through these environments.
+learners driven through these environments; ``agent_comparison`` compares them on the same placements.
 """

@@ -8,5 +8,7 @@
 - ``hosts``: simulated hosts (network namespaces) for runs across a network;
 - ``run``: the run itself, from spawning the processes to collecting their summaries;
 - ``report``: what the run measured, crash diagnosis, the per-trial table;
-- ``in_process``: the same team stepped in one process, without ROS (it predicts a lockstep run exactly).
+- ``in_process``: the same team stepped in one process, without ROS (it predicts a lockstep run exactly);
+- ``soak``: the in-process team over many seeds and trials, the physical invariants checked every tick;
+- ``physical_gap``: where the in-process team's time goes, against the abstract simulator's prediction.
 """

@@ -1,4 +1,4 @@
-"""experiments.agent_comparison: every policy on the same placements, its files and its bad input."""
+"""envs.agent_comparison: every policy on the same placements, its files and its bad input."""
 
 from __future__ import annotations
 
@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from social_foraging.errors import InputError
-from social_foraging.experiments.agent_comparison import CSV_NAME, ENTRIES, PLOT_NAME, compare_agents
+from social_foraging.envs.agent_comparison import CSV_NAME, ENTRIES, PLOT_NAME, compare_agents
 
 
 def _trials(csv: str) -> dict[str, np.ndarray]:

@@ -1,11 +1,11 @@
-"""experiments.physical_gap: the robot-tick classes, the teams a command line names, and one team measured."""
+"""team.physical_gap: the robot-tick classes, the teams a command line names, and one team measured."""
 
 from __future__ import annotations
 
 import pytest
 
 from social_foraging.errors import InputError
-from social_foraging.experiments.physical_gap import CLASSES, classify, gap_study, measure, report, team_files
+from social_foraging.team.physical_gap import CLASSES, classify, gap_study, measure, report, team_files
 from social_foraging.resources import shipped_scenario
 
 PERIOD = 0.25

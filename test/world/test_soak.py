@@ -1,4 +1,4 @@
-"""experiments.soak and ``social-foraging soak``: the jobs, the failure lines, a short soak end to end."""
+"""team.soak and ``social-foraging soak``: the jobs, the failure lines, a short soak end to end."""
 
 from __future__ import annotations
 
@@ -12,7 +12,7 @@ import pytest
 
 from social_foraging.cli import main as social_foraging
 from social_foraging.errors import InputError
-from social_foraging.experiments.soak import failure_line, soak_jobs, summary
+from social_foraging.team.soak import failure_line, soak_jobs, summary
 
 REPO = Path(__file__).resolve().parents[2]
 
