@@ -91,15 +91,24 @@ def dask_cluster(directory: Path, workers: int = 2, env: dict | None = None) -> 
             end_process(process)
 
 
+def job_name(job: Job) -> str:
+    """The name of a job in the gate's files."""
+    return f"{job.scenario}_{job.condition}_{job.experiment}"
+
+
 def gated_run_job(job: Job) -> JobOutcome:
     """``run_job``, after leaving a marker ``<pid>_<job>`` in the gate directory and waiting until the
-    gate's ``open`` file exists (the test opens it once it has killed a worker that holds a job)."""
+    gate's ``open`` file exists, or ``open_<job>`` for this job alone (the test opens the gate once it has
+    killed a worker that holds a job)."""
     gate = Path(os.environ[GATE_ENV])
-    (gate / f"{os.getpid()}_{job.scenario}_{job.condition}_{job.experiment}").touch()
-    wait_for(lambda: (gate / "open").exists(), "the gate to open", timeout=600.0)
+    name = job_name(job)
+    (gate / f"{os.getpid()}_{name}").touch()
+    wait_for(lambda: (gate / "open").exists() or (gate / f"open_{name}").exists(), "the gate to open",
+             timeout=600.0)
     return run_job(job)
 
 
 def markers(gate: Path) -> list[tuple[int, str]]:
     """(worker pid, job) of every job started behind the gate."""
-    return [(int(p.name.split("_", 1)[0]), p.name.split("_", 1)[1]) for p in gate.iterdir() if p.name != "open"]
+    return [(int(p.name.split("_", 1)[0]), p.name.split("_", 1)[1]) for p in gate.iterdir()
+            if not p.name.startswith("open")]

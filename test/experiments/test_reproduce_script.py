@@ -95,6 +95,7 @@ def _refused_address():
     (["--trials", "0"], "--trials"),
     (["--workers", "two"], "--workers"),
     (["--seed", "-3"], "--seed"),
+    (["--worker-timeout", "0"], "--worker-timeout"),
     (["--scenario", "scenario_9"], "scenario_9"),
     (["--scenario", "scenario_2", "--scenario", "scenario_2"], "given twice"),
     (["--bogus"], "--bogus"),

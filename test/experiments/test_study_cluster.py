@@ -12,28 +12,14 @@ import threading
 import pytest
 
 from social_foraging.experiments.pipeline import reproduce
-from social_foraging.experiments.study_config import StudyConfig
 
 from dask_processes import GATE_ENV, REPO, dask_cluster, gated_run_job, markers, wait_for
-
-# Six jobs with the real core: scenario 2, both conditions, the default reading only.
-CONFIG = StudyConfig(scenarios=("scenario_2",), experiments=3, trials=40, final_window=10, ablation=False,
-                     readings=("paper_table_1",), workers=1, seed=5)
-CONFIG_ARGS = ["--scenario", "scenario_2", "--experiments", "3", "--trials", "40", "--final-window", "10",
-               "--no-ablation", "--readings", "paper_table_1", "--seed", "5"]
-
-
-def result_files(out):
-    # run.json records the run (wall time, workers, scheduler); everything else is result data.
-    return {p.name: p.read_bytes() for p in sorted(out.iterdir()) if p.suffix in (".csv", ".json", ".md")
-            and p.name != "run.json"}
+from study_support import CONFIG, CONFIG_ARGS, local_result_files, result_files
 
 
 @pytest.fixture(scope="module")
 def local_files(tmp_path_factory):
-    out = tmp_path_factory.mktemp("local")
-    reproduce(dataclasses.replace(CONFIG, out=str(out)), argv=["test"], progress=False)
-    return result_files(out)
+    return local_result_files(tmp_path_factory.mktemp("local"))
 
 
 @pytest.mark.slow

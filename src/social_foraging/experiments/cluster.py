@@ -4,6 +4,8 @@ Each job becomes one Dask task, submitted at once with its plan index as priorit
 reduced in plan order as they arrive, so the data are the local run's, byte for byte, whatever the
 cluster's size. A worker that dies takes its running and queued tasks with it; the scheduler runs
 them again on the others (a job is a pure function of its seed, so the rerun gives the same outcome).
+A task that was running on every worker that died (Dask's ``KilledWorker``, after its allowed failures),
+or a cluster left without any worker for ``--worker-timeout`` seconds, stops the study with one line.
 Outcomes travel over Dask's own wire serialization only; nothing the study writes is a pickle.
 
 Every worker must run the same social_foraging code as the client: each task checks a fingerprint
@@ -15,15 +17,20 @@ from __future__ import annotations
 import functools
 import hashlib
 import logging
+import math
 import re
 import socket
+import time
 import uuid
 from pathlib import Path
 from typing import Callable, Iterator
 
 from social_foraging.errors import InputError
+from social_foraging.experiments.workers import StudyStopped, describe
 
 CONNECT_TIMEOUT_S = 10.0      # a reachable scheduler answers in milliseconds
+POLL_S = 0.1                  # s between looks for finished tasks (as_completed's own wait step)
+WORKER_CHECK_S = 1.0          # s between counts of the scheduler's workers while none has finished
 ADDRESS = re.compile(r"^(tcp)://(\[[0-9A-Fa-f:.]+\]|[A-Za-z0-9_.-]+):(\d{1,5})$")
 PACKAGE = Path(__file__).resolve().parents[1]
 
@@ -88,11 +95,36 @@ def cluster_workers(client) -> int:
     return len(client.scheduler_info()["workers"])
 
 
-def cluster_outcomes(client, jobs: list, job_runner: Callable, on_done: Callable) -> Iterator:
-    """Run ``jobs`` on the cluster; yield their outcomes in plan order, calling ``on_done`` as each arrives.
+def _worker_count(client) -> int:
+    """Workers the scheduler has now; 0 when the scheduler cannot be asked (it is gone too)."""
+    try:
+        return len(client.nthreads())
+    except (OSError, TimeoutError):
+        return 0
 
-    Keys are unique to this run, so two studies on one scheduler never share a result. An outcome
-    that arrives early waits in memory only until those before it are in.
+
+def _outcome(future, jobs: list, index_of: dict):
+    """The outcome of a finished future; one-line errors for other code and for a job that kills workers."""
+    from distributed import KilledWorker
+
+    try:
+        return future.result()
+    except CodeMismatch as exc:
+        raise InputError("--scheduler", "", f"a worker runs other social_foraging code: {exc}; "
+                                            "install the same version on every worker") from None
+    except KilledWorker as exc:
+        job = jobs[index_of[exc.task]] if exc.task in index_of else None
+        name = describe(job) if job is not None else str(exc.task)
+        raise StudyStopped(f"{name} was running on each of {exc.allowed_failures + 1} Dask workers that died "
+                           "(KilledWorker)") from None
+
+
+def cluster_outcomes(client, jobs: list, job_runner: Callable, worker_timeout: float) -> Iterator:
+    """Run ``jobs`` on the cluster; yield ``(index, outcome)`` of each as it finishes.
+
+    Keys are unique to this run, so two studies on one scheduler never share a result. When the cluster has
+    had no worker for ``worker_timeout`` s the study stops (StudyStopped); whatever way this ends, the jobs
+    not finished are cancelled on the scheduler.
     """
     from distributed import as_completed
 
@@ -102,23 +134,43 @@ def cluster_outcomes(client, jobs: list, job_runner: Callable, on_done: Callable
                              priority=-index, pure=False)
                for index, job in enumerate(jobs)]
     index_of = {future.key: index for index, future in enumerate(futures)}
-    arrived: dict[int, object] = {}
     finished: set[int] = set()
-    following = 0
+    completed = as_completed(futures, loop=client.loop)
+    absent = _Absence(client, worker_timeout)
     try:
-        for future in as_completed(futures, loop=client.loop):
-            try:
-                outcome = future.result()
-            except CodeMismatch as exc:
-                raise InputError("--scheduler", "", f"a worker runs other social_foraging code: {exc}; "
-                                                    "install the same version on every worker") from None
-            index = index_of[future.key]
-            arrived[index] = outcome
-            finished.add(index)
-            future.release()
-            on_done(outcome)
-            while following in arrived:
-                yield arrived.pop(following)
-                following += 1
+        while not completed.is_empty():
+            if not completed.has_ready():
+                absent.check()
+                time.sleep(POLL_S)
+                continue
+            for future in completed.next_batch(block=False):
+                outcome = _outcome(future, jobs, index_of)
+                index = index_of[future.key]
+                finished.add(index)
+                future.release()
+                yield index, outcome
     finally:
         client.cancel([f for index, f in enumerate(futures) if index not in finished])
+
+
+class _Absence:
+    """How long the cluster has had no worker; StudyStopped once that is longer than ``timeout`` s."""
+
+    def __init__(self, client, timeout: float) -> None:
+        self._client = client
+        self._timeout = timeout
+        self._checked = -math.inf
+        self._since: float | None = None
+
+    def check(self) -> None:
+        now = time.monotonic()
+        if now - self._checked < WORKER_CHECK_S:
+            return
+        self._checked = now
+        if _worker_count(self._client):
+            self._since = None
+            return
+        self._since = now if self._since is None else self._since
+        if now - self._since > self._timeout:
+            raise StudyStopped(f"the Dask cluster at {self._client.scheduler.address} has had no worker for "
+                               f"{self._timeout:g} s")

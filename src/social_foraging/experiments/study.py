@@ -15,7 +15,7 @@ from __future__ import annotations
 
 import dataclasses
 import functools
-import multiprocessing
+import sys
 import time
 import zlib
 from dataclasses import dataclass, field
@@ -24,9 +24,10 @@ from typing import Callable, Iterable, Iterator
 import numpy as np
 from tqdm import tqdm
 
-from social_foraging.errors import InputError
+from social_foraging.experiments.cluster import cluster_outcomes, cluster_workers
 from social_foraging.experiments.stats import convergence_trial, t_critical
 from social_foraging.experiments.study_config import StudyConfig, scenario_label
+from social_foraging.experiments.workers import in_plan_order, local_outcomes
 
 SOCIAL = "social"
 NON_SOCIAL = "non_social"
@@ -290,22 +291,6 @@ class StudyResult:
     workers: int  # local worker processes, or the cluster's workers when the study started
 
 
-def _local_outcomes(jobs: list[Job], job_runner: Callable[[Job], JobOutcome], workers: int,
-                    on_done: Callable[[JobOutcome], None]) -> Iterator[JobOutcome]:
-    def pooled() -> Iterator[JobOutcome]:
-        if workers <= 1:
-            yield from map(job_runner, jobs)
-            return
-        # spawn: workers start clean (no inherited threads or locks); imap keeps plan order.
-        # An InputError raised in a worker is re-raised here, intact (it pickles).
-        with multiprocessing.get_context("spawn").Pool(workers) as pool:
-            yield from pool.imap(job_runner, jobs, chunksize=1)
-
-    for outcome in pooled():
-        on_done(outcome)
-        yield outcome
-
-
 def reduce_outcomes(config: StudyConfig, outcomes: Iterable[JobOutcome]) -> dict[tuple[str, str], ConditionResult]:
     """Aggregate job outcomes (in plan order) into one ConditionResult per (scenario, condition)."""
     accumulators: dict[tuple[str, str], _Accumulator] = {}
@@ -315,23 +300,45 @@ def reduce_outcomes(config: StudyConfig, outcomes: Iterable[JobOutcome]) -> dict
 
 
 def run_study(config: StudyConfig, *, progress: bool = True,
-              job_runner: Callable[[Job], JobOutcome] = run_job, client=None) -> StudyResult:
+              job_runner: Callable[[Job], JobOutcome] = run_job, client=None, store=None) -> StudyResult:
     """Run every job of ``config`` (``job_runner`` must be a picklable top-level function) on local worker
-    processes, or on the Dask cluster of ``client`` (``experiments.cluster.connect``) when given."""
-    jobs = plan_jobs(config)
-    workers = max(1, min(config.workers, len(jobs)))
-    started = time.perf_counter()
-    bar = tqdm(total=len(jobs), unit="exp", desc="study", disable=not progress, dynamic_ncols=True)
-    with bar:
-        def done(outcome: JobOutcome) -> None:
-            bar.set_postfix_str(f"{outcome.scenario} {outcome.condition}", refresh=False)
-            bar.update(1)
+    processes, or on the Dask cluster of ``client`` (``experiments.cluster.connect``) when given.
 
+    With a ``store`` (``experiment_store.ExperimentStore``) each outcome is saved as it arrives, and with
+    ``config.resume`` the jobs it already holds are loaded from it instead of run.
+    """
+    jobs = plan_jobs(config)
+    resuming = config.resume and store is not None
+    saved = {i for i, job in enumerate(jobs) if store.has(job)} if resuming else set()
+    if resuming:
+        _report_resume(store, jobs, saved)
+    todo = [i for i in range(len(jobs)) if i not in saved]
+    workers = max(1, min(config.workers, len(todo)))
+    started = time.perf_counter()
+    bar = tqdm(total=len(jobs), initial=len(saved), unit="exp", desc="study", disable=not progress,
+               dynamic_ncols=True)
+    with bar:
         if client is None:
-            outcomes = _local_outcomes(jobs, job_runner, workers, done)
+            runs = local_outcomes([jobs[i] for i in todo], job_runner, workers)
         else:
-            from social_foraging.experiments.cluster import cluster_outcomes, cluster_workers
             workers = cluster_workers(client)
-            outcomes = cluster_outcomes(client, jobs, job_runner, done)
+            runs = cluster_outcomes(client, [jobs[i] for i in todo], job_runner, config.worker_timeout)
+
+        def arrivals() -> Iterator[tuple[int, JobOutcome]]:
+            for position, outcome in runs:
+                if store is not None:
+                    store.save(jobs[todo[position]], outcome)
+                bar.set_postfix_str(f"{outcome.scenario} {outcome.condition}", refresh=False)
+                bar.update(1)
+                yield todo[position], outcome
+
+        outcomes = in_plan_order(len(jobs), arrivals(), lambda i: store.load(jobs[i]) if i in saved else None)
         conditions = reduce_outcomes(config, outcomes)
     return StudyResult(config, conditions, time.perf_counter() - started, len(jobs), workers)
+
+
+def _report_resume(store, jobs: list[Job], saved: set[int]) -> None:
+    """One line on stderr: what ``--resume`` reuses, and how many saved files it does not (another key)."""
+    others = store.other_keys(jobs)
+    note = f"; {others} saved under other settings, scenario files or code run again" if others else ""
+    tqdm.write(f"resuming: {len(saved)} of {len(jobs)} experiments saved in {store.directory}{note}", file=sys.stderr)

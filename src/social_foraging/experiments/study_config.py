@@ -4,6 +4,7 @@ documented dataclass, filled from the command line by ``scripts/reproduce_paper.
 from __future__ import annotations
 
 import dataclasses
+import math
 import os
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -46,8 +47,15 @@ class StudyConfig:
     scheduler: str | None = None
     """Address of a Dask scheduler (``tcp://HOST:PORT``) to run the experiments on instead of local worker
     processes (then ``workers`` is unused); results do not depend on it."""
+    worker_timeout: float = 60.0
+    """Seconds the study waits while the Dask cluster has no worker before it stops (exit 1, what finished is
+    saved); local workers are not replaced, so a local study stops when its last worker is gone."""
     out: str = "results/paper"
-    """Output directory for figures, CSVs, report.md and run.json."""
+    """Output directory for figures, CSVs, report.md and run.json; finished experiments are saved in its
+    ``experiments/`` as they complete (``experiment_store``), until the report is written."""
+    resume: bool = False
+    """Reuse the experiments an interrupted run saved in ``out`` (those of this run's settings, scenario files
+    and code only) and run just the missing ones; the results are those of an uninterrupted run."""
     ablation: bool = True
     """Also run the ablation: each social component switched off in turn."""
     ablation_scenario: str = "scenario_3"
@@ -124,6 +132,9 @@ def validate(config: StudyConfig) -> StudyConfig:
         value = getattr(config, name)
         if isinstance(value, bool) or not isinstance(value, int) or value < 1:
             raise InputError(f"--{name.replace('_', '-')}", "", f"must be a positive integer, got {value!r}")
+    if not (isinstance(config.worker_timeout, (int, float)) and 0 < config.worker_timeout < math.inf):
+        raise InputError("--worker-timeout", "", f"must be a positive number of seconds, "
+                                                 f"got {config.worker_timeout!r}")
     if isinstance(config.seed, bool) or not isinstance(config.seed, int) or config.seed < 0:
         raise InputError("--seed", "", f"must be a non-negative integer, got {config.seed!r}")
     for name in ("convergence_fraction", "confidence", "significance"):

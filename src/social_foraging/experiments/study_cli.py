@@ -1,0 +1,132 @@
+"""Reproduce the paper's Monte Carlo study (Sun, Ray, Kralik, Shi; Sec. IV): figures 6-8, the ablation,
+report.md, CSV tables and run.json in --out.
+
+    reproduce_paper.py                      # the full study: 3 scenarios x 200 x 10,000
+    reproduce_paper.py --quick --out /tmp/q # a tiny run
+    reproduce_paper.py --scenario scenario_2 --experiments 20 --trials 2000
+    reproduce_paper.py --beyond-the-paper   # also teams of 2-50 robots ("Beyond the paper")
+    reproduce_paper.py --scheduler tcp://10.0.0.5:8786   # the experiments on a Dask cluster
+    reproduce_paper.py --resume             # after a stop: run only the experiments not saved yet
+
+Exit codes: 0 done; 1 the study stopped (its workers are gone, or an experiment killed every worker it ran
+on), what finished is saved; 2 bad input; 130 Ctrl-C, what finished is saved. Ctrl-C ends the command within
+5 s whatever it is doing.
+"""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import sys
+from typing import Callable
+
+from social_foraging.errors import EXIT_BAD_INPUT, InputError
+from social_foraging.experiments.study import Job, JobOutcome, run_job
+from social_foraging.experiments.study_config import (BEYOND_PAPER_TEAMS, EXPLORATIONS, PAPER_SCENARIOS, QUICK_OVERRIDES,
+                                                      STATE_COUNTS, StudyConfig)
+
+EXIT_STOPPED = 1
+EXIT_INTERRUPTED = 130      # the shell's code for a command ended by SIGINT
+
+
+class _Parser(argparse.ArgumentParser):
+    def error(self, message: str):  # one line, exit 2, like every other bad input
+        raise InputError("command line", "", message)
+
+
+def _parser(defaults: StudyConfig) -> _Parser:
+    description, _, epilog = __doc__.partition("\n\n")
+    parser = _Parser(description=description, epilog=epilog, prog="reproduce_paper.py",
+                     formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("--scenario", action="append", metavar="NAME|PATH|all",
+                        help="scenario to run (repeatable); 'all' (default) runs " + ", ".join(PAPER_SCENARIOS))
+    parser.add_argument("--experiments", type=int,
+                        help=f"Monte Carlo experiments per scenario ({defaults.experiments})")
+    parser.add_argument("--trials", type=int, help=f"learning trials per experiment ({defaults.trials})")
+    parser.add_argument("--workers", type=int, help=f"worker processes (os.cpu_count() = {defaults.workers})")
+    parser.add_argument("--scheduler", metavar="tcp://HOST:PORT",
+                        help="run the experiments on this Dask scheduler's workers (default: local processes)")
+    parser.add_argument("--worker-timeout", type=float, metavar="S",
+                        help=f"with --scheduler: stop (exit 1) when the cluster has had no worker for S s "
+                             f"({defaults.worker_timeout:g}); local workers are not replaced, so a local study "
+                             "stops when its last worker is gone")
+    parser.add_argument("--seed", type=int, help=f"root seed ({defaults.seed})")
+    parser.add_argument("--out", help=f"output directory ({defaults.out}); finished experiments are saved in "
+                                      "OUT/experiments as they complete, until the report is written")
+    parser.add_argument("--resume", action="store_true",
+                        help="reuse the experiments a stopped run saved in OUT/experiments and run only the "
+                             "missing ones; the results are byte for byte an uninterrupted run's. A saved "
+                             "experiment is reused only if its settings, seed, scenario file content and "
+                             "social_foraging sources are this run's; any other runs again (the count is shown)")
+    parser.add_argument("--final-window", type=int,
+                        help=f"trials averaged for final performance ({defaults.final_window})")
+    parser.add_argument("--no-ablation", action="store_true", help="skip the ablation on scenario 3")
+    parser.add_argument("--plain", action="store_true", help="use the plain-Python core (slow reference)")
+    parser.add_argument("--exploration", choices=EXPLORATIONS,
+                        help=f"path exploration reading of the main study ({defaults.exploration})")
+    parser.add_argument("--readings", help="comma-separated exploration readings of the readings table "
+                                           f"({','.join(defaults.readings)})")
+    parser.add_argument("--state-count", choices=STATE_COUNTS,
+                        help=f"what the Fig. 8 claims count ({defaults.state_count})")
+    parser.add_argument("--beyond-the-paper", action="store_true",
+                        help="add the report's 'Beyond the paper' section: " + ", ".join(BEYOND_PAPER_TEAMS))
+    parser.add_argument("--beyond-experiments", type=int,
+                        help=f"experiments per team beyond the paper ({defaults.beyond_experiments})")
+    parser.add_argument("--beyond-trials", type=int,
+                        help=f"trials per experiment beyond the paper ({defaults.beyond_trials})")
+    parser.add_argument("--quick", action="store_true",
+                        help="tiny run for tests: " + ", ".join(f"{k}={v}" for k, v in QUICK_OVERRIDES.items()))
+    return parser
+
+
+def parse_config(argv: list[str]) -> StudyConfig:
+    """StudyConfig from command-line arguments (--quick fills what is not given explicitly)."""
+    defaults = StudyConfig()
+    args = _parser(defaults).parse_args(argv)
+    values: dict = dict(QUICK_OVERRIDES) if args.quick else {}
+    scenarios = args.scenario or ["all"]
+    values["scenarios"] = PAPER_SCENARIOS if "all" in scenarios else tuple(scenarios)
+    for name in ("experiments", "trials", "workers", "scheduler", "worker_timeout", "seed", "out", "final_window",
+                 "beyond_experiments", "beyond_trials", "exploration", "state_count"):
+        if getattr(args, name) is not None:
+            values[name] = getattr(args, name)
+    if args.readings is not None:
+        values["readings"] = tuple(r.strip() for r in args.readings.split(",") if r.strip())
+    if args.beyond_the_paper:
+        values["beyond_paper"] = BEYOND_PAPER_TEAMS
+    values["ablation"] = not args.no_ablation
+    values["fast"] = not args.plain
+    values["resume"] = args.resume
+    return dataclasses.replace(defaults, **values)
+
+
+def _stop(line: str, code: int) -> int:
+    print(line, file=sys.stderr, flush=True)
+    return code
+
+
+def main(argv: list[str] | None = None, *, job_runner: Callable[[Job], JobOutcome] = run_job) -> int:
+    """The study's command line (``argv`` without the program name; default ``sys.argv[1:]``): run it, print
+    the claims' verdicts, return the exit code. ``job_runner`` runs one experiment (tests pass their own)."""
+    from social_foraging.experiments.interrupt import interrupt_watchdog
+    from social_foraging.experiments.pipeline import StudyInterrupted, reproduce
+    from social_foraging.experiments.workers import StudyStopped
+
+    args = sys.argv[1:] if argv is None else list(argv)
+    try:
+        with interrupt_watchdog():
+            config = parse_config(args)
+            claims = reproduce(config, argv=[sys.argv[0], *args], job_runner=job_runner)
+    except InputError as exc:
+        return _stop(f"error: {exc}", EXIT_BAD_INPUT)
+    except StudyStopped as exc:
+        return _stop(f"error: {exc}", EXIT_STOPPED)
+    except StudyInterrupted as exc:
+        return _stop(f"interrupted: {exc}", EXIT_INTERRUPTED)
+    except KeyboardInterrupt:
+        return _stop("interrupted: before any experiment ran", EXIT_INTERRUPTED)
+    for claim in claims:
+        verdict = "holds" if claim.holds else "DOES NOT HOLD"
+        print(f"{verdict:>13}  {claim.scenario or '-':<11} {claim.statement}")
+    print(f"wrote {config.out}")
+    return 0
