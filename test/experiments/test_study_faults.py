@@ -140,6 +140,25 @@ def test_an_experiment_that_kills_its_workers_is_named_and_the_rest_is_saved(tmp
     resume_locally(out, gate, local_files, JOBS - 1)
 
 
+@pytest.mark.slow
+def test_a_killed_scheduler_stops_the_study_with_one_line(tmp_path):
+    gate, out = tmp_path / "gate", tmp_path / "out"
+    gate.mkdir()
+    with dask_cluster(tmp_path, workers=2, env={GATE_ENV: str(gate)}) as cluster:
+        study = start_study(*CONFIG_ARGS, "--scheduler", cluster.address, "--out", str(out), gate=gate)
+        try:
+            held(gate, 2)
+            os.kill(cluster.scheduler.pid, signal.SIGKILL)
+            code, line = stopped_line(study, STOP_BOUND_S)
+        finally:
+            (gate / "open").touch()
+            study.kill()
+            study.wait()
+    assert code == 1
+    assert line.startswith("error: the Dask cluster dropped scenario_2 ") and "(scheduler-connection-lost)" in line
+    assert f"0 of {JOBS} experiments finished, saved in {out / 'experiments'}" in line, line
+
+
 def interrupt(study, gate):
     """Ctrl-C as a terminal sends it (to the study's whole process group) while two experiments run; the
     study's exit code and its one line, which must come within the promise."""

@@ -81,8 +81,10 @@ def connect(address: str):
 
     check_address(address)
     _probe(address)
-    # The client's own log lines about a failed connection would repeat the one line we print.
-    logging.getLogger("distributed").setLevel(logging.CRITICAL)
+    # The client's own log lines about a failed or lost connection would repeat the one line we print
+    # (distributed gives its client logger a level of its own).
+    for name in ("distributed", "distributed.client"):
+        logging.getLogger(name).setLevel(logging.CRITICAL)
     try:
         return Client(address, timeout=CONNECT_TIMEOUT_S, set_as_default=False)
     except (OSError, TimeoutError) as exc:
@@ -104,19 +106,22 @@ def _worker_count(client) -> int:
 
 
 def _outcome(future, jobs: list, index_of: dict):
-    """The outcome of a finished future; one-line errors for other code and for a job that kills workers."""
+    """The outcome of a finished future; one-line errors for other code, for a job that kills workers and for
+    a job the cluster dropped (the client lost the scheduler)."""
     from distributed import KilledWorker
+    from distributed.client import FutureCancelledError
 
+    name = describe(jobs[index_of[future.key]])
     try:
         return future.result()
     except CodeMismatch as exc:
         raise InputError("--scheduler", "", f"a worker runs other social_foraging code: {exc}; "
                                             "install the same version on every worker") from None
     except KilledWorker as exc:
-        job = jobs[index_of[exc.task]] if exc.task in index_of else None
-        name = describe(job) if job is not None else str(exc.task)
         raise StudyStopped(f"{name} was running on each of {exc.allowed_failures + 1} Dask workers that died "
                            "(KilledWorker)") from None
+    except FutureCancelledError as exc:
+        raise StudyStopped(f"the Dask cluster dropped {name} ({exc.reason})") from None
 
 
 def cluster_outcomes(client, jobs: list, job_runner: Callable, worker_timeout: float) -> Iterator:

@@ -64,10 +64,10 @@ def reproduce(config: StudyConfig, *, argv: list[str] | None = None, progress: b
             study = run_study(config, progress=progress, job_runner=job_runner, client=client, store=store)
         bounds = {label: scenario_bounds(*team) for label, team in teams.items()}
         claims = write_outputs(study, out, bounds, paper_numbers(), teams, argv)
+        store.discard(plan_jobs(config))
     except StudyStopped as exc:
         raise StudyStopped(f"{exc}; {store.progress(plan_jobs(config))}") from None
     except KeyboardInterrupt:
         raise StudyInterrupted(store.progress(plan_jobs(config)) if store is not None
                                else "before any experiment ran") from None
-    store.discard(plan_jobs(config))
     return claims

@@ -25,6 +25,7 @@ from social_foraging.experiments.study import Job, JobOutcome, run_job
 from social_foraging.experiments.study_config import (BEYOND_PAPER_TEAMS, EXPLORATIONS, PAPER_SCENARIOS, QUICK_OVERRIDES,
                                                       STATE_COUNTS, StudyConfig)
 
+PROG = "reproduce_paper.py"
 EXIT_STOPPED = 1
 EXIT_INTERRUPTED = 130      # the shell's code for a command ended by SIGINT
 
@@ -34,9 +35,9 @@ class _Parser(argparse.ArgumentParser):
         raise InputError("command line", "", message)
 
 
-def _parser(defaults: StudyConfig) -> _Parser:
+def _parser(defaults: StudyConfig, prog: str) -> _Parser:
     description, _, epilog = __doc__.partition("\n\n")
-    parser = _Parser(description=description, epilog=epilog, prog="reproduce_paper.py",
+    parser = _Parser(description=description, epilog=epilog, prog=prog,
                      formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--scenario", action="append", metavar="NAME|PATH|all",
                         help="scenario to run (repeatable); 'all' (default) runs " + ", ".join(PAPER_SCENARIOS))
@@ -79,10 +80,10 @@ def _parser(defaults: StudyConfig) -> _Parser:
     return parser
 
 
-def parse_config(argv: list[str]) -> StudyConfig:
+def parse_config(argv: list[str], prog: str = PROG) -> StudyConfig:
     """StudyConfig from command-line arguments (--quick fills what is not given explicitly)."""
     defaults = StudyConfig()
-    args = _parser(defaults).parse_args(argv)
+    args = _parser(defaults, prog).parse_args(argv)
     values: dict = dict(QUICK_OVERRIDES) if args.quick else {}
     scenarios = args.scenario or ["all"]
     values["scenarios"] = PAPER_SCENARIOS if "all" in scenarios else tuple(scenarios)
@@ -105,9 +106,11 @@ def _stop(line: str, code: int) -> int:
     return code
 
 
-def main(argv: list[str] | None = None, *, job_runner: Callable[[Job], JobOutcome] = run_job) -> int:
-    """The study's command line (``argv`` without the program name; default ``sys.argv[1:]``): run it, print
-    the claims' verdicts, return the exit code. ``job_runner`` runs one experiment (tests pass their own)."""
+def main(argv: list[str] | None = None, *, prog: str = PROG,
+         job_runner: Callable[[Job], JobOutcome] = run_job) -> int:
+    """The study's command line (``argv`` without the program name; default ``sys.argv[1:]``; ``prog`` names
+    the command in its help): run it, print the claims' verdicts, return the exit code. ``job_runner`` runs
+    one experiment (tests pass their own)."""
     from social_foraging.experiments.interrupt import interrupt_watchdog
     from social_foraging.experiments.pipeline import StudyInterrupted, reproduce
     from social_foraging.experiments.workers import StudyStopped
@@ -115,7 +118,7 @@ def main(argv: list[str] | None = None, *, job_runner: Callable[[Job], JobOutcom
     args = sys.argv[1:] if argv is None else list(argv)
     try:
         with interrupt_watchdog():
-            config = parse_config(args)
+            config = parse_config(args, prog)
             claims = reproduce(config, argv=[sys.argv[0], *args], job_runner=job_runner)
     except InputError as exc:
         return _stop(f"error: {exc}", EXIT_BAD_INPUT)

@@ -118,45 +118,45 @@ class LocalWorkers:
         context = multiprocessing.get_context("spawn")
         self.started = count
         self._workers: list[_Worker] = []
-        with _sigint_ignored():
-            for number in range(count):
-                mine, theirs = context.Pipe(duplex=True)
-                process = context.Process(target=_serve, args=(job_runner, theirs, os.getpid()), daemon=True,
-                                          name=f"study-worker-{number}")
-                process.start()
-                theirs.close()
-                self._workers.append(_Worker(process, mine))
+        try:
+            with _sigint_ignored():
+                for number in range(count):
+                    mine, theirs = context.Pipe(duplex=True)
+                    process = context.Process(target=_serve, args=(job_runner, theirs, os.getpid()), daemon=True,
+                                              name=f"study-worker-{number}")
+                    process.start()
+                    theirs.close()
+                    self._workers.append(_Worker(process, mine))
+        except BaseException:  # a Ctrl-C held back while they started comes here
+            self.kill()
+            raise
 
     def run(self, jobs: list) -> Iterator[tuple[int, object]]:
         """Yield ``(index, outcome)`` of every job as it finishes; StudyStopped when no worker is left."""
         queue = collections.deque(range(len(jobs)))
-        running = 0
-        while queue or running:
-            for worker in self._workers:
-                if worker.index is None and queue:
-                    worker.index = queue.popleft()
-                    worker.connection.send((worker.index, jobs[worker.index]))
-                    running += 1
+        while queue or any(worker.index is not None for worker in self._workers):
+            self._dispatch(queue, jobs)
             ready = set(wait([w.connection for w in self._workers] + [w.process.sentinel for w in self._workers]))
             # Replies first: a worker that sent its outcome and then died has finished that job.
-            for worker in list(self._workers):
-                if worker.connection in ready and worker.index is not None:
-                    outcome = self._reply(worker, jobs)
-                    if outcome is not None:
-                        worker.index, index = None, worker.index
-                        running -= 1
-                        yield index, outcome
-            for worker in [w for w in self._workers if w.process.sentinel in ready]:
-                worker.process.join()  # dead already: this reaps it and sets its exit code
-                self._workers.remove(worker)
-                if worker.index is not None:
-                    queue.appendleft(worker.index)
-                    running -= 1
-                if not self._workers:
-                    raise StudyStopped(self._all_gone(worker, jobs))
+            replies = [self._reply(w) for w in self._workers if w.connection in ready and w.index is not None]
+            last = self._bury([w for w in self._workers if w.process.sentinel in ready], queue)
+            self._dispatch(queue, jobs)  # the next jobs start before the caller saves these outcomes
+            yield from (reply for reply in replies if reply is not None)
+            if not self._workers:
+                raise StudyStopped(self._all_gone(last, jobs))
 
-    def _reply(self, worker: _Worker, jobs: list):
-        """The outcome ``worker`` sent, or None if it died before sending it; re-raises the job's error."""
+    def _dispatch(self, queue: collections.deque, jobs: list) -> None:
+        """Send the queue's next jobs to the idle workers."""
+        for worker in self._workers:
+            if worker.index is None and queue:
+                worker.index = queue.popleft()
+                # A worker that has died takes the job with it; _bury gives it back when its death shows.
+                with contextlib.suppress(OSError):
+                    worker.connection.send((worker.index, jobs[worker.index]))
+
+    def _reply(self, worker: _Worker) -> tuple[int, object] | None:
+        """``(index, outcome)`` that ``worker`` sent, or None if it died before sending it; re-raises the
+        job's error."""
         try:
             reply = worker.connection.recv()
         except (EOFError, OSError):
@@ -164,7 +164,17 @@ class LocalWorkers:
         if reply[0] == "error":
             _, _, error, text = reply
             raise error from RemoteTraceback(text)
-        return reply[2]
+        worker.index = None
+        return reply[1], reply[2]
+
+    def _bury(self, dead: list[_Worker], queue: collections.deque) -> _Worker | None:
+        """Remove the dead workers, giving their jobs back to the queue's front; the last of them."""
+        for worker in dead:
+            worker.process.join()  # dead already: this reaps it and sets its exit code
+            self._workers.remove(worker)
+            if worker.index is not None:
+                queue.appendleft(worker.index)
+        return dead[-1] if dead else None
 
     def _all_gone(self, last: _Worker, jobs: list) -> str:
         code = last.process.exitcode
