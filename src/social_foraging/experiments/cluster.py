@@ -94,13 +94,13 @@ def connect(address: str):
 
 def cluster_workers(client) -> int:
     """Workers the scheduler has now."""
-    return len(client.scheduler_info()["workers"])
+    return len(client.nthreads())
 
 
 def _worker_count(client) -> int:
     """Workers the scheduler has now; 0 when the scheduler cannot be asked (it is gone too)."""
     try:
-        return len(client.nthreads())
+        return cluster_workers(client)
     except (OSError, TimeoutError):
         return 0
 
@@ -168,6 +168,7 @@ class _Absence:
         self._since: float | None = None
 
     def check(self) -> None:
+        """Count the workers (at most once per WORKER_CHECK_S); raise StudyStopped past the timeout."""
         now = time.monotonic()
         if now - self._checked < WORKER_CHECK_S:
             return

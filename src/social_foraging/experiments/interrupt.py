@@ -44,9 +44,12 @@ def interrupt_watchdog(grace: float = GRACE_S) -> Iterator[None]:
     os.set_blocking(write_end, False)  # the signal handler must never block on a full pipe
     try:
         watchdog = subprocess.Popen([sys.executable, "-S", "-I", __file__, str(os.getpid()), str(grace)],
-                                    stdin=read_end, stdout=subprocess.DEVNULL)
+                                    stdin=read_end, stdout=subprocess.PIPE)
     finally:
         os.close(read_end)
+    # Its first byte says it is reading: from here the grace counts from the signal itself.
+    with watchdog.stdout:
+        watchdog.stdout.read(1)
     previous_fd = signal.set_wakeup_fd(write_end, warn_on_full_buffer=False)
     previous_handler = signal.signal(signal.SIGINT, _interrupt_once)
     try:
@@ -70,6 +73,8 @@ def _watch(pid: int, grace: float) -> int:
     # A Ctrl-C or hang-up reaches the whole process group; it is the watched process's to handle.
     signal.signal(signal.SIGINT, signal.SIG_IGN)
     signal.signal(signal.SIGHUP, signal.SIG_IGN)
+    os.write(1, b".")
+    os.close(1)
     while True:
         data = os.read(0, 256)
         if not data:

@@ -7,9 +7,9 @@ from pathlib import Path
 from typing import Callable, Iterator
 
 from social_foraging.experiments.complexity import paper_numbers, scenario_bounds
+from social_foraging.experiments.experiment_store import ExperimentStore
 from social_foraging.experiments.paper_claims import Claim
 from social_foraging.experiments.report import write_outputs
-from social_foraging.experiments.experiment_store import ExperimentStore
 from social_foraging.experiments.study import Job, JobOutcome, plan_jobs, run_job, run_study
 from social_foraging.experiments.study_config import (StudyConfig, check_output_dir, needed_scenarios, scenario_label,
                                                       validate)
