@@ -40,12 +40,12 @@ def open_jobs(gate, names):
 
 
 def let_two_finish_then_hold_two(gate, out):
-    """Let the first two jobs through, wait until both are saved, then until two more are held; their pids."""
+    """Let the first two jobs through, wait until both are saved, then until two more are held; their
+    (pid, job)."""
     first = held(gate, 2)
     open_jobs(gate, [job for _, job in first])
     wait_for(lambda: len(saved(out)) == 2, "two saved experiments")
-    later = [(pid, job) for pid, job in held(gate, 4) if job not in {job for _, job in first}]
-    return {pid for pid, _ in later}
+    return [(pid, job) for pid, job in held(gate, 4) if job not in {job for _, job in first}]
 
 
 def stopped_line(process, bound):
@@ -75,7 +75,7 @@ def test_local_workers_all_killed_stop_the_study_and_resume_finishes_it(tmp_path
     gate.mkdir()
     study = start_study(*CONFIG_ARGS, "--workers", "2", "--out", str(out), gate=gate)
     try:
-        workers = let_two_finish_then_hold_two(gate, out)
+        workers = {pid for pid, _ in let_two_finish_then_hold_two(gate, out)}
         assert len(workers) == 2
         for pid in workers:
             os.kill(pid, signal.SIGKILL)
@@ -90,19 +90,32 @@ def test_local_workers_all_killed_stop_the_study_and_resume_finishes_it(tmp_path
     resume_locally(out, gate, local_files, 2)
 
 
+def task_states(client):
+    return client.run_on_scheduler(lambda dask_scheduler: [ts.state for ts in dask_scheduler.tasks.values()])
+
+
 @pytest.mark.slow
 def test_dask_workers_all_killed_stop_the_study_after_the_timeout_and_resume_finishes_it(tmp_path, local_files):
     gate, out = tmp_path / "gate", tmp_path / "out"
     gate.mkdir()
-    with dask_cluster(tmp_path, workers=2, env={GATE_ENV: str(gate)}) as cluster:
+    with (dask_cluster(tmp_path, workers=2, env={GATE_ENV: str(gate)}) as cluster,
+          Client(cluster.address, set_as_default=False) as probe):
         study = start_study(*CONFIG_ARGS, "--scheduler", cluster.address, "--worker-timeout", "5",
                             "--out", str(out), gate=gate)
         try:
-            let_two_finish_then_hold_two(gate, out)
+            held_now = let_two_finish_then_hold_two(gate, out)
+            # One more experiment finishes while the study is stopped, so its result dies with the workers
+            # before the study has fetched it: the scheduler would compute it again, on no worker.
+            study.send_signal(signal.SIGSTOP)
+            open_jobs(gate, [held_now[0][1]])
+            wait_for(lambda: "memory" in task_states(probe), "a result the study has not fetched")
             for worker in cluster.workers:
                 os.kill(worker.pid, signal.SIGKILL)
+            wait_for(lambda: not probe.nthreads(), "the scheduler to see no worker")
+            study.send_signal(signal.SIGCONT)
             code, line = stopped_line(study, STOP_BOUND_S)
         finally:
+            study.send_signal(signal.SIGCONT)
             study.kill()
             study.wait()
     assert code == 1

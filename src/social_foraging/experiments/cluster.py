@@ -105,23 +105,23 @@ def _worker_count(client) -> int:
         return 0
 
 
-def _outcome(future, jobs: list, index_of: dict):
-    """The outcome of a finished future; one-line errors for other code, for a job that kills workers and for
-    a job the cluster dropped (the client lost the scheduler)."""
+def _outcome(future, result, name: str):
+    """The outcome of a finished task, from ``as_completed(with_results=True)``; one-line errors for other
+    code, for a task that kills its workers and for a task the cluster dropped (the scheduler is lost)."""
     from distributed import KilledWorker
-    from distributed.client import FutureCancelledError
 
-    name = describe(jobs[index_of[future.key]])
-    try:
-        return future.result()
-    except CodeMismatch as exc:
-        raise InputError("--scheduler", "", f"a worker runs other social_foraging code: {exc}; "
-                                            "install the same version on every worker") from None
-    except KilledWorker as exc:
-        raise StudyStopped(f"{name} was running on each of {exc.allowed_failures + 1} Dask workers that died "
-                           "(KilledWorker)") from None
-    except FutureCancelledError as exc:
-        raise StudyStopped(f"the Dask cluster dropped {name} ({exc.reason})") from None
+    if isinstance(result, BaseException):  # the task was cancelled
+        raise StudyStopped(f"the Dask cluster dropped {name} ({getattr(result, 'reason', result)})")
+    if future.status != "error":
+        return result
+    _, error, trace = result
+    if isinstance(error, CodeMismatch):
+        raise InputError("--scheduler", "", f"a worker runs other social_foraging code: {error}; "
+                                            "install the same version on every worker")
+    if isinstance(error, KilledWorker):
+        raise StudyStopped(f"{name} was running on each of {error.allowed_failures + 1} Dask workers that died "
+                           "(KilledWorker)")
+    raise error.with_traceback(trace)
 
 
 def cluster_outcomes(client, jobs: list, job_runner: Callable, worker_timeout: float) -> Iterator:
@@ -140,7 +140,9 @@ def cluster_outcomes(client, jobs: list, job_runner: Callable, worker_timeout: f
                for index, job in enumerate(jobs)]
     index_of = {future.key: index for index, future in enumerate(futures)}
     finished: set[int] = set()
-    completed = as_completed(futures, loop=client.loop)
+    # Results are gathered in the client's own thread: this one never waits on a result that a dead worker
+    # held (the scheduler computes it again, when a worker comes), so it can count the workers meanwhile.
+    completed = as_completed(futures, loop=client.loop, with_results=True, raise_errors=False)
     absent = _Absence(client, worker_timeout)
     try:
         while not completed.is_empty():
@@ -148,9 +150,9 @@ def cluster_outcomes(client, jobs: list, job_runner: Callable, worker_timeout: f
                 absent.check()
                 time.sleep(POLL_S)
                 continue
-            for future in completed.next_batch(block=False):
-                outcome = _outcome(future, jobs, index_of)
+            for future, result in completed.next_batch(block=False):
                 index = index_of[future.key]
+                outcome = _outcome(future, result, describe(jobs[index]))
                 finished.add(index)
                 future.release()
                 yield index, outcome
