@@ -27,6 +27,7 @@ from pathlib import Path
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "src"))
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
+from social_foraging.core.refcounts import use_plain_refcounts  # noqa: E402
 from social_foraging.errors import InputError, run_cli  # noqa: E402
 from social_foraging.world.invariants import CHECK_ENV  # noqa: E402
 
@@ -44,10 +45,11 @@ def run_job(job: dict) -> dict:
     import numpy as np
     from social_foraging.core.abstract_state import state_encoding
     from social_foraging.core.policy_table import load_policy
-    from social_foraging.nodes.team_setup import experiment_placement
-    from social_foraging.robot.local_team import agents_acting_on, drive_team
+    from social_foraging.core.scenario import experiment_placement
+    from social_foraging.team.in_process import agents_acting_on, drive_team
     from social_foraging.scenario_file import load_scenario
-    from social_foraging.team_run import CONDITIONS, train_policy
+    from social_foraging.core.trainer import CONDITIONS
+    from social_foraging.team.policy import train_policy
     from social_foraging.world.invariants import InvariantViolation
     from social_foraging.world.sequencer import WorldSequencer
     from social_foraging.experiments.random_scenarios import random_scenario
@@ -101,7 +103,8 @@ def _outcomes(jobs: list[dict], workers: int):
     pending, broke_before = list(jobs), set()
     while pending:
         retry = []
-        with ProcessPoolExecutor(workers, mp_context=multiprocessing.get_context("spawn")) as pool:
+        with ProcessPoolExecutor(workers, mp_context=multiprocessing.get_context("spawn"),
+                                 initializer=use_plain_refcounts) as pool:
             futures = {pool.submit(run_job, job): job for job in pending}
             for future in as_completed(futures):
                 job = futures[future]

@@ -98,16 +98,19 @@ export RMW_IMPLEMENTATION="\${RMW_IMPLEMENTATION:-rmw_fastrtps_cpp}"
 ACT
 fi
 
-# --- Build and install the interfaces package into the venv prefix ---------------------------
+# --- Build and install both ROS packages into the venv prefix, as colcon would ----------------
+# social_foraging_interfaces (msg/), and social_foraging's executables, launch files and ament index
+# entry (the Python package itself is the editable install above).
 IF_STAMP="$ROOT/build/.stamp-interfaces"
-IF_HASH="$(digest "$ROOT"/msg/*.msg "$ROOT/CMakeLists.txt" "$ROOT/package.xml" "$REQ_STAMP")"
+IF_HASH="$(digest "$ROOT"/msg/*.msg "$ROOT/CMakeLists.txt" "$ROOT/package.xml" "$ROOT"/ros/* "$ROOT"/launch/* "$REQ_STAMP")"
 if [ "$(cat "$IF_STAMP" 2>/dev/null)" != "$IF_HASH" ] || ! "$VPY" -c 'import social_foraging_interfaces.msg' >/dev/null 2>&1; then
-  say "building social_foraging_interfaces from msg/ (about 20 s)"
+  say "building social_foraging_interfaces from msg/ and installing social_foraging's executables (about 20 s)"
   rm -rf "$BUILD"; mkdir -p "$BUILD"
   PREFIXES="$VENV${AMENT_PREFIX_PATH:+:$AMENT_PREFIX_PATH}"
   LOG="$BUILD/build.log"
   if ! (cd "$BUILD" && AMENT_PREFIX_PATH="$PREFIXES" CMAKE_PREFIX_PATH="$PREFIXES${CMAKE_PREFIX_PATH:+:$CMAKE_PREFIX_PATH}" PATH="$VENV/bin:$PATH" \
         cmake "$ROOT" -DCMAKE_INSTALL_PREFIX="$VENV" -DPython3_EXECUTABLE="$VPY" -DBUILD_TESTING=OFF -DCMAKE_BUILD_TYPE=Release \
+              -DSOCIAL_FORAGING_INSTALL_PYTHON=OFF \
         && cmake --build . -j "$(nproc)" && cmake --install .) >"$LOG" 2>&1; then
     err="$(grep -m1 -E 'CMake Error|error:|Error [0-9]' "$LOG" || tail -1 "$LOG")"
     die "building the interfaces failed: $err (full log: $LOG)"
@@ -116,6 +119,19 @@ if [ "$(cat "$IF_STAMP" 2>/dev/null)" != "$IF_HASH" ] || ! "$VPY" -c 'import soc
   (source "$VENV/bin/activate" && python -c 'import social_foraging_interfaces.msg') \
     || die "the interfaces were built but do not import (full log: $LOG)"
   echo "$IF_HASH" > "$IF_STAMP"
+fi
+# --- The JavaScript MCAP readers of the bag tests (test/bag/js, pinned by its package-lock.json) ----
+# Only where node and npm exist; elsewhere those tests skip, naming what is missing.
+JS_DIR="$ROOT/test/bag/js"
+JS_STAMP="$JS_DIR/node_modules/.stamp-npm-ci"   # inside node_modules: removing it redoes the step
+if command -v node >/dev/null 2>&1 && command -v npm >/dev/null 2>&1; then
+  JS_HASH="$(digest "$JS_DIR/package-lock.json")"
+  if [ "$(cat "$JS_STAMP" 2>/dev/null)" != "$JS_HASH" ]; then
+    say "installing the JavaScript MCAP readers of the bag tests (npm ci in test/bag/js)"
+    (cd "$JS_DIR" && npm ci --no-audit --no-fund --loglevel=error >/dev/null) \
+      || die "npm ci failed in test/bag/js (see the npm output above)"
+    echo "$JS_HASH" > "$JS_STAMP"
+  fi
 fi
 # --- nftables for the simulated-hosts tests (scripts/run_hosts.py --loss), where this set-up may install it --
 # Only as root with apt; elsewhere those tests skip, naming what is missing.

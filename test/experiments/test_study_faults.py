@@ -6,13 +6,14 @@ experiment waits at the test's gate, so the test knows which worker holds which 
 import os
 import signal
 import subprocess
+import sys
 
 import pytest
 from distributed import Client
 
 from social_foraging.experiments.study import plan_jobs
 
-from dask_processes import GATE_ENV, dask_cluster, job_name, markers, wait_for
+from dask_processes import GATE_ENV, REPO, dask_cluster, job_name, markers, wait_for
 from study_support import CONFIG, CONFIG_ARGS, alive, final_lines, local_result_files, result_files, start_study
 
 STOP_BOUND_S = 90.0        # the promise for a study whose workers are all gone (with --worker-timeout 5)
@@ -221,3 +222,42 @@ def test_ctrl_c_ends_a_dask_study_within_5_s_and_cancels_its_experiments(tmp_pat
         (gate / "open").touch()
     assert code == 130
     assert line.startswith(f"interrupted: 0 of {JOBS} experiments finished"), line
+
+
+# run_cli as scripts/reproduce_paper.py calls it, around a main that sits in one C call holding the GIL (deque
+# consuming 10^13 items of itertools.repeat: no bytecode runs and no signal is checked until it returns).
+STUCK = """
+import collections, itertools
+from social_foraging.errors import run_cli
+
+def stuck():
+    print("ready", flush=True)
+    collections.deque(itertools.repeat(None, 10**13), maxlen=0)
+
+run_cli(stuck, bound_stop=True, plain_refcounts=True)
+"""
+
+
+def cpu_seconds(pid):
+    fields = open(f"/proc/{pid}/stat").read().rsplit(")", 1)[1].split()
+    return (int(fields[11]) + int(fields[12])) / os.sysconf("SC_CLK_TCK")  # utime + stime
+
+
+def test_the_study_entry_points_ctrl_c_bound_holds_in_a_c_call_that_holds_the_gil(tmp_path):
+    env = dict(os.environ, PYTHONPATH=str(REPO / "src"))
+    with open(tmp_path / "stderr", "w") as stderr:
+        stuck = subprocess.Popen([sys.executable, "-c", STUCK], stdout=subprocess.PIPE, stderr=stderr, text=True,
+                                 env=env)
+    try:
+        assert stuck.stdout.readline() == "ready\n"
+        # Past the print only the C call spends CPU: a quarter second of it means the process is inside.
+        start = cpu_seconds(stuck.pid)
+        wait_for(lambda: cpu_seconds(stuck.pid) > start + 0.25, "the C call to run")
+        stuck.send_signal(signal.SIGINT)
+        stuck.wait(timeout=INTERRUPT_BOUND_S)
+    finally:
+        stuck.kill()
+        stuck.wait()
+        stuck.stdout.close()
+    assert stuck.returncode in (-signal.SIGABRT, -signal.SIGKILL)
+    assert "in stuck" in (tmp_path / "stderr").read_text()  # faulthandler's stack names where it hung

@@ -2,10 +2,8 @@
 
 from __future__ import annotations
 
-import fcntl
 import os
 import signal
-import tempfile
 import subprocess
 import sys
 import time
@@ -17,35 +15,14 @@ SMALL_SCENARIO = Path(__file__).resolve().parent / "fixtures" / "team_small.yaml
 RUN_TEAM = REPO / "scripts" / "run_team.py"
 
 
-TEST_DOMAINS = range(10, 40)       # the team tests' ROS_DOMAIN_ID range
 
-
-class DomainClaim:
-    """A ROS_DOMAIN_ID from the team tests' range that no other test on this machine holds now
-    (a lock file per id), so concurrent test runs do not see each other's nodes."""
-
-    def __init__(self) -> None:
-        for domain in TEST_DOMAINS:
-            handle = open(Path(tempfile.gettempdir()) / f"social_foraging_test_domain_{domain}.lock", "w")
-            try:
-                fcntl.flock(handle, fcntl.LOCK_EX | fcntl.LOCK_NB)
-            except OSError:
-                handle.close()
-                continue
-            self.domain, self._handle = domain, handle
-            return
-        raise RuntimeError("every test ROS domain id is in use")
-
-    def release(self) -> None:
-        """Give the id back."""
-        self._handle.close()
 
 
 def train_small_policy(path: Path, seed: int = 0, trials: int = 1500) -> Path:
     """Train and save a policy for the small scenario with the fast trainer (seconds)."""
     from social_foraging.core.trainer import Condition
     from social_foraging.scenario_file import load_scenario
-    from social_foraging.team_run import train_policy
+    from social_foraging.team.policy import train_policy
     return train_policy(load_scenario(SMALL_SCENARIO), Condition.social_default(), seed, trials, path)
 
 
@@ -141,8 +118,8 @@ class TeamProcesses:
 def local_completion_times(policy_path: Path, trials: int, seed: int = 0) -> list[float]:
     """The same experiment stepped in-process (no ROS): the lockstep run must match it exactly."""
     from social_foraging.core.policy_table import load_policy
-    from social_foraging.robot.local_team import agents_acting_on, run_local_team
-    from social_foraging.nodes.team_setup import experiment_placement
+    from social_foraging.team.in_process import agents_acting_on, run_local_team
+    from social_foraging.core.scenario import experiment_placement
     from social_foraging.scenario_file import load_scenario
     scenario = load_scenario(SMALL_SCENARIO)
     agents = agents_acting_on(scenario, load_policy(policy_path), seed)

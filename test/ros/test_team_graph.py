@@ -19,7 +19,8 @@ pytest.importorskip("social_foraging_interfaces.msg")
 from rclpy.node import Node  # noqa: E402
 from social_foraging_interfaces.msg import Entity, EntityArray, RoleState, StepAck, TeamPoses, WorldTick  # noqa: E402
 
-from team_support import SMALL_SCENARIO, DomainClaim, TeamProcesses, train_small_policy  # noqa: E402
+from ros_domains import DomainClaim  # noqa: E402
+from team_support import SMALL_SCENARIO, TeamProcesses, train_small_policy  # noqa: E402
 
 ROBOTS = [1, 2, 3]
 
@@ -36,7 +37,8 @@ def _spin_until(node: Node, executor, predicate, timeout: float) -> bool:
 @pytest.fixture(scope="module")
 def team(tmp_path_factory):
     from social_foraging.scenario_file import load_scenario
-    from social_foraging.team_run import TeamOptions, robot_parameters, world_parameters, write_parameter_file
+    from social_foraging.team.options import TeamOptions
+    from social_foraging.team.plan import robot_parameters, world_parameters, write_parameter_file
     run_dir = tmp_path_factory.mktemp("team_graph")
     policy = train_small_policy(run_dir / "policy.npz")
     scenario = load_scenario(SMALL_SCENARIO)
@@ -110,7 +112,8 @@ def test_robots_communicate_only_through_observation(team):
     """No robot subscribes to another robot's role, action, command, gripper or ack (Sec. IV)."""
     _, node, executor, _ = team
     # The tick carries the pose snapshot, and is the robots' clock: no /clock, no /world/team_poses.
-    allowed = {"/world/entities", "/world/tick"}
+    # /world/trial tells them when the world's run is over.
+    allowed = {"/world/entities", "/world/tick", "/world/trial"}
     private = re.compile(r"^/robot_(\d+)/(role|action|cmd_vel|gripper|step_ack)$")
     for rid in ROBOTS:
         def subscriptions():

@@ -1,17 +1,6 @@
-"""Reproduce the paper's Monte Carlo study (Sun, Ray, Kralik, Shi; Sec. IV): figures 6-8, the ablation,
-report.md, CSV tables and run.json in --out.
-
-    reproduce_paper.py                      # the full study: 3 scenarios x 200 x 10,000
-    reproduce_paper.py --quick --out /tmp/q # a tiny run
-    reproduce_paper.py --scenario scenario_2 --experiments 20 --trials 2000
-    reproduce_paper.py --beyond-the-paper   # also teams of 2-50 robots ("Beyond the paper")
-    reproduce_paper.py --scheduler tcp://10.0.0.5:8786   # the experiments on a Dask cluster
-    reproduce_paper.py --resume             # after a stop: run only the experiments not saved yet
-
-Exit codes: 0 done; 1 the study stopped (its workers are gone, or an experiment killed every worker it ran
-on), what finished is saved; 2 bad input; 130 Ctrl-C, what finished is saved. Ctrl-C ends the command within
-5 s whatever it is doing.
-"""
+"""The study's command line (``scripts/reproduce_paper.py``), in the shape of a ``social_foraging.cli`` subcommand:
+``DESCRIPTION``, ``EXAMPLE``, ``add_arguments(parser)``, ``run(args) -> int``, and ``main(argv)`` with a parser of
+its own. Importing it loads no numba or plotting library."""
 
 from __future__ import annotations
 
@@ -20,25 +9,26 @@ import dataclasses
 import sys
 from typing import Callable
 
-from social_foraging.errors import EXIT_BAD_INPUT, InputError
-from social_foraging.experiments.study import Job, JobOutcome, run_job
+from social_foraging.errors import EXIT_INTERRUPTED, InputError
 from social_foraging.experiments.study_config import (BEYOND_PAPER_TEAMS, EXPLORATIONS, PAPER_SCENARIOS, QUICK_OVERRIDES,
                                                       STATE_COUNTS, StudyConfig)
 
-PROG = "reproduce_paper.py"
+DESCRIPTION = """Reproduce the paper's Monte Carlo study (Sec. IV): figures 6-8, the ablation, report.md and its tables.
+
+Runs every experiment (one random placement, fresh learners, --trials learning trials) of each condition on
+each scenario, on local worker processes or a Dask cluster, and writes the figures, report.md, the CSV
+tables, claims.json and run.json in --out; the same seed gives the same bytes whatever the workers. Each
+finished experiment is saved in OUT/experiments as it completes; after a stop, --resume runs only the ones
+not saved yet, and the results are byte for byte an uninterrupted run's. Exit codes: 0 done; 1 the study
+stopped (its workers are gone, or an experiment killed every worker it ran on), what finished is saved;
+2 bad input; 130 Ctrl-C, what finished is saved. Ctrl-C ends the command within 5 s."""
+EXAMPLE = "python scripts/reproduce_paper.py --quick --out /tmp/quick"
 EXIT_STOPPED = 1
-EXIT_INTERRUPTED = 130      # the shell's code for a command ended by SIGINT
 
 
-class _Parser(argparse.ArgumentParser):
-    def error(self, message: str):  # one line, exit 2, like every other bad input
-        raise InputError("command line", "", message)
-
-
-def _parser(defaults: StudyConfig, prog: str) -> _Parser:
-    description, _, epilog = __doc__.partition("\n\n")
-    parser = _Parser(description=description, epilog=epilog, prog=prog,
-                     formatter_class=argparse.RawDescriptionHelpFormatter)
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    """The study's options (--quick fills what is not given explicitly)."""
+    defaults = StudyConfig()
     parser.add_argument("--scenario", action="append", metavar="NAME|PATH|all",
                         help="scenario to run (repeatable); 'all' (default) runs " + ", ".join(PAPER_SCENARIOS))
     parser.add_argument("--experiments", type=int,
@@ -77,13 +67,10 @@ def _parser(defaults: StudyConfig, prog: str) -> _Parser:
                         help=f"trials per experiment beyond the paper ({defaults.beyond_trials})")
     parser.add_argument("--quick", action="store_true",
                         help="tiny run for tests: " + ", ".join(f"{k}={v}" for k, v in QUICK_OVERRIDES.items()))
-    return parser
 
 
-def parse_config(argv: list[str], prog: str = PROG) -> StudyConfig:
-    """StudyConfig from command-line arguments (--quick fills what is not given explicitly)."""
-    defaults = StudyConfig()
-    args = _parser(defaults, prog).parse_args(argv)
+def study_config(args: argparse.Namespace) -> StudyConfig:
+    """StudyConfig from parsed ``add_arguments`` options."""
     values: dict = dict(QUICK_OVERRIDES) if args.quick else {}
     scenarios = args.scenario or ["all"]
     values["scenarios"] = PAPER_SCENARIOS if "all" in scenarios else tuple(scenarios)
@@ -98,38 +85,41 @@ def parse_config(argv: list[str], prog: str = PROG) -> StudyConfig:
     values["ablation"] = not args.no_ablation
     values["fast"] = not args.plain
     values["resume"] = args.resume
-    return dataclasses.replace(defaults, **values)
+    return dataclasses.replace(StudyConfig(), **values)
 
 
-def _stop(line: str, code: int) -> int:
-    print(line, file=sys.stderr, flush=True)
-    return code
-
-
-def main(argv: list[str] | None = None, *, prog: str = PROG,
-         job_runner: Callable[[Job], JobOutcome] = run_job) -> int:
-    """The study's command line (``argv`` without the program name; default ``sys.argv[1:]``; ``prog`` names
-    the command in its help): run it, print the claims' verdicts, return the exit code. ``job_runner`` runs
-    one experiment (tests pass their own)."""
-    from social_foraging.experiments.interrupt import interrupt_watchdog
+def run(args: argparse.Namespace, job_runner: Callable | None = None) -> int:
+    """Run the study and print the claims' verdicts; a study that stops (exit 1) or is interrupted (exit 130)
+    prints one line saying what finished and where it is saved. ``job_runner`` runs one experiment
+    (default ``study.run_job``; tests pass their own)."""
     from social_foraging.experiments.pipeline import StudyInterrupted, reproduce
+    from social_foraging.experiments.study import run_job
     from social_foraging.experiments.workers import StudyStopped
 
-    args = sys.argv[1:] if argv is None else list(argv)
+    config = study_config(args)
     try:
-        with interrupt_watchdog():
-            config = parse_config(args, prog)
-            claims = reproduce(config, argv=[sys.argv[0], *args], job_runner=job_runner)
-    except InputError as exc:
-        return _stop(f"error: {exc}", EXIT_BAD_INPUT)
+        claims = reproduce(config, argv=sys.argv, job_runner=job_runner or run_job)
     except StudyStopped as exc:
-        return _stop(f"error: {exc}", EXIT_STOPPED)
+        print(f"error: {exc}", file=sys.stderr)
+        return EXIT_STOPPED
     except StudyInterrupted as exc:
-        return _stop(f"interrupted: {exc}", EXIT_INTERRUPTED)
-    except KeyboardInterrupt:
-        return _stop("interrupted: before any experiment ran", EXIT_INTERRUPTED)
+        print(f"interrupted: {exc}", file=sys.stderr)
+        return EXIT_INTERRUPTED
     for claim in claims:
         verdict = "holds" if claim.holds else "DOES NOT HOLD"
         print(f"{verdict:>13}  {claim.scenario or '-':<11} {claim.statement}")
     print(f"wrote {config.out}")
     return 0
+
+
+class _Parser(argparse.ArgumentParser):
+    def error(self, message: str):  # one line, exit 2, like every other bad input
+        raise InputError("command line", "", message)
+
+
+def main(argv: list[str] | None = None, *, job_runner: Callable | None = None) -> int:
+    """``python scripts/reproduce_paper.py [options]`` (``argv`` default ``sys.argv[1:]``)."""
+    parser = _Parser(prog="reproduce_paper.py", description=DESCRIPTION,
+                     formatter_class=argparse.RawDescriptionHelpFormatter)
+    add_arguments(parser)
+    return run(parser.parse_args(argv), job_runner)

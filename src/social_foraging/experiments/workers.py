@@ -63,7 +63,10 @@ def _die_with_parent(parent: int) -> None:
 
 def _serve(job_runner: Callable, connection: Connection, parent: int) -> None:
     """A worker: run each job received, send back ("ok", index, outcome) or ("error", index, exception, text)."""
+    from social_foraging.core.refcounts import use_plain_refcounts
+
     _die_with_parent(parent)
+    use_plain_refcounts()  # this process runs only the study's kernels (core.refcounts)
     while True:
         try:
             message = connection.recv()

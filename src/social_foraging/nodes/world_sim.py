@@ -31,6 +31,7 @@ import rclpy
 from geometry_msgs.msg import Point, PoseStamped, Twist
 from rcl_interfaces.msg import ParameterDescriptor
 from rclpy.clock import Clock, ClockType
+from rclpy.duration import Duration
 from rclpy.executors import ExternalShutdownException
 from rclpy.task import Future
 from rosgraph_msgs.msg import Clock as ClockMsg
@@ -38,13 +39,15 @@ from social_foraging_interfaces.msg import EntityArray, GripperCommand, StepAck,
 from std_msgs.msg import ColorRGBA
 from visualization_msgs.msg import Marker, MarkerArray
 
-from social_foraging.errors import EXIT_BAD_INPUT, InputError
+from social_foraging.core.refcounts import use_plain_refcounts
+from social_foraging.core.scenario import experiment_placement
+from social_foraging.errors import EXIT_BAD_INPUT, EXIT_CRASH, InputError
 from social_foraging.nodes import qos
 from social_foraging.nodes.convert import entity_array_msg, pose_msg, team_poses_msg, time_msg, twist_from_msg
 from social_foraging.nodes.lean_node import LeanNode
+from social_foraging.nodes.executors import EXECUTORS, check_executor
 from social_foraging.nodes.spin import make_executor, spin_until
-from social_foraging.nodes.team_setup import (EXECUTORS, EXIT_CRASH, check_executor, experiment_placement,
-                                              load_team_scenario)
+from social_foraging.scenario_file import load_scenario_parameter
 from social_foraging.world.entity_view import CARRIED, CLUSTERED, SINGLE
 from social_foraging.world.sequencer import TickFrame, TrialEventFrame, WorldSequencer
 
@@ -52,6 +55,7 @@ AFFILIATION_COLORS = {"blue": (0.2, 0.4, 1.0), "red": (1.0, 0.25, 0.2), "yellow"
                       "green": (0.2, 0.8, 0.3)}
 ENTITY_COLORS = {SINGLE: (0.1, 0.8, 0.2), CLUSTERED: (1.0, 0.6, 0.0), CARRIED: (0.7, 0.2, 0.9)}
 WARN_PERIOD = 2.0   # s between repeats of the same warning
+RUN_END_ACK_TIMEOUT = 2.0   # wall s the world waits for every subscriber to have the end of the run
 
 
 @dataclass
@@ -99,7 +103,7 @@ class WorldSim(LeanNode):
             self, "recorder_topics", "", "comma-separated topics a node named 'recorder' must subscribe to "
             "before tick 0 is left, so the bag misses nothing ('' = do not wait)").split(",") if t]
 
-        self.scenario = load_team_scenario(self.scenario_file)
+        self.scenario = load_scenario_parameter(self.scenario_file)
         self._check_numbers()
         self.sequencer = WorldSequencer(self.scenario, experiment_placement(self.scenario, self.seed), self.trials,
                                         self.control_period, self.physics_dt, self.trial_timeout,
@@ -289,7 +293,22 @@ class WorldSim(LeanNode):
         self._write_summary()
         self.get_logger().info(f"world_sim done: {len(self.sequencer.records)} trials, "
                                f"{sum(r.completed for r in self.sequencer.records)} completed")
+        self._announce_run_end()
         self.done.set_result(code)
+
+    def _announce_run_end(self) -> None:
+        """Say that the run is over, so robots on other hosts end with it; wait (briefly) until every
+        subscriber has it, since the world exits right after."""
+        records = self.sequencer.records
+        msg = TrialEvent()
+        msg.header.stamp = time_msg(self.frame.stamp_ns)
+        msg.header.frame_id = "map"
+        msg.experiment = f"{self.scenario.name} seed {self.seed}"
+        msg.trial_index = len(records)
+        msg.event = TrialEvent.EVENT_RUN_END
+        msg.completed = bool(records) and all(r.completed for r in records)
+        self.trial_pub.publish(msg)
+        self.trial_pub.wait_for_all_acked(Duration(seconds=RUN_END_ACK_TIMEOUT))
 
     def _publish_frame(self, frame: TickFrame, resend: bool = False) -> None:
         """Publish a frame: /clock, the entity list (when changed) and the tick with its pose snapshot,
@@ -427,6 +446,7 @@ class WorldSim(LeanNode):
 
 def main(args: list[str] | None = None) -> None:
     """Run world_sim until its trials are done or it is shut down."""
+    use_plain_refcounts()
     rclpy.init(args=args)
     node = None
     code = 0
