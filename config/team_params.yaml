@@ -9,7 +9,8 @@
 # It is what `social-foraging team --params-only --no-record --run-dir DIR` writes for scenario 2, with
 # the scenario's path relative to the repository root (the working directory) and the files of a run
 # left out: policy_file '' (fresh tables) and no summaries.
-# type, rank and affiliation must agree with the scenario file (a node refuses to start otherwise).
+# type, rank, affiliation and scenario_hash (of the scenario's content, core.scenario.scenario_hash) must
+# agree with the scenario file (a node refuses to start otherwise).
 # Parameter meanings: docs/architecture.md.
 /**:
   ros__parameters:
@@ -20,6 +21,8 @@
     temperature_final: 0.05
     temperature_decay_trials: 2000
     policy_file: ''
+    scenario_hash: 6c75f82e4eb36a47548cfc4df27ff05099608d17d084823c7e9a4339c909fa09
+    force_policy: false
     learn: false
     save_policy_file: ''
     condition: social
