@@ -49,11 +49,16 @@ def test_the_key_follows_what_the_experiment_depends_on(tmp_path):
     same_file = tmp_path / "elsewhere" / "scenario_2.yaml"
     same_file.parent.mkdir()
     shutil.copy(DEFAULT_SCENARIO_DIR / "scenario_2.yaml", same_file)
+    commented = tmp_path / "commented" / "scenario_2.yaml"
+    commented.parent.mkdir()
+    commented.write_text(same_file.read_text() + "# a comment\n")
     edited = tmp_path / "edited" / "scenario_2.yaml"
     edited.parent.mkdir()
-    edited.write_text(same_file.read_text() + "# an edit\n")
-    # What the outcome depends on changes the file; where the scenario file lies, and the study's size, do not.
+    edited.write_text(same_file.read_text().replace("grip_time: 2.0", "grip_time: 2.5", 1))
+    # What the outcome depends on changes the file; where the scenario file lies, its comments and the
+    # study's size do not.
     assert store.path(dataclasses.replace(job, scenario_path=str(same_file))) == store.path(job)
+    assert store.path(dataclasses.replace(job, scenario_path=str(commented))) == store.path(job)
     assert store.path(plan_jobs(dataclasses.replace(CONFIG, experiments=7))[0]) == store.path(job)
     others = [dataclasses.replace(job, trials=61), dataclasses.replace(job, seed=12),
               dataclasses.replace(job, exploration="epsilon_both"), dataclasses.replace(job, fast=False),
@@ -98,7 +103,7 @@ def test_resume_reuses_the_saved_experiments_and_gives_the_uninterrupted_numbers
                         store=store)
     line = capsys.readouterr().err.strip()
     assert line == (f"resuming: 6 of 10 experiments saved in {store.directory}; 1 saved under other settings, "
-                    "scenario files or code run again")
+                    "scenarios or code run again")
     assert condition_numbers(resumed) == condition_numbers(uninterrupted)
     assert store.count(plan_jobs(bigger)) == 10
 

@@ -2,10 +2,10 @@
 
 The study saves each experiment's outcome atomically as it completes, in ``<out>/experiments/``, under a name
 that carries a key of everything the outcome depends on: the job's settings (scenario, condition, experiment,
-trials, seed, windows, exploration reading, compiled or plain core), the bytes of the scenario file, the
-function that ran it, the fingerprint of the ``social_foraging`` sources (the kernels among them) and the numpy
+trials, seed, windows, exploration reading, compiled or plain core), the scenario's content (``scenario_hash``:
+everything the trainer reads, not the file's comments or layout), the function that ran it, the fingerprint of the ``social_foraging`` sources (the kernels among them) and the numpy
 and numba versions. ``--resume`` reuses a file only under its own key, so an experiment saved under other
-settings, another scenario file or other code is never reused: it runs again. Outcomes are reloaded bit for bit
+settings, another scenario or other code is never reused: it runs again. Outcomes are reloaded bit for bit
 (float64 arrays, no pickle), so a resumed study writes the same bytes as an uninterrupted one.
 """
 
@@ -35,8 +35,11 @@ _IDENTITY = ("scenario", "condition", "experiment")    # of the outcome; the job
 
 
 @functools.lru_cache(maxsize=None)
-def _file_sha256(path: str) -> str:
-    return hashlib.sha256(Path(path).read_bytes()).hexdigest()
+def _scenario_hash(path: str) -> str:
+    from social_foraging.core.scenario import scenario_hash
+    from social_foraging.scenario_file import load_scenario
+
+    return scenario_hash(load_scenario(path))
 
 
 @functools.lru_cache(maxsize=1)
@@ -47,7 +50,7 @@ def _versions() -> dict[str, str]:
 def depends_on(job: Job, job_runner: Callable) -> dict:
     """Everything the outcome of ``job`` run by ``job_runner`` depends on, as JSON-ready data."""
     settings = dataclasses.asdict(job)
-    settings["scenario_sha256"] = _file_sha256(settings.pop("scenario_path"))
+    settings["scenario_hash"] = _scenario_hash(settings.pop("scenario_path"))
     return {**settings, "runner": f"{job_runner.__module__}.{job_runner.__qualname__}", "code": code_fingerprint(),
             **_versions()}
 
@@ -115,7 +118,7 @@ class ExperimentStore:
             raise InputError(path, "", f"cannot reuse this saved experiment ({exc}); delete it to run it again")
 
     def other_keys(self, jobs: Iterable[Job]) -> int:
-        """Saved files of these experiments under another key (other settings, scenario file or code)."""
+        """Saved files of these experiments under another key (other settings, scenario or code)."""
         if not self.directory.is_dir():
             return 0
         wanted = {self._stem(job): self.path(job).name for job in jobs}

@@ -340,5 +340,5 @@ def run_study(config: StudyConfig, *, progress: bool = True,
 def _report_resume(store, jobs: list[Job], saved: set[int]) -> None:
     """One line on stderr: what ``--resume`` reuses, and how many saved files it does not (another key)."""
     others = store.other_keys(jobs)
-    note = f"; {others} saved under other settings, scenario files or code run again" if others else ""
+    note = f"; {others} saved under other settings, scenarios or code run again" if others else ""
     tqdm.write(f"resuming: {len(saved)} of {len(jobs)} experiments saved in {store.directory}{note}", file=sys.stderr)

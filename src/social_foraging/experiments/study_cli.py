@@ -47,8 +47,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--resume", action="store_true",
                         help="reuse the experiments a stopped run saved in OUT/experiments and run only the "
                              "missing ones; the results are byte for byte an uninterrupted run's. A saved "
-                             "experiment is reused only if its settings, seed, scenario file content and "
-                             "social_foraging sources are this run's; any other runs again (the count is shown)")
+                             "experiment is reused only if its settings, seed, scenario content (what the trainer "
+                             "reads) and social_foraging sources are this run's; any other runs again (the count "
+                             "is shown)")
     parser.add_argument("--final-window", type=int,
                         help=f"trials averaged for final performance ({defaults.final_window})")
     parser.add_argument("--no-ablation", action="store_true", help="skip the ablation on scenario 3")

@@ -54,7 +54,7 @@ class StudyConfig:
     """Output directory for figures, CSVs, report.md and run.json; finished experiments are saved in its
     ``experiments/`` as they complete (``experiment_store``), until the report is written."""
     resume: bool = False
-    """Reuse the experiments an interrupted run saved in ``out`` (those of this run's settings, scenario files
+    """Reuse the experiments an interrupted run saved in ``out`` (those of this run's settings, scenarios
     and code only) and run just the missing ones; the results are those of an uninterrupted run."""
     ablation: bool = True
     """Also run the ablation: each social component switched off in turn."""
