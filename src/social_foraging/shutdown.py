@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import faulthandler
 import os
+import select
 import signal
 import subprocess
 import sys
@@ -60,7 +61,10 @@ def _watch(parent: int, limit: float) -> int:
     while time.monotonic() < deadline:
         if not _alive(parent):
             return 0
-        time.sleep(0.05)
+        # The pipe's end of file: the parent has exited, though as a zombie it still answers kill(pid, 0)
+        # (until its own parent reaps it, which may first wait for the stderr this watchdog holds open).
+        if select.select([0], [], [], 0.05)[0] and not os.read(0, 64):
+            return 0
     for sig, wait in ((signal.SIGABRT, 0.5), (signal.SIGKILL, 0.0)):
         try:
             os.kill(parent, sig)

@@ -22,7 +22,10 @@ COMMANDS = {
     "scenarios": "scenarios",
     "soak": "soak",
 }
-GROUPS: dict[str, tuple[str, dict[str, str]]] = {}
+GROUPS = {
+    "bag": ("recorded trials (MCAP bags): analyse, replay, repair",
+            {"analyze": "bag_analyze", "replay": "bag_replay", "repair": "bag_repair"}),
+}
 
 
 class OneLineParser(argparse.ArgumentParser):

@@ -36,9 +36,7 @@ def run_team(options: TeamOptions, say=print, launcher: Launcher | None = None,
     scenario, placement, policy, run_dir, team_params = (plan.scenario, plan.placement, plan.policy, plan.run_dir,
                                                          plan.team_params)
     stamp, record, scenario_path = plan.stamp, plan.record, options.scenario_file()
-    # The kernels compile (or load from numba's cache) while the domain's discovery probe listens.
-    domain, domain_lock = claim_domain(options.domain_id, say=say,
-                                       meanwhile=lambda: warm_up_kernels(scenario, policy, placement))
+    domain, domain_lock = claim_domain(options.domain_id, say=say)
     result = TeamResult(scenario=scenario, domain_id=domain, run_dir=run_dir, policy_path=plan.policy_path, trained=plan.trained)
     stale = remove_stale_shm_segments()
     if stale:
@@ -59,6 +57,7 @@ def run_team(options: TeamOptions, say=print, launcher: Launcher | None = None,
             bag.parent.mkdir(parents=True, exist_ok=True)
             _start(group, recorder_process(bag, scenario_path, recorded_topics(scenario)), team_params)
             say(f"recording to {bag}")
+        warm_up_kernels(scenario, policy, placement)
         spawned_at = time.time()
         for process in robot_processes([r.id for r in scenario.robots], options.robots_per_process):
             _start(group, process, team_params)
@@ -95,6 +94,8 @@ def run_team(options: TeamOptions, say=print, launcher: Launcher | None = None,
         (result.notes if name in group.signalled else result.problems).append(line)
     if record and result.exit_codes.get("recorder") not in (0, None):
         result.notes.append(recording_stopped(bag, result.exit_codes["recorder"]))
+        from social_foraging.bag.repair import repair_note
+        result.notes.append(repair_note(bag))      # a copy every MCAP reader opens, the original kept
     collect(result, scenario, options, placement, policy, run_dir, robot_names)
     started = (read_json(run_dir / "world.json") or {}).get("stepping_started_at", 0.0)
     result.startup_seconds = max(0.0, started - spawned_at) if started else 0.0
