@@ -66,5 +66,6 @@ def test_a_short_soak_runs_every_job_and_saves_its_summary(tmp_path):
     saved = json.loads(out.read_text())
     assert sorted((o["scenario"], o["trials_run"], o["completed"], o["failure"]) for o in saved["outcomes"]) == [
         ("scenario_1", 2, 2, None), ("scenario_1_random", 1, 1, None)]
-    assert sorted(p.name for p in (tmp_path / "results" / "policies").iterdir()) == [
-        "scenario_1_random_v0_seed0_social_50.npz", "scenario_1_seed0_social_50.npz"]
+    policies = sorted(p.name for p in (tmp_path / "results" / "policies").iterdir())
+    assert [re.sub(r"_[0-9a-f]{16}\.npz$", "", name) for name in policies] == [
+        "scenario_1_random_v0_seed0_social_50", "scenario_1_seed0_social_50"]

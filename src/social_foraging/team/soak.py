@@ -47,11 +47,14 @@ def _job_scenario(job: dict):
 
 
 def _job_policy(job: dict, scenario) -> Path:
-    """The job's policy file in the cache, trained now when it is not there."""
+    """The job's policy file in the cache, trained now when it is not there; keyed, as the team run's
+    cache is, by the scenario's content and the kernels' sources too (``policy_cache_key``)."""
+    from social_foraging.core.policy_table import policy_cache_key
     from social_foraging.core.trainer import CONDITIONS
     from social_foraging.team.policy import train_policy
     variant = "" if job["variant"] is None else f"_v{job['variant']}"
-    policy = Path(job["policy_dir"]) / f"{scenario.name}{variant}_seed{job['seed']}_social_{job['train_trials']}.npz"
+    policy = Path(job["policy_dir"]) / (f"{scenario.name}{variant}_seed{job['seed']}_social_{job['train_trials']}_"
+                                        f"{policy_cache_key(scenario)}.npz")
     if not policy.is_file():
         policy.parent.mkdir(parents=True, exist_ok=True)
         train_policy(scenario, CONDITIONS["social"](), job["seed"], job["train_trials"], policy)
