@@ -1,6 +1,6 @@
 #!/usr/bin/env python3
 """Reproduce the paper's Monte Carlo study (Sec. IV); ``--help`` lists the options
-(``social_foraging.experiments.study_cli``).
+(``social_foraging.cli.study``).
 
     python scripts/reproduce_paper.py                      # the full study: 3 scenarios x 200 x 10,000
     python scripts/reproduce_paper.py --quick --out /tmp/q # a tiny run
@@ -13,4 +13,4 @@
 from social_foraging.errors import run_cli
 
 if __name__ == "__main__":
-    run_cli("social_foraging.experiments.study_cli:main", bound_stop=True, plain_refcounts=True)
+    run_cli("social_foraging.cli.study:main", bound_stop=True, plain_refcounts=True)

@@ -17,6 +17,11 @@ _DATA = resources.files("social_foraging.data")
 SCENARIO_SUFFIXES = (".yaml", ".yml")
 
 
+def shipped_scenario_dir() -> Path:
+    """The directory of the shipped scenario files."""
+    return Path(str(_DATA / "scenarios"))
+
+
 def scenario_names() -> list[str]:
     """Names of the shipped scenarios (``scenario_2``, ``team_20``, ...)."""
     return sorted(Path(entry.name).stem for entry in (_DATA / "scenarios").iterdir()

@@ -4,7 +4,7 @@
 from dask_processes import gated_run_job
 
 from social_foraging.errors import run_cli
-from social_foraging.experiments.study_cli import main
+from social_foraging.cli.study import main
 
 if __name__ == "__main__":
     run_cli(lambda: main(job_runner=gated_run_job), bound_stop=True, plain_refcounts=True)

@@ -19,6 +19,7 @@ from social_foraging.errors import InputError, run_cli
 COMMANDS = {
     "team": "team",
     "hosts": "hosts",
+    "study": "study",
     "scenarios": "scenarios",
 }
 GROUPS = {

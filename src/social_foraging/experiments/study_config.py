@@ -10,9 +10,9 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from social_foraging.errors import InputError
+from social_foraging.resources import shipped_scenario_dir
 
-REPO_ROOT = Path(__file__).resolve().parents[3]
-DEFAULT_SCENARIO_DIR = REPO_ROOT / "config" / "scenarios"
+DEFAULT_SCENARIO_DIR = shipped_scenario_dir()
 PAPER_SCENARIOS = ("scenario_1", "scenario_2", "scenario_3")
 # The components a social condition can switch off one at a time (Sec. III.C, Table I), and mu, the
 # eq. 6 state bit that says a higher-ranked robot is active (it doubles the states a team can visit).

@@ -1,6 +1,7 @@
-"""The study's command line (``scripts/reproduce_paper.py``), in the shape of a ``social_foraging.cli`` subcommand:
-``DESCRIPTION``, ``EXAMPLE``, ``add_arguments(parser)``, ``run(args) -> int``, and ``main(argv)`` with a parser of
-its own. Importing it loads no numba or plotting library."""
+"""``social-foraging study`` (``scripts/reproduce_paper.py``): the paper's Monte Carlo study.
+
+``main(argv, job_runner=...)`` lets the tests run the study on synthetic jobs. Importing it loads no
+numba or plotting library."""
 
 from __future__ import annotations
 
@@ -9,7 +10,7 @@ import dataclasses
 import sys
 from typing import Callable
 
-from social_foraging.errors import EXIT_INTERRUPTED, InputError
+from social_foraging.errors import EXIT_INTERRUPTED
 from social_foraging.experiments.study_config import (BEYOND_PAPER_TEAMS, EXPLORATIONS, PAPER_SCENARIOS, QUICK_OVERRIDES,
                                                       STATE_COUNTS, StudyConfig)
 
@@ -22,7 +23,7 @@ finished experiment is saved in OUT/experiments as it completes; after a stop, -
 not saved yet, and the results are byte for byte an uninterrupted run's. Exit codes: 0 done; 1 the study
 stopped (its workers are gone, or an experiment killed every worker it ran on), what finished is saved;
 2 bad input; 130 Ctrl-C, what finished is saved. Ctrl-C ends the command within 5 s."""
-EXAMPLE = "python scripts/reproduce_paper.py --quick --out /tmp/quick"
+EXAMPLE = "social-foraging study --quick --out /tmp/quick"
 EXIT_STOPPED = 1
 
 
@@ -113,14 +114,10 @@ def run(args: argparse.Namespace, job_runner: Callable | None = None) -> int:
     return 0
 
 
-class _Parser(argparse.ArgumentParser):
-    def error(self, message: str):  # one line, exit 2, like every other bad input
-        raise InputError("command line", "", message)
-
-
 def main(argv: list[str] | None = None, *, job_runner: Callable | None = None) -> int:
     """``python scripts/reproduce_paper.py [options]`` (``argv`` default ``sys.argv[1:]``)."""
-    parser = _Parser(prog="reproduce_paper.py", description=DESCRIPTION,
-                     formatter_class=argparse.RawDescriptionHelpFormatter)
+    from social_foraging.cli import OneLineParser
+    parser = OneLineParser(prog="reproduce_paper.py", description=DESCRIPTION,
+                           epilog=f"example:\n  {EXAMPLE}", formatter_class=argparse.RawDescriptionHelpFormatter)
     add_arguments(parser)
     return run(parser.parse_args(argv), job_runner)
