@@ -19,15 +19,16 @@ from social_foraging.errors import run_cli
 
 def main() -> int:
     """Write the files, or with --check name those that differ (exit 1)."""
-    from social_foraging.experiments.team_scenario_files import shipped_dir, stale_team_files, write_team_files
+    from social_foraging.experiments.team_scenario_files import stale_team_files, write_team_files
+    from social_foraging.resources import shipped_scenario_dir
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--check", action="store_true", help="compare instead of writing")
     args = parser.parse_args()
     if not args.check:
-        for path in write_team_files(shipped_dir()):
+        for path in write_team_files(shipped_scenario_dir()):
             print(f"wrote {path}")
         return 0
-    stale = stale_team_files(shipped_dir())
+    stale = stale_team_files(shipped_scenario_dir())
     if stale:
         print(f"differ from the generator: {', '.join(stale)}", file=sys.stderr)
         return 1
