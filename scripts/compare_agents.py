@@ -39,7 +39,7 @@ from social_foraging.core.trainer import CONDITIONS  # noqa: E402
 from social_foraging.envs.policies import (GreedyClosestPolicy, IndependentQLearners, PaperLearners,  # noqa: E402
                                            RandomPolicy, run_trial)
 from social_foraging.errors import InputError, run_cli  # noqa: E402
-from social_foraging.experiments.atomic_write import write_bytes_atomic, write_text_atomic  # noqa: E402
+from social_foraging.atomic_write import write_bytes_atomic, write_text_atomic  # noqa: E402
 from social_foraging.experiments.stats import mean_ci, trailing_moving_average  # noqa: E402
 
 # (row label, policy name, environment condition)

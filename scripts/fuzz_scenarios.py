@@ -82,7 +82,7 @@ def main() -> int:
     for fault in tally["faults"]:
         print(f"fault: mutant {fault['number']} ({fault['mutant']}): {fault['error']}")
     if args.out is not None:
-        from social_foraging.experiments.atomic_write import write_text_atomic
+        from social_foraging.atomic_write import write_text_atomic
         write_text_atomic(args.out, json.dumps(tally, indent=1))
     return 1 if tally["faults"] else 0
 

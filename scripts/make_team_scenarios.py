@@ -18,7 +18,7 @@ import yaml
 
 from social_foraging.core.scenario import validate_scenario
 from social_foraging.experiments.random_scenarios import team_scenario_dict
-from social_foraging.experiments.atomic_write import write_text_atomic
+from social_foraging.atomic_write import write_text_atomic
 
 TEAM_SIZES = (2, 5, 10, 20, 50)
 SCENARIOS = Path(__file__).resolve().parents[1] / "config" / "scenarios"

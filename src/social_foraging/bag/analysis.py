@@ -27,7 +27,6 @@ import json
 import math
 import os
 import re
-import tempfile
 from collections import Counter, defaultdict
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -35,6 +34,7 @@ from typing import Any
 
 import yaml
 
+from social_foraging.atomic_write import write_bytes_atomic
 from social_foraging.bag.loss import LOSS_METADATA_NAME, SCOPE_TOTAL, parse_loss_metadata, summed
 from social_foraging.bag.reader import BagContents, read_bag
 from social_foraging.bag.recording import EVENT_END, EVENT_START
@@ -267,22 +267,11 @@ def is_analysed_topic(topic: str) -> bool:
     return topic in (TRIAL_TOPIC, ENTITIES_TOPIC) or _ROBOT_TOPIC.match(topic) is not None
 
 
-def _atomic_write_bytes(target: Path, data: bytes) -> None:
-    descriptor, temporary = tempfile.mkstemp(dir=target.parent, prefix=f".{target.name}.")
-    try:
-        with os.fdopen(descriptor, "wb") as handle:
-            handle.write(data)
-        os.replace(temporary, target)
-    except BaseException:
-        os.unlink(temporary)
-        raise
-
-
 def write_report(analysis: BagAnalysis, out_dir: Path) -> list[Path]:
     """Write ``analysis.json`` and the PNG plots into ``out_dir`` (each file replaced atomically)."""
     out_dir.mkdir(parents=True, exist_ok=True)
     json_path = out_dir / "analysis.json"
-    _atomic_write_bytes(json_path, (json.dumps(analysis.to_json(), indent=2) + "\n").encode())
+    write_bytes_atomic(json_path, (json.dumps(analysis.to_json(), indent=2) + "\n").encode())
     written = [json_path]
     if not analysis.trials:
         return written
@@ -309,7 +298,7 @@ def _save(fig, target: Path) -> Path:
     buffer = io.BytesIO()
     fig.savefig(buffer, format="png", dpi=110, bbox_inches="tight")
     _figure().close(fig)
-    _atomic_write_bytes(target, buffer.getvalue())
+    write_bytes_atomic(target, buffer.getvalue())
     return target
 
 

@@ -20,7 +20,6 @@ The data ends at the first record that is cut, damaged, zeroed or not MCAP.
 from __future__ import annotations
 
 import os
-import tempfile
 import zlib
 from collections import Counter
 from dataclasses import dataclass, field
@@ -42,6 +41,7 @@ from mcap.records import (
     SummaryOffset,
 )
 
+from social_foraging.atomic_write import Discard, atomic_file
 from social_foraging.bag.bag_index import IndexedUnit, index_path, read_index
 from social_foraging.bag.mcap_records import (
     RECORD_HEADER,
@@ -172,7 +172,8 @@ def repair_bag(source: str | os.PathLike[str], target: str | os.PathLike[str] | 
     size = source_path.stat().st_size
     with open(source_path, "rb") as bag:
         section = _read_header(bag, source_path)
-        with _NewFile(target_path) as out:
+        with atomic_file(target_path, overwrite=False, field="target") as stream:
+            out = _Tracked(stream)
             bag.seek(0)
             out.write(bag.read(section.end))
             _copy_indexed(bag, size, read_index(index_path(source_path)), section, out)
@@ -182,9 +183,9 @@ def repair_bag(source: str | os.PathLike[str], target: str | os.PathLike[str] | 
                 messages=sum(section.message_counts.values()), chunks=len(section.chunk_indexes),
                 trials=section.trials, kept_bytes=section.end, dropped_bytes=size - section.end,
                 indexed_units=section.indexed_units, scanned_units=section.scanned_units, stop=stop)
-            if not whole:
-                _write_end(out, section, target_path.name)
-                out.commit()
+            if whole:
+                raise Discard        # nothing to repair: no copy is written
+            _write_end(out, section, target_path.name)
     return report
 
 
@@ -410,43 +411,18 @@ def _bag_summary(section: _DataSection, file_name: str) -> BagSummary:
         message_count=statistics.message_count, topics=topics)
 
 
-class _NewFile:
-    """A file written under a temporary name beside ``target`` and linked to it by :meth:`commit`
-    (never over an existing file); removed if the write does not get that far. Tracks the offset and
-    the CRC-32 of everything written."""
+class _Tracked:
+    """A stream that counts the offset and the CRC-32 of everything written to it."""
 
-    def __init__(self, target: Path) -> None:
-        self._target = target
+    def __init__(self, stream) -> None:
+        self._stream = stream
         self._offset = 0
         self.crc = 0
-        try:
-            descriptor, name = tempfile.mkstemp(prefix=f".{target.name}.", suffix=".tmp",
-                                                dir=target.parent)
-        except OSError as exc:
-            raise InputError(str(target), "target", exc.strerror or str(exc)) from None
-        self._temporary = Path(name)
-        self._file = os.fdopen(descriptor, "wb")
-
-    def __enter__(self) -> "_NewFile":
-        return self
-
-    def __exit__(self, *exc_info) -> None:
-        self._file.close()
-        self._temporary.unlink(missing_ok=True)
 
     def write(self, data: bytes) -> None:
-        self._file.write(data)
+        self._stream.write(data)
         self._offset += len(data)
         self.crc = zlib.crc32(data, self.crc)
 
     def tell(self) -> int:
         return self._offset
-
-    def commit(self) -> None:
-        """Flush to disk and give the file its name; InputError if that name was taken meanwhile."""
-        self._file.flush()
-        os.fsync(self._file.fileno())
-        try:
-            os.link(self._temporary, self._target)
-        except FileExistsError:
-            raise InputError(str(self._target), "target", "already exists; not overwriting") from None

@@ -56,7 +56,7 @@ def _print_traffic(description: dict, args: argparse.Namespace) -> None:
 
 def run(args: argparse.Namespace) -> int:
     """Check the inputs and the machine, build the network, run the team on it, print, remove the network."""
-    from social_foraging.experiments.atomic_write import write_text_atomic
+    from social_foraging.atomic_write import write_text_atomic
     from social_foraging.team.hosts import NetworkError, SimulatedHosts, missing_tools
     from social_foraging.team.options import team_options
     from social_foraging.team.placement import robot_process_groups

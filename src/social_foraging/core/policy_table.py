@@ -10,21 +10,20 @@ robot only the states it decided in:
 the path actions chosen. A file grows with the entries visited, and a reader can load one robot's
 arrays without reading the others'. Schema 1 files (dense over the whole eq. 6 index) still load:
 a dense row that differs from a fresh row becomes a sparse row.
-Writes are atomic (temporary file in the same directory, then ``os.replace``).
+Writes are atomic (``social_foraging.atomic_write``).
 """
 
 from __future__ import annotations
 
 import hashlib
 import json
-import os
-import tempfile
 import zipfile
 from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 
+from social_foraging.atomic_write import atomic_file
 from social_foraging.core import kernels
 from social_foraging.core._dual import kernel_source_stamp
 from social_foraging.core.abstract_state import StateEncoding, state_encoding
@@ -95,15 +94,8 @@ def save_policy(path: str | Path, tables: PolicyTables) -> None:
         arrays[f"robot_{robot_id}/eta"] = rows[:, ETA:CHOSEN].astype(np.int64)
         arrays[f"robot_{robot_id}/chosen"] = rows[:, CHOSEN].astype(np.int64)
     path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
-    try:
-        with os.fdopen(fd, "wb") as handle:
-            np.savez_compressed(handle, **arrays)
-        os.replace(tmp, path)
-    except BaseException:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
-        raise
+    with atomic_file(path) as handle:
+        np.savez_compressed(handle, **arrays)
 
 
 class _Reader:

@@ -23,7 +23,7 @@ from typing import Callable, Iterable
 import numpy as np
 
 from social_foraging.errors import InputError
-from social_foraging.experiments.atomic_write import write_bytes_atomic
+from social_foraging.atomic_write import write_bytes_atomic
 from social_foraging.experiments.cluster import code_fingerprint
 from social_foraging.experiments.study import Job, JobOutcome
 

@@ -11,7 +11,7 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402  (backend first)
 import numpy as np  # noqa: E402
 
-from social_foraging.experiments.atomic_write import write_bytes_atomic  # noqa: E402
+from social_foraging.atomic_write import write_bytes_atomic  # noqa: E402
 from social_foraging.experiments.stats import convergence_trial, mean_ci, trailing_moving_average  # noqa: E402
 from social_foraging.experiments.study import NON_SOCIAL, SOCIAL, StudyResult  # noqa: E402
 

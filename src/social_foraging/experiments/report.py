@@ -19,7 +19,7 @@ from pathlib import Path
 import numpy as np
 
 from social_foraging.experiments import beyond_paper, figures
-from social_foraging.experiments.atomic_write import write_text_atomic
+from social_foraging.atomic_write import write_text_atomic
 from social_foraging.experiments.paper_claims import Claim, ScenarioBounds, claim_paper_numbers, evaluate_scenario
 from social_foraging.experiments.stats import MeanCI, convergence_trial, mean_ci, trailing_moving_average
 from social_foraging.experiments.study import (

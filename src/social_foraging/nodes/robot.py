@@ -24,7 +24,6 @@ from __future__ import annotations
 
 import json
 import math
-import os
 import sys
 import time
 import traceback
@@ -40,6 +39,7 @@ from rclpy.task import Future
 from social_foraging_interfaces.msg import (ActionState, EntityArray, GripperCommand, RoleState, StepAck, TrialEvent,
                                             WorldTick)
 
+from social_foraging.atomic_write import write_text_atomic
 from social_foraging.core.abstract_state import state_encoding
 from social_foraging.core.policy_table import PolicyTables, check_trained_on, load_policy, save_policy
 from social_foraging.core.q_table import PATH_Q
@@ -403,11 +403,7 @@ class RobotNode(LeanNode):
 
 
 def _write_json(path: str, data: dict) -> None:
-    directory = os.path.dirname(os.path.abspath(path))
-    tmp = os.path.join(directory, f".{os.path.basename(path)}.tmp")
-    with open(tmp, "w", encoding="utf-8") as handle:
-        json.dump(data, handle, indent=1)
-    os.replace(tmp, path)
+    write_text_atomic(path, json.dumps(data, indent=1))
 
 
 def group_ids(argv: list[str]) -> list[int] | None:

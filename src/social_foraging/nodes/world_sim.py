@@ -21,7 +21,6 @@ from __future__ import annotations
 
 import json
 import math
-import os
 import sys
 import time
 import traceback
@@ -39,6 +38,7 @@ from social_foraging_interfaces.msg import EntityArray, GripperCommand, StepAck,
 from std_msgs.msg import ColorRGBA
 from visualization_msgs.msg import Marker, MarkerArray
 
+from social_foraging.atomic_write import write_text_atomic
 from social_foraging.core.refcounts import use_plain_refcounts
 from social_foraging.core.scenario import experiment_placement
 from social_foraging.errors import EXIT_BAD_INPUT, EXIT_CRASH, InputError
@@ -437,11 +437,7 @@ class WorldSim(LeanNode):
                    "faults": [asdict(f) for f in self.sequencer.faults], "sim_seconds": self.sequencer.sim_seconds,
                    "wall_seconds": wall, "stepping_started_at": self.stepping_started_at, "finished": self.finished,
                    "exit_code": self.exit_code, "crash": self.crash}
-        directory = os.path.dirname(os.path.abspath(self.summary_file))
-        tmp = os.path.join(directory, f".{os.path.basename(self.summary_file)}.tmp")
-        with open(tmp, "w", encoding="utf-8") as handle:
-            json.dump(summary, handle, indent=1)
-        os.replace(tmp, self.summary_file)
+        write_text_atomic(self.summary_file, json.dumps(summary, indent=1))
 
 
 def main(args: list[str] | None = None) -> None:

@@ -18,7 +18,7 @@ from social_foraging.core.policy_table import PolicyTables
 from social_foraging.core.scenario import Scenario, experiment_placement, scenario_hash
 from social_foraging.core.social_structure import build_social_structure
 from social_foraging.errors import InputError
-from social_foraging.experiments.atomic_write import write_text_atomic
+from social_foraging.atomic_write import write_text_atomic
 from social_foraging.nodes.executors import EXECUTORS
 from social_foraging.scenario_file import load_scenario
 from social_foraging.core.trainer import CONDITIONS

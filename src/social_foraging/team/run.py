@@ -12,7 +12,7 @@ from pathlib import Path
 
 from social_foraging.core.policy_table import PolicyTables
 from social_foraging.core.scenario import Scenario
-from social_foraging.experiments.atomic_write import write_text_atomic
+from social_foraging.atomic_write import write_text_atomic
 from social_foraging.resources import bags_dir
 from social_foraging.team.options import TeamOptions
 from social_foraging.team.placement import (Launcher, NodeProcess, recorder_process, robot_process_groups,
