@@ -120,7 +120,7 @@ def compare_agents(scenario: str = "scenario_2", experiments: int = 10, trials: 
     directory; the plot to ``plot_path`` if given); the summary to print."""
     from tqdm import tqdm
 
-    from social_foraging.experiments.atomic_write import write_text_atomic
+    from social_foraging.atomic_write import write_text_atomic
     from social_foraging.resources import results_dir
     check_settings(scenario, experiments, trials, window)
     out = Path(out) if out is not None else results_dir() / "compare_agents"

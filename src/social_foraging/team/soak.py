@@ -175,7 +175,7 @@ def run_soak(jobs: list[dict], workers: int, out: Path) -> dict:
     ``out`` (JSON, atomically) after every job; the final summary."""
     from tqdm import tqdm
 
-    from social_foraging.experiments.atomic_write import write_text_atomic
+    from social_foraging.atomic_write import write_text_atomic
     if workers < 1:
         raise InputError("command line", "--workers", "must be >= 1")
     out.parent.mkdir(parents=True, exist_ok=True)
