@@ -23,9 +23,9 @@ import tempfile
 import time
 from pathlib import Path
 
+from social_foraging.atomic_write import write_text_atomic
 from social_foraging.bag.reader import read_bag
 from social_foraging.errors import InputError, run_cli
-from social_foraging.atomic_write import write_text_atomic
 
 
 def _recorder(bag: Path, topics: list[str], env: dict[str, str], log: Path) -> subprocess.Popen:

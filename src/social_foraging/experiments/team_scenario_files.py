@@ -11,8 +11,8 @@ from pathlib import Path
 
 import yaml
 
-from social_foraging.core.scenario import validate_scenario
 from social_foraging.atomic_write import write_text_atomic
+from social_foraging.core.scenario import validate_scenario
 from social_foraging.experiments.random_scenarios import team_scenario_dict
 
 TEAM_SIZES = (2, 5, 10, 20, 50)
