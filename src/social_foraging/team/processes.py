@@ -161,6 +161,21 @@ class ProcessGroup:
             if all(self.children[n].poll() is not None for n in names):
                 return
 
+    def stop_together(self, graces: dict[str, float]) -> None:
+        """SIGINT the named children at once; each still running after its own grace gets SIGTERM,
+        and SIGKILL 1 s later (the recorder gets longer, to close its bag)."""
+        self.signal(graces, signal.SIGINT)
+        started = time.monotonic()
+        stage = dict.fromkeys(graces, 0)            # signals sent after the SIGINT: 0, 1 (SIGTERM), 2 (SIGKILL)
+        while any(self.children[n].poll() is None for n in graces):
+            elapsed = time.monotonic() - started
+            for name, grace in graces.items():
+                for step, (sig, after) in enumerate(((signal.SIGTERM, grace), (signal.SIGKILL, grace + 1.0)), 1):
+                    if elapsed >= after and stage[name] < step:
+                        stage[name] = step
+                        self.signal([name], sig)
+            time.sleep(0.05)
+
     def stop_all(self) -> None:
         """Stop every child, then make sure nothing of the group is left."""
         self.stop(self.children)

@@ -4,6 +4,7 @@ simulator's prediction for the same placement and policy, the faults, and which 
 from __future__ import annotations
 
 import json
+import math
 import re
 import signal
 from dataclasses import dataclass, field, replace
@@ -132,7 +133,10 @@ def recording_stopped(bag: Path, code: int) -> str:
 
 
 def collect(result: TeamResult, scenario: Scenario, options: TeamOptions, placement, policy: PolicyTables,
-             run_dir: Path, robot_names) -> None:
+             run_dir: Path, robot_names, predict: bool = True) -> None:
+    """Read the children's summaries into ``result``; ``predict``: add the abstract simulator's
+    prediction of each trial (seconds of simulation: left out after Ctrl-C, which must end the run
+    within 5 s)."""
     world = read_json(run_dir / "world.json") or {"trials": [], "faults": [], "sim_seconds": 0, "wall_seconds": 0}
     result.trials = world["trials"]
     result.faults = world["faults"]
@@ -145,7 +149,8 @@ def collect(result: TeamResult, scenario: Scenario, options: TeamOptions, placem
     offset = policy.next_trial_index
     condition = CONDITIONS[options.condition]()
     result.predictions = [predict_completion(scenario, condition, placement, policy, offset + t["trial_index"],
-                                             options.learn, options.seed) for t in result.trials]
+                                             options.learn, options.seed) if predict else math.nan
+                          for t in result.trials]
     if len(result.trials) < options.trials and not result.problems:
         result.problems.append(f"only {len(result.trials)} of {options.trials} trials ran")
     if options.learn:

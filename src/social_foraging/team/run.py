@@ -22,7 +22,8 @@ from social_foraging.team.processes import SHM_DIR, ProcessGroup, child_env, cla
 from social_foraging.team.report import (TeamResult, collect, crash_description, exit_description, read_json,
                                          recording_stopped)
 
-INTERRUPT_GRACE = 1.0        # s after Ctrl-C's SIGINT to the children before SIGTERM (SIGKILL 1 s later)
+INTERRUPT_GRACE = 1.5        # s after Ctrl-C's SIGINT to the team's nodes before SIGTERM (SIGKILL 1 s later)
+RECORDER_CLOSE_GRACE = 2.5   # s the recorder has to close its bag after Ctrl-C: all gone by 3.5 s
 ROBOTS_END_GRACE = 10.0      # wall s the robots have to exit by themselves once the world has ended its run
 
 
@@ -74,8 +75,9 @@ def run_team(options: TeamOptions, say=print, launcher: Launcher | None = None,
             # The world announced the end of its run: the robots end by themselves (as on other hosts).
             group.wait_for_exit(list(robot_groups), ROBOTS_END_GRACE)
     finally:
-        if interrupted["signal"] is not None:
-            group.stop(list(group.children), grace=INTERRUPT_GRACE)    # all at once: within the 5 s promise
+        if interrupted["signal"] is not None:      # all at once: within the 5 s promise
+            group.stop_together({name: RECORDER_CLOSE_GRACE if name == "recorder" else INTERRUPT_GRACE
+                                 for name in group.children})
         else:
             group.stop([n for n in group.children if n != "recorder"])
             if "recorder" in group.children:
@@ -96,7 +98,8 @@ def run_team(options: TeamOptions, say=print, launcher: Launcher | None = None,
         result.notes.append(recording_stopped(bag, result.exit_codes["recorder"]))
         from social_foraging.bag.repair import repair_note
         result.notes.append(repair_note(bag))      # a copy every MCAP reader opens, the original kept
-    collect(result, scenario, options, placement, policy, run_dir, robot_names)
+    collect(result, scenario, options, placement, policy, run_dir, robot_names,
+            predict=interrupted["signal"] is None)
     started = (read_json(run_dir / "world.json") or {}).get("stepping_started_at", 0.0)
     result.startup_seconds = max(0.0, started - spawned_at) if started else 0.0
     return result
