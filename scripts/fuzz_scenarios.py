@@ -24,11 +24,10 @@ import tempfile
 import traceback
 from pathlib import Path
 
-REPO = Path(__file__).resolve().parents[1]
-sys.path.insert(0, str(REPO / "src"))
-TEAM_10_40 = REPO / "test" / "fixtures" / "team_10_40.yaml"
+from social_foraging.errors import InputError, run_cli
 
-from social_foraging.errors import InputError, run_cli  # noqa: E402
+REPO = Path(__file__).resolve().parents[1]
+TEAM_10_40 = REPO / "test" / "fixtures" / "team_10_40.yaml"     # the ten-robot base beside the paper's
 
 
 def fuzz(bases: tuple[Path, ...], numbers, seed: int, progress: bool = True) -> dict:
