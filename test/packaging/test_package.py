@@ -7,6 +7,7 @@ import ast
 import importlib.metadata
 import pathlib
 import re
+import subprocess
 import sys
 import tomllib
 
@@ -184,3 +185,30 @@ def test_the_example_parameter_file_is_what_params_only_writes_for_scenario_2(tm
                         say=lambda *_: None)
     written = _normalised(yaml.safe_load(plan.team_params.read_text()), scenario_file.parent, run_dir)
     assert written == yaml.safe_load((ROOT / "config" / "team_params.yaml").read_text())
+
+
+def _command_line(*argv: str) -> subprocess.CompletedProcess:
+    return subprocess.run([sys.executable, "-c", "import sys; from social_foraging.cli import entry_point; "
+                           "sys.argv[0] = 'social-foraging'; entry_point()", *argv],
+                          capture_output=True, text=True, timeout=120)
+
+
+def test_every_command_says_what_it_does_with_an_example():
+    from social_foraging.cli import COMMANDS, GROUPS
+    top = _command_line("--help")
+    assert top.returncode == 0 and "example:" in top.stdout
+    modules = {(name,): module for name, module in COMMANDS.items()}
+    modules.update({(group, name): module for group, (_, members) in GROUPS.items() for name, module in members.items()})
+    for path, module_name in modules.items():
+        shown = _command_line(*path, "--help")
+        module = importlib.import_module(f"social_foraging.cli.{module_name}")
+        assert shown.returncode == 0, (path, shown.stderr)
+        assert module.DESCRIPTION.split("\n")[0].split(":")[0] in " ".join(shown.stdout.split()), path
+        assert f"example:\n  {module.EXAMPLE}" in shown.stdout, path
+        assert "social-foraging " + " ".join(path) + " " in module.EXAMPLE, path
+
+
+def test_a_bad_command_line_is_one_line_and_exit_2():
+    for argv in (["team", "--trials", "many"], ["no-such-job"], ["bag", "analyze"]):
+        done = _command_line(*argv)
+        assert done.returncode == 2 and done.stderr.count("\n") == 1 and "Traceback" not in done.stderr, argv

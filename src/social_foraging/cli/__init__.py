@@ -63,22 +63,22 @@ def _parser() -> argparse.ArgumentParser:
         epilog="example:\n  social-foraging team --scenario scenario_2 --trials 3\n\n"
                "'social-foraging <command> --help' says what a command does, with an example.")
     commands = parser.add_subparsers(dest="command", metavar="command", required=True)
-    for name, module_name in COMMANDS.items():
-        module = _command(module_name)
-        sub = commands.add_parser(name, **_describe(module))
-        module.add_arguments(sub)
-        sub.set_defaults(run=module.run)
+    _add_commands(commands, COMMANDS)
     for group, (help_text, members) in GROUPS.items():
         group_parser = commands.add_parser(group, help=help_text, description=help_text,
                                            epilog=f"example:\n  social-foraging {group} analyze bags/run.mcap",
                                            formatter_class=argparse.RawDescriptionHelpFormatter)
-        inner = group_parser.add_subparsers(dest="subcommand", metavar="subcommand", required=True)
-        for name, module_name in members.items():
-            module = _command(module_name)
-            sub = inner.add_parser(name, **_describe(module))
-            module.add_arguments(sub)
-            sub.set_defaults(run=module.run)
+        _add_commands(group_parser.add_subparsers(dest="subcommand", metavar="subcommand", required=True), members)
     return parser
+
+
+def _add_commands(subparsers, members: dict[str, str]) -> None:
+    """One subparser per subcommand module, with its options and its ``run``."""
+    for name, module_name in members.items():
+        module = _command(module_name)
+        sub = subparsers.add_parser(name, **_describe(module))
+        module.add_arguments(sub)
+        sub.set_defaults(run=module.run)
 
 
 def main(argv: list[str] | None = None) -> int:
