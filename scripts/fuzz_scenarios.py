@@ -24,11 +24,10 @@ import tempfile
 import traceback
 from pathlib import Path
 
-REPO = Path(__file__).resolve().parents[1]
-sys.path.insert(0, str(REPO / "src"))
-TEAM_10_40 = REPO / "test" / "fixtures" / "team_10_40.yaml"
+from social_foraging.errors import InputError, run_cli
 
-from social_foraging.errors import InputError, run_cli  # noqa: E402
+REPO = Path(__file__).resolve().parents[1]
+TEAM_10_40 = REPO / "test" / "fixtures" / "team_10_40.yaml"     # the ten-robot base beside the paper's
 
 
 def fuzz(bases: tuple[Path, ...], numbers, seed: int, progress: bool = True) -> dict:
@@ -82,7 +81,7 @@ def main() -> int:
     for fault in tally["faults"]:
         print(f"fault: mutant {fault['number']} ({fault['mutant']}): {fault['error']}")
     if args.out is not None:
-        from social_foraging.experiments.atomic_write import write_text_atomic
+        from social_foraging.atomic_write import write_text_atomic
         write_text_atomic(args.out, json.dumps(tally, indent=1))
     return 1 if tally["faults"] else 0
 

@@ -17,6 +17,11 @@ _DATA = resources.files("social_foraging.data")
 SCENARIO_SUFFIXES = (".yaml", ".yml")
 
 
+def shipped_scenario_dir() -> Path:
+    """The directory of the shipped scenario files."""
+    return Path(str(_DATA / "scenarios"))
+
+
 def scenario_names() -> list[str]:
     """Names of the shipped scenarios (``scenario_2``, ``team_20``, ...)."""
     return sorted(Path(entry.name).stem for entry in (_DATA / "scenarios").iterdir()
@@ -40,6 +45,18 @@ def scenario_path(name_or_path: str | Path) -> Path:
     if path.suffix in SCENARIO_SUFFIXES or path.exists() or len(path.parts) > 1:
         return path
     return shipped_scenario(text)
+
+
+def scenario_option(name_or_path: str | Path, option: str) -> Path:
+    """``scenario_path`` of a command-line option's value: an unknown name or a missing file is an
+    InputError naming the option."""
+    try:
+        path = scenario_path(name_or_path)
+    except InputError as exc:
+        raise InputError("command line", option, exc.problem) from None
+    if not path.is_file():
+        raise InputError("command line", option, f"no scenario file {path}")
+    return path
 
 
 def lossy_links_profile() -> Path:

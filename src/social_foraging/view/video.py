@@ -2,18 +2,18 @@
 colours and labels, written as MP4 (imageio with imageio-ffmpeg's ffmpeg) or GIF (Pillow).
 
 One frame every ``speed / fps`` sim seconds from the trial's start to its end, so a trial of T sim
-seconds gives ``floor(T * fps / speed) + 1`` frames; the file is written atomically (a temporary
-file beside it, then renamed).
+seconds gives ``floor(T * fps / speed) + 1`` frames; the file is written atomically (``atomic_write``).
 """
 
 from __future__ import annotations
 
-import os
+import shutil
 import tempfile
 from pathlib import Path
 
 import numpy as np
 
+from social_foraging.atomic_write import atomic_file
 from social_foraging.errors import InputError
 from social_foraging.view.bag_source import BagTimeline, frame_times
 from social_foraging.view.palette import (BACKGROUND, ENTITY_COLORS, FIELD_COLOR, HOME_COLOR, NO_ROLE_COLOR, PARKING_COLOR,
@@ -102,22 +102,17 @@ class _Canvas:
             self.axes.plot(xs, ys, color=line.color, lw=width, zorder=1)
 
 
-def _atomic_target(path: Path) -> Path:
-    """A temporary file beside ``path`` with its suffix (the writers choose by it), readable as the umask says."""
-    descriptor, temporary = tempfile.mkstemp(dir=path.parent, prefix=f".{path.stem}.", suffix=path.suffix)
-    os.close(descriptor)
-    umask = os.umask(0)
-    os.umask(umask)
-    os.chmod(temporary, 0o666 & ~umask)
-    return Path(temporary)
-
-
-def _write_mp4(frames, target: Path, fps: float) -> None:
+def _write_mp4(frames, out, fps: float) -> None:
+    """H.264 by imageio-ffmpeg's ffmpeg, which writes to a path: into a scratch directory, then ``out``."""
     import imageio.v2 as imageio
-    with imageio.get_writer(target, format="FFMPEG", fps=fps, codec="libx264", pixelformat="yuv420p",
-                            macro_block_size=MACRO_BLOCK, ffmpeg_log_level="error") as writer:
-        for frame in frames:
-            writer.append_data(frame)
+    with tempfile.TemporaryDirectory(prefix="social_foraging_video_") as scratch:
+        encoded = Path(scratch) / "video.mp4"
+        with imageio.get_writer(encoded, format="FFMPEG", fps=fps, codec="libx264", pixelformat="yuv420p",
+                                macro_block_size=MACRO_BLOCK, ffmpeg_log_level="error") as writer:
+            for frame in frames:
+                writer.append_data(frame)
+        with open(encoded, "rb") as source:
+            shutil.copyfileobj(source, out)
 
 
 def _swatches(width: int, height: int = 32) -> np.ndarray:
@@ -132,7 +127,7 @@ def _swatches(width: int, height: int = 32) -> np.ndarray:
     return np.repeat(strip[np.newaxis], height, axis=0)
 
 
-def _write_gif(frames, target: Path, fps: float) -> None:
+def _write_gif(frames, out, fps: float) -> None:
     from PIL import Image
     # One palette for the whole film: unchanged pixels keep their index from frame to frame, so Pillow
     # stores each frame as the rectangle that changed. It is the first frame's with every colour of the
@@ -145,7 +140,7 @@ def _write_gif(frames, target: Path, fps: float) -> None:
             palette = Image.fromarray(np.vstack([frame, _swatches(frame.shape[1])])).quantize(
                 colors=GIF_COLORS, method=Image.Quantize.MEDIANCUT)
         images.append(image.quantize(palette=palette, dither=Image.Dither.NONE))
-    images[0].save(target, format="GIF", save_all=True, append_images=images[1:], duration=round(1000 / fps),
+    images[0].save(out, format="GIF", save_all=True, append_images=images[1:], duration=round(1000 / fps),
                    loop=0, optimize=True, disposal=1)
 
 
@@ -162,11 +157,6 @@ def write_video(timeline: BagTimeline, path: Path, trial: int = 0, speed: float 
     canvas = _Canvas(timeline.layout, frame_size(timeline.layout, width))
     scenes = tqdm(timeline.fold(times), total=len(times), desc="video", unit="frame", disable=not progress)
     frames = (canvas.draw(scene) for scene in scenes)
-    target = _atomic_target(path)
-    try:
-        (_write_mp4 if path.suffix.lower() == ".mp4" else _write_gif)(frames, target, fps)
-        os.replace(target, path)
-    except BaseException:
-        target.unlink(missing_ok=True)
-        raise
+    with atomic_file(path, field="--video") as out:
+        (_write_mp4 if path.suffix.lower() == ".mp4" else _write_gif)(frames, out, fps)
     return len(times)
