@@ -16,19 +16,13 @@ import argparse
 import json
 import socket
 import statistics
-import sys
 import threading
 import time
 from dataclasses import replace
-from pathlib import Path
 
-ROOT = Path(__file__).resolve().parents[2]
-sys.path.insert(0, str(ROOT / "src"))
-
-from social_foraging.core.refcounts import use_plain_refcounts  # noqa: E402
-from social_foraging.errors import run_cli  # noqa: E402
-from social_foraging.team.options import DEFAULT_SCENARIO, TeamOptions  # noqa: E402
-from social_foraging.team.run import run_team  # noqa: E402
+from social_foraging.errors import run_cli
+from social_foraging.team.options import DEFAULT_SCENARIO, TeamOptions
+from social_foraging.team.run import run_team
 
 VARIANTS = ("no view", "view, no client", "view, a client watching")
 
@@ -106,7 +100,6 @@ def _run(options: TeamOptions, variant: str) -> tuple[float, int]:
 
 def main() -> int:
     """Alternate the three variants for the rounds asked; print the factors and the ratios."""
-    use_plain_refcounts()
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--scenario", default=DEFAULT_SCENARIO)
     parser.add_argument("--trials", type=int, default=2)
@@ -134,4 +127,4 @@ def main() -> int:
 
 
 if __name__ == "__main__":
-    run_cli(main)
+    run_cli(main, plain_refcounts=True)
