@@ -29,6 +29,7 @@ import time
 import rclpy
 from rcl_interfaces.msg import ParameterDescriptor
 from rclpy.executors import ExternalShutdownException
+from rclpy.serialization import deserialize_message
 from social_foraging_interfaces.msg import ActionState, EntityArray, RoleState, TrialEvent, WorldTick
 from visualization_msgs.msg import MarkerArray
 
@@ -78,7 +79,8 @@ class TeamView(LeanNode):
         self.last_scene_wall = 0.0
         self.last_markers_wall = 0.0
         self.last_markers_ns: int | None = None
-        self.create_subscription(WorldTick, "/world/tick", self._on_tick, qos.WATCH)
+        # Raw: a tick is decoded only when a scene or a marker array is due (a few in a hundred).
+        self.create_subscription(WorldTick, "/world/tick", self._on_tick, qos.WATCH, raw=True)
         self.create_subscription(EntityArray, "/world/entities", lambda m: apply_entities(self.state, m),
                                  qos.LATEST_STATE)
         self.create_subscription(TrialEvent, "/world/trial", self._on_trial, qos.EVENT_LOG)
@@ -87,16 +89,16 @@ class TeamView(LeanNode):
             self.create_subscription(ActionState, f"/robot_{rid}/action", self._on_action, qos.EVENT_LOG)
         self.get_logger().info(f"view: Foxglove WebSocket server on ws://localhost:{self.server.port}")
 
-    def _on_tick(self, tick: WorldTick) -> None:
-        apply_tick(self.state, tick)
+    def _on_tick(self, data: bytes) -> None:
         now = time.monotonic()
-        scene_due = self.server.wants_scene() and (self.max_rate == 0 or now - self.last_scene_wall >= 1 / self.max_rate)
+        scene_due = (self.max_rate == 0 or now - self.last_scene_wall >= 1 / self.max_rate) and self.server.wants_scene()
         markers_due = (now - self.last_markers_wall >= 1 / self.markers_rate
-                       and (self.last_markers_ns is None
-                            or self.state.stamp_ns - self.last_markers_ns >= self.markers_period * 1e9)
                        and self.markers_pub.get_subscription_count() > 0)
         if not (scene_due or markers_due):
             return
+        apply_tick(self.state, deserialize_message(data, WorldTick))
+        markers_due = markers_due and (self.last_markers_ns is None
+                                       or self.state.stamp_ns - self.last_markers_ns >= self.markers_period * 1e9)
         scene = build_scene(self.layout, self.state)
         if scene_due:
             self.last_scene_wall = now
