@@ -187,8 +187,9 @@ def _advance(state: TeamState, header) -> None:
 
 
 def apply_tick(state: TeamState, tick) -> None:
-    """A ``WorldTick``: the trial, the active robots and their pose snapshot."""
-    _advance(state, tick.header)
+    """A ``WorldTick``: the trial, the active robots and their pose snapshot, which set the state's time
+    (a record of the next tick may have come first, over another topic)."""
+    state.stamp_ns = stamp_of(tick.header)
     state.trial_index = int(tick.trial_index)
     state.trial_running = bool(tick.trial_running)
     active = {int(r) for r in tick.active_robot_ids}
