@@ -23,6 +23,7 @@ or out of range: one line, exit code 2.
 
 from __future__ import annotations
 
+import os
 import sys
 import time
 
@@ -46,6 +47,7 @@ from social_foraging.view.port import DEFAULT_PORT, check_port
 from social_foraging.view.server import ViewServer
 
 MARKERS_TOPIC = "/view/markers"
+NICENESS = 10
 
 
 class TeamView(LeanNode):
@@ -126,6 +128,9 @@ class TeamView(LeanNode):
 
 def main(args: list[str] | None = None) -> int:
     """Serve the view until shut down (SIGINT/SIGTERM)."""
+    # A watcher yields the CPU: on a busy machine the team's processes, whose lockstep waits on each other,
+    # go first. Before rclpy starts, so that every thread (DDS's, the server's) inherits it.
+    os.nice(NICENESS)
     rclpy.init(args=args)
     node = None
     code = 0
