@@ -4,8 +4,9 @@ Run (``run_team.py --view [PORT]`` starts it)::
 
     python -m social_foraging.nodes.view --ros-args -p scenario_file:=FILE [-p port:=8765] [-p max_rate:=30.0]
 
-It reads ``/world/tick`` (the team's pose snapshot, best effort: it is no part of the lockstep
-handshake, and the world never waits for it), ``/world/entities``, ``/world/trial`` and every robot's
+It runs at niceness 10, so that on a busy machine the team's processes go first, and reads
+``/world/tick`` (the team's pose snapshot, best effort and raw, decoded only when a scene is due: it is
+no part of the lockstep handshake, and the world never waits for it), ``/world/entities``, ``/world/trial`` and every robot's
 ``role`` and ``action``; never the per-robot pose topics, whose publication a subscriber would turn
 on. It folds them into a ``view.scene.TeamState`` and serves, on a Foxglove WebSocket server on
 localhost (``view.server``): the scene of the latest tick, at most ``max_rate`` times per wall second
