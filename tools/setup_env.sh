@@ -135,7 +135,8 @@ if command -v node >/dev/null 2>&1 && command -v npm >/dev/null 2>&1; then
 fi
 # --- nftables for the simulated-hosts tests (scripts/run_hosts.py --loss), where this set-up may install it --
 # Only as root with apt; elsewhere those tests skip, naming what is missing.
-if [ "$(id -u)" = 0 ] && ! command -v nft >/dev/null 2>&1 && command -v apt-get >/dev/null 2>&1; then
+# (nft lives in /usr/sbin, which a plain user's PATH may leave out.)
+if [ "$(id -u)" = 0 ] && ! command -v nft >/dev/null 2>&1 && [ ! -x /usr/sbin/nft ] && command -v apt-get >/dev/null 2>&1; then
   say "installing Debian's nftables (the simulated-hosts tests drop packets with it)"
   apt_install() { DEBIAN_FRONTEND=noninteractive apt-get install -y -q nftables >/dev/null 2>&1; }
   apt_install || { apt-get update -q >/dev/null 2>&1 && apt_install; } \

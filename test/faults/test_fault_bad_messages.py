@@ -29,7 +29,7 @@ from fault_support import Probe, TeamRun, free_domain  # noqa: E402
 pytestmark = [pytest.mark.ros, pytest.mark.slow]
 INJECT_PERIOD = 0.05        # s between bursts: each kind ~20 times a second
 WARN_PERIOD = 2.0           # the nodes' throttle period
-TRIALS = 6
+TRIALS = 20
 ROGUE_TICK = 10 ** 9        # the tick number of injected ticks
 
 
@@ -126,8 +126,8 @@ def test_injected_bad_messages_are_ignored_with_throttled_warnings_and_the_trial
     burst, count = _injector(probe)
     probe.node.create_timer(INJECT_PERIOD, burst)
     time.sleep(0.5)
-    # Six short trials: long enough for the injector's publishers to be matched by every node even when
-    # discovery is slow on a loaded machine.
+    # Twenty short trials (the robots exit with the world's run, so its length is their lifetime): long
+    # enough for the injector's publishers to be matched by every node even when discovery is slow.
     team = TeamRun(["--scenario", str(scenario), "--policy", str(policy), "--trials", str(TRIALS), "--no-record"],
                    run_dir, domain)
     started = time.monotonic()
