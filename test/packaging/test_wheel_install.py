@@ -28,7 +28,7 @@ observations, _ = parallel.reset(seed=0)
 actions = {a: int(o["action_mask"].nonzero()[0][0]) for a, o in observations.items()}
 parallel.step(actions)
 from social_foraging.cli import main
-sys.exit(main(["study", "--quick", "--out", sys.argv[1]]))
+sys.exit(main(["study", "--quick", "--workers", "1", "--out", sys.argv[1]]))
 """
 
 
