@@ -141,7 +141,8 @@ def _wait_for_world(world, group: ProcessGroup, robot_names, run_dir: Path, opti
             code = group.children[name].poll()
             if code is not None and name not in reported:
                 reported.add(name)
-                say(f"{name} exited with code {code}; the world stops it after its lockstep timeout")
+                if code != 0:        # 0: the world's run is over, and the robot ended with it
+                    say(f"{name} exited with code {code}; the world stops it after its lockstep timeout")
         recorder = group.children.get("recorder")
         if recorder is not None and recorder.poll() is not None and "recorder" not in reported:
             reported.add("recorder")
