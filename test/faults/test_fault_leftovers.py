@@ -91,7 +91,8 @@ def test_run_after_a_sigkilled_run_is_like_a_run_on_a_clean_machine(fault_team, 
 
     after, after_wall = _run(args("after"), tmp_path / "after", domain)
     assert after == clean, f"leftovers {left} changed the trials"
-    # Similar speed: a stale segment that made DDS wait (or a startup that timed out) would show here.
-    assert after_wall <= 1.5 * clean_wall + 5.0, (after_wall, clean_wall, left)
+    # A stale segment that made DDS wait would stop a robot as lost (its step timeout) or hold the
+    # world's start past its deadline (the run's timeout above): the condition itself, not a timing.
+    assert json.loads((tmp_path / "after" / "world.json").read_text())["faults"] == [], left
     print(f"clean run {clean_wall:.1f} s, after a SIGKILLed run {after_wall:.1f} s; {len(left)} new entries in "
           f"{SHM} after the kill, {removed} dead segments removed")

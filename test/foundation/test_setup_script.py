@@ -6,7 +6,6 @@ import os
 import pathlib
 import shutil
 import subprocess
-import time
 
 import pytest
 
@@ -67,9 +66,10 @@ def test_other_ros_distro_is_refused(tmp_path):
 
 def test_second_run_skips_work_already_done():
     assert _run(_clean_env()).returncode == 0   # brings the tree up to date first
-    start = time.monotonic()
-    out = _run(_clean_env())
-    elapsed = time.monotonic() - start
+    stamps = {p: p.stat().st_mtime_ns for p in [*ROOT.glob(".venv/.stamp-*"), ROOT / "build" / ".stamp-interfaces"]
+              if p.exists()}
+    out = _run(_clean_env(), timeout=300)
     assert out.returncode == 0, out.stderr
     assert "installing" not in out.stdout and "building" not in out.stdout, out.stdout
-    assert elapsed < 20.0, f"a no-op set-up took {elapsed:.1f} s"
+    # No step ran again: every step's stamp is the one the first run left.
+    assert stamps and {p: p.stat().st_mtime_ns for p in stamps} == stamps
