@@ -10,8 +10,14 @@ import os
 import pathlib
 import sys
 
+from social_foraging.core.refcounts import use_plain_refcounts
 from social_foraging.world.invariants import CHECK_ENV
 
 sys.path.insert(0, str(pathlib.Path(__file__).resolve().parent))   # ros_domains, shared by every directory
 
 os.environ[CHECK_ENV] = "1"
+
+# The suite's own process makes the choice the commands make for theirs, before anything compiles, so
+# it shares the plain-refcount kernel cache with the team's processes and the study's workers: a fresh
+# clone compiles the kernels once, not once per style. (The refcount tests run their own processes.)
+use_plain_refcounts()
