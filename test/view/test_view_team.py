@@ -59,6 +59,7 @@ class TickRecorder:
         self.executor.add_node(self.node)
         self.poses: dict[int, dict[int, tuple[float, float, float]]] = {}
         self.node.create_subscription(WorldTick, "/world/tick", self._on_tick, 100)
+        self.stopping = False
         self.thread = threading.Thread(target=self._spin, daemon=True)
         self.thread.start()
 
@@ -68,7 +69,7 @@ class TickRecorder:
         self.poses[stamp] = {int(r): (x, y, yaw) for r, x, y, yaw in zip(p.robot_ids, p.x, p.y, p.yaw)}
 
     def _spin(self) -> None:
-        while self.context.ok():
+        while self.context.ok() and not self.stopping:
             try:
                 self.executor.spin_once(timeout_sec=0.05)
             except Exception:      # noqa: BLE001 - the context shut down under the spin
@@ -98,10 +99,11 @@ class TickRecorder:
         return {name for name, _ in self.node.get_subscriber_names_and_types_by_node("view", "/")}
 
     def close(self) -> None:
+        self.stopping = True          # the spin loop ends within one spin_once, then the node goes
+        self.thread.join(timeout=5)
         self.executor.shutdown()
         self.node.destroy_node()
         rclpy.try_shutdown(context=self.context)
-        self.thread.join(timeout=5)
 
 
 def _stop(child: subprocess.Popen) -> None:
