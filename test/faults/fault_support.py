@@ -39,7 +39,7 @@ def write_scenario(path: Path, entities: int = 4, edit=None) -> Path:
 
 def train_policy(scenario_path: Path, target: Path, seed: int = 0, trials: int = 800) -> Path:
     """Train a policy for ``scenario_path`` with the fast trainer (seconds) and save it."""
-    from social_foraging.core.trainer import Condition
+    from social_foraging.core.condition import Condition
     from social_foraging.scenario_file import load_scenario
     from social_foraging.team.policy import train_policy as train
     return train(load_scenario(scenario_path), Condition.social_default(), seed, trials, target)

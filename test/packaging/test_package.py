@@ -172,7 +172,7 @@ def _normalised(document: dict, scenario_dir: pathlib.Path, run_dir: pathlib.Pat
 
 
 def test_the_example_parameter_file_is_what_params_only_writes_for_scenario_2(tmp_path):
-    from social_foraging.core.trainer import CONDITIONS
+    from social_foraging.core.condition import CONDITIONS
     from social_foraging.resources import scenario_path
     from social_foraging.scenario_file import load_scenario
     from social_foraging.team.options import TeamOptions
@@ -212,3 +212,12 @@ def test_a_bad_command_line_is_one_line_and_exit_2():
     for argv in (["team", "--trials", "many"], ["no-such-job"], ["bag", "analyze"]):
         done = _command_line(*argv)
         assert done.returncode == 2 and done.stderr.count("\n") == 1 and "Traceback" not in done.stderr, argv
+
+
+def test_the_command_lines_help_imports_no_numba_ros_or_plotting_library():
+    # --help is what a user runs first; it must answer at once, not after numba's 0.3 s import.
+    probe = ("import sys, social_foraging.cli as cli\n"
+             "try:\n    cli.main(['--help'])\nexcept SystemExit:\n    pass\n"
+             "print(sorted(m for m in ('numba', 'rclpy', 'matplotlib', 'pymunk') if m in sys.modules))")
+    done = subprocess.run([sys.executable, "-c", probe], capture_output=True, text=True, check=True)
+    assert done.stdout.strip().splitlines()[-1] == "[]"

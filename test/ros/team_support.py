@@ -20,7 +20,7 @@ RUN_TEAM = REPO / "scripts" / "run_team.py"
 
 def train_small_policy(path: Path, seed: int = 0, trials: int = 1500) -> Path:
     """Train and save a policy for the small scenario with the fast trainer (seconds)."""
-    from social_foraging.core.trainer import Condition
+    from social_foraging.core.condition import Condition
     from social_foraging.scenario_file import load_scenario
     from social_foraging.team.policy import train_policy
     return train_policy(load_scenario(SMALL_SCENARIO), Condition.social_default(), seed, trials, path)

@@ -16,7 +16,7 @@ from social_foraging.experiments.random_scenarios import random_scenario
 from social_foraging.core.scenario import experiment_placement
 from social_foraging.team.in_process import agents_acting_on, run_local_team
 from social_foraging.scenario_file import load_scenario
-from social_foraging.core.trainer import CONDITIONS
+from social_foraging.core.condition import CONDITIONS
 from social_foraging.team.policy import train_policy
 from social_foraging.world.invariants import InvariantViolation
 from social_foraging.world.physics_world import CARRIED, CLUSTERED, start_poses, world_from_scenario

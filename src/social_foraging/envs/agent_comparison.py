@@ -31,7 +31,7 @@ PLOT_NAME = "compare_agents.png"
 
 def make_policy(name: str, env, condition: str, rng: np.random.Generator):
     """A fresh team policy for one experiment."""
-    from social_foraging.core.trainer import CONDITIONS
+    from social_foraging.core.condition import CONDITIONS
     from social_foraging.envs.policies import GreedyClosestPolicy, IndependentQLearners, PaperLearners, RandomPolicy
     if name == "random":
         return RandomPolicy(rng)

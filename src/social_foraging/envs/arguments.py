@@ -5,7 +5,7 @@ from __future__ import annotations
 from pathlib import Path
 
 from social_foraging.core.scenario import Scenario
-from social_foraging.core.trainer import CONDITIONS, Condition
+from social_foraging.core.condition import CONDITIONS, Condition
 from social_foraging.errors import InputError
 from social_foraging.resources import scenario_path
 from social_foraging.scenario_file import load_scenario

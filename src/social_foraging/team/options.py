@@ -6,7 +6,7 @@ import argparse
 from dataclasses import dataclass
 from pathlib import Path
 
-from social_foraging.core.trainer import CONDITIONS
+from social_foraging.core.condition import CONDITIONS
 from social_foraging.nodes.executors import EXECUTORS
 from social_foraging.resources import results_dir, scenario_path
 from social_foraging.view.port import DEFAULT_PORT as DEFAULT_VIEW_PORT

@@ -95,7 +95,7 @@ def team_files(robots: str, scenarios: str | None) -> list[Path]:
 def measure(path: Path, condition: str, trials: int, seed: int) -> dict:
     """One team (a scenario file): per-trial physical and abstract times, robot-tick classes."""
     from social_foraging.core.scenario import experiment_placement
-    from social_foraging.core.trainer import CONDITIONS
+    from social_foraging.core.condition import CONDITIONS
     from social_foraging.scenario_file import load_scenario
     from social_foraging.team.in_process import agents_acting_on, drive_team
     from social_foraging.team.options import TeamOptions

@@ -21,7 +21,7 @@ from social_foraging.errors import InputError
 from social_foraging.atomic_write import write_text_atomic
 from social_foraging.nodes.executors import EXECUTORS
 from social_foraging.scenario_file import load_scenario
-from social_foraging.core.trainer import CONDITIONS
+from social_foraging.core.condition import CONDITIONS
 from social_foraging.team.options import POSE_SOURCES, TeamOptions
 from social_foraging.team.policy import ensure_policy
 from social_foraging.view.port import check_port, check_view_installed

@@ -50,7 +50,7 @@ def _job_policy(job: dict, scenario) -> Path:
     """The job's policy file in the cache, trained now when it is not there; keyed, as the team run's
     cache is, by the scenario's content and the kernels' sources too (``policy_cache_key``)."""
     from social_foraging.core.policy_table import policy_cache_key
-    from social_foraging.core.trainer import CONDITIONS
+    from social_foraging.core.condition import CONDITIONS
     from social_foraging.team.policy import train_policy
     variant = "" if job["variant"] is None else f"_v{job['variant']}"
     policy = Path(job["policy_dir"]) / (f"{scenario.name}{variant}_seed{job['seed']}_social_{job['train_trials']}_"
