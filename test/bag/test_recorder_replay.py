@@ -143,7 +143,10 @@ def test_loop_repeats_until_interrupted(tmp_path, domain_id):
         while len(listener.received) < 4 * len(recorded) and time.monotonic() < deadline:
             time.sleep(0.05)
         replay.send_signal(signal.SIGINT)
-        _, stderr = replay.communicate(timeout=20)
+        try:
+            _, stderr = replay.communicate(timeout=20)
+        except subprocess.TimeoutExpired as stuck:
+            stderr = f"still running 20 s after SIGINT; its stderr:\n{(stuck.stderr or b'').decode(errors='replace')}"
     finally:
         if replay.poll() is None:
             os.killpg(replay.pid, signal.SIGKILL)
@@ -178,7 +181,10 @@ def test_ctrl_c_ends_a_looping_replay_within_5_s_every_time_beside_a_cpu_hog(tmp
                 time.sleep(moment)
                 replay.send_signal(signal.SIGINT)
                 sent = time.monotonic()
-                code = replay.wait(timeout=15)
+                try:
+                    code = replay.wait(timeout=15)
+                except subprocess.TimeoutExpired:
+                    code = "still running 15 s after SIGINT"    # the log below names where it stood
                 took = time.monotonic() - sent
             finally:
                 if replay.poll() is None:
