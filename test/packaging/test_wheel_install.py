@@ -14,7 +14,9 @@ ROOT = pathlib.Path(__file__).resolve().parents[2]
 pytestmark = pytest.mark.slow
 
 # Run from a directory with no checkout in sight: both environments reset and step, then the study's
-# quick variant writes its report (one process, so numba compiles the shared kernels once).
+# quick variant writes its report. The kernels run as the plain Python twins (NUMBA_DISABLE_JIT): this
+# checks what the wheel holds and finds; compiling them in a fresh venv (a minute) is what the rest of the
+# suite checks already.
 USER_SESSION = """
 import sys
 from social_foraging.envs import foraging_v0, physical_v0
@@ -42,7 +44,8 @@ def installed(tmp_path_factory) -> pathlib.Path:
     venv = base / "venv"
     subprocess.run([getattr(sys, "_base_executable", sys.executable), "-m", "venv", str(venv)], check=True,
                    timeout=300)
-    subprocess.run([str(venv / "bin" / "pip"), "install", "-q", "-c", str(ROOT / "requirements.lock"), str(wheel)],
+    # --no-compile: byte-compiling every dependency is half the install and tests nothing of ours.
+    subprocess.run([str(venv / "bin" / "pip"), "install", "-q", "--no-compile", "-c", str(ROOT / "requirements.lock"), str(wheel)],
                    check=True, capture_output=True, timeout=600)
     return venv
 
@@ -51,6 +54,7 @@ def _user_env() -> dict:
     env = {k: v for k, v in os.environ.items()
            if not k.startswith(("PYTHON", "VIRTUAL_ENV", "AMENT_", "ROS_", "NUMBA_CACHE"))}
     env["PATH"] = os.defpath
+    env["NUMBA_DISABLE_JIT"] = "1"
     return env
 
 
