@@ -1,6 +1,7 @@
 """Mutants of scenario files, and the rule every mutant must follow: refused in one line, or it runs.
 
-A mutant is a base scenario file with one to three of its fields deleted or changed: to a hostile
+A mutant is a base scenario file (a third of them with an ``observation:`` block added) with one to
+three of its fields deleted or changed: to a hostile
 value (null, -1, 0, 1, 0.5, 1e308, NaN, inf, a huge integer, true, a string, a list, a mapping), to
 half or twice its number, or to a bound of its range (``RANGES``), so that some mutants are valid and
 run, at the ranges' edges too. A field is drawn by walking down from the document's root, at each
@@ -160,11 +161,30 @@ def _apply(raw: dict, path: tuple, value) -> None:
         parent[path[-1]] = copy.deepcopy(value)
 
 
+def _observation_block(rnd) -> dict:
+    """An ``observation:`` block with each field present or not, at a value inside its range (the mutations
+    that follow take some of them out)."""
+    block = {}
+    for key in ("entity_range", "robot_range", "pose_noise"):
+        if rnd.random() < 0.7:
+            allowed = RANGES[f"observation.{key}"]
+            high = allowed.high if math.isfinite(allowed.high) else 4.0 * allowed.low + 8.0
+            block[key] = rnd.choice((allowed.low, round(rnd.uniform(allowed.low, high), 3), allowed.high))
+    if rnd.random() < 0.5:
+        block["memory"] = rnd.random() < 0.5
+    return block
+
+
 def mutate(rnd: random.Random, bases: dict[str, dict]) -> Mutant:
-    """One of ``bases`` (``load_bases``) with 1-3 fields changed (``_new_value``) or deleted, drawn from ``rnd``."""
+    """One of ``bases`` (``load_bases``) with 1-3 fields changed (``_new_value``) or deleted, drawn from ``rnd``;
+    a third of the mutants first get an ``observation:`` block (``_observation_block``), so that its fields
+    are mutated too (it is listed among the edits)."""
     base = rnd.choice(sorted(bases))
     raw = copy.deepcopy(bases[base])
     edits = []
+    if rnd.random() < 1.0 / 3.0:
+        raw["observation"] = _observation_block(rnd)
+        edits.append((("observation",), copy.deepcopy(raw["observation"])))
     for _ in range(rnd.randint(1, 3)):
         path = _draw_path(rnd, raw)
         value = _new_value(rnd, path, _parent(raw, path)[path[-1]])

@@ -113,8 +113,32 @@ class LearningSpec:
 
 
 @dataclass(frozen=True)
+class ObservationSpec:
+    """What each robot senses (the Dec-POMDP extension, ``docs/model.md`` "Partial observability").
+
+    ``entity_range`` / ``robot_range`` (m, ``inf`` = the whole field): the entities and the other robots a
+    robot sees; ``pose_noise`` (m): sd of the Gaussian noise on every seen position but its own and those
+    within grip reach; ``memory``: whether a robot keeps the last seen state of entities out of range.
+    """
+
+    entity_range: float = math.inf
+    robot_range: float = math.inf
+    pose_noise: float = 0.0
+    memory: bool = True
+
+    @property
+    def full(self) -> bool:
+        """Every robot sees everything exactly: the paper's full observability (the model is off)."""
+        return self.entity_range == math.inf and self.robot_range == math.inf and self.pose_noise == 0.0
+
+
+FULL_OBSERVATION = ObservationSpec()
+
+
+@dataclass(frozen=True)
 class Scenario:
-    """A validated scenario; ``robots`` are ordered by id."""
+    """A validated scenario; ``robots`` are ordered by id; ``observation`` is ``FULL_OBSERVATION`` unless the
+    file's ``observation:`` block says otherwise."""
 
     schema_version: int
     name: str
@@ -125,6 +149,7 @@ class Scenario:
     robots: tuple[RobotSpec, ...]
     social: SocialSpec
     learning: LearningSpec
+    observation: ObservationSpec = FULL_OBSERVATION
 
     @property
     def n_robots(self) -> int:
@@ -220,6 +245,9 @@ RANGES: Mapping[str, Range] = MappingProxyType({
     "learning.exploration.initial": _PROBABILITY,
     "learning.exploration.final": _PROBABILITY,
     "learning.exploration.decay_trials": _DECAY,
+    "observation.entity_range": Range(1.0, math.inf, "m", why="the search grid's cells are sqrt(2) x the range"),
+    "observation.robot_range": Range(0.0, math.inf, "m"),
+    "observation.pose_noise": Range(0.0, 1.0, "m"),
 })
 # The name names files (policy cache, run directories, bags): no path separators, no leading dot.
 NAME_PATTERN = re.compile(r"[A-Za-z0-9][A-Za-z0-9_.-]{0,63}")
@@ -507,6 +535,20 @@ def _learning(root: _Reader) -> LearningSpec:
     return LearningSpec(alpha, gamma, temporal_weight, temperature, exploration)
 
 
+def _observation(root: _Reader) -> ObservationSpec:
+    """The optional ``observation:`` block; absent, or equal to full observability, it is ``FULL_OBSERVATION``."""
+    if not root.has("observation"):
+        return FULL_OBSERVATION
+    block = root.sub("observation")
+    block.only("entity_range", "robot_range", "pose_noise", "memory")
+    spec = ObservationSpec(
+        entity_range=block.number("entity_range", default=math.inf),
+        robot_range=block.number("robot_range", default=math.inf),
+        pose_noise=block.number("pose_noise", default=0.0),
+        memory=block.boolean("memory") if block.has("memory") else True)
+    return FULL_OBSERVATION if spec.full else spec
+
+
 def _name(root: _Reader) -> str:
     name = root.text("name")
     if not NAME_PATTERN.fullmatch(name):
@@ -524,7 +566,7 @@ def validate_scenario(raw: dict, source: str) -> Scenario:
     """
     root = _Reader(source, raw, "")
     root.only("schema_version", "name", "description", "field", "entities", "robot_types", "robots", "social",
-              "learning")
+              "learning", "observation")
     version = root.integer("schema_version", Range(SCHEMA_VERSION, SCHEMA_VERSION))
     name = _name(root)
     description = root.text("description", default=name)
@@ -539,9 +581,10 @@ def validate_scenario(raw: dict, source: str) -> Scenario:
     robots = _robots(root, robots_raw, robot_types, social.features)
     _check_affiliations(source, robots, social)
     learning = _learning(root)
+    observation = _observation(root)
     _check_start_fits(source, field, robots, robot_types)
     return Scenario(version, name, description, field, entities, MappingProxyType(robot_types), robots,
-                    social, learning)
+                    social, learning, observation)
 
 
 def _check_start_fits(source: str, field: FieldSpec, robots, robot_types) -> None:
@@ -561,7 +604,8 @@ def _check_start_fits(source: str, field: FieldSpec, robots, robot_types) -> Non
 def scenario_content(scenario: Scenario) -> dict:
     """Everything of a scenario that the trainer, the robots and the world read, as plain JSON values:
     not its name, description or schema version, nor anything of the file's formatting (defaults
-    filled in, numbers as floats or ints as validated)."""
+    filled in, numbers as floats or ints as validated). The observation model enters only when it is on
+    (an infinite range as the string ``"inf"``), so a file without the block keeps the hash it had."""
     def plain(value):
         if hasattr(value, "__dataclass_fields__"):
             return {f: plain(getattr(value, f)) for f in value.__dataclass_fields__}
@@ -569,10 +613,14 @@ def scenario_content(scenario: Scenario) -> dict:
             return {str(k): plain(v) for k, v in value.items()}
         if isinstance(value, (tuple, list)):
             return [plain(v) for v in value]
+        if isinstance(value, float) and math.isinf(value):
+            return "inf"
         return value
 
-    return {key: plain(getattr(scenario, key))
-            for key in ("field", "entities", "robot_types", "robots", "social", "learning")}
+    keys = ("field", "entities", "robot_types", "robots", "social", "learning")
+    if not scenario.observation.full:
+        keys += ("observation",)
+    return {key: plain(getattr(scenario, key)) for key in keys}
 
 
 def scenario_hash(scenario: Scenario) -> str:
