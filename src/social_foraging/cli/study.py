@@ -8,6 +8,7 @@ from __future__ import annotations
 import argparse
 import dataclasses
 import sys
+from pathlib import Path
 from typing import Callable
 
 from social_foraging.errors import EXIT_INTERRUPTED
@@ -67,6 +68,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help=f"experiments per team beyond the paper ({defaults.beyond_experiments})")
     parser.add_argument("--beyond-trials", type=int,
                         help=f"trials per experiment beyond the paper ({defaults.beyond_trials})")
+    parser.add_argument("--observability", action="store_true",
+                        help="run the partial-observability study instead (scenarios 2, 3, team_10, team_20; sensor "
+                             "range and pose-noise sweeps; docs/model.md): observability.md, .csv and .png in --out")
     parser.add_argument("--quick", action="store_true",
                         help="tiny run for tests: " + ", ".join(f"{k}={v}" for k, v in QUICK_OVERRIDES.items()))
 
@@ -99,6 +103,11 @@ def run(args: argparse.Namespace, job_runner: Callable | None = None) -> int:
     from social_foraging.experiments.workers import StudyStopped
 
     config = study_config(args)
+    if args.observability:
+        from social_foraging.experiments.observability import run_observability
+        written = run_observability(Path(config.out), quick=args.quick, workers=config.workers, seed=config.seed)
+        print(f"wrote {written}")
+        return 0
     try:
         claims = reproduce(config, argv=sys.argv, job_runner=job_runner or run_job)
     except StudyStopped as exc:

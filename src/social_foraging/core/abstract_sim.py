@@ -26,6 +26,7 @@ from social_foraging.core.abstract_state import encode_state
 from social_foraging.core.actions import fill_masks, leader_reward_factor, select_target
 from social_foraging.core.intent_estimate import (aligned_target_among, alignment, approach_candidates, better_aligned,
                                                   update_candidate)
+from social_foraging.core.observation import in_view, mark_seen, observe, search_leg
 from social_foraging.core.decision import (C_ROBOT_STATE_ACTIONS, C_ROBOT_STATES, C_STATE_ACTIONS, C_STATES,
                                            N_COUNTERS, count_choice, learn_episode)
 from social_foraging.core.path_learner import path_choice, path_update
@@ -33,7 +34,8 @@ from social_foraging.core.q_table import CHOSEN, ETA, PATH_Q, ROLE_Q, row_for_ch
 from social_foraging.core.role_learner import boltzmann_choice, masked_max, q_update_standard
 
 KERNELS = ("segment_point", "robot_xy", "abort_action", "wake_yielding", "set_status", "count_active",
-           "filter_superiors", "refresh_candidates", "start_trial", "place_robots", "save_tally", "run_events", "run_events_external",
+           "count_active_seen", "true_poses", "look", "known_view", "filter_seen_superiors", "reset_views",
+           "start_search", "filter_superiors", "refresh_candidates", "start_trial", "place_robots", "save_tally", "run_events", "run_events_external",
            "finish_trial", "simulate_trial", "run_trials")
 
 # Robot parameter columns (float).
@@ -48,8 +50,8 @@ N_RF = 12
 # Robot state columns (int).
 I_PHASE, I_ACTION, I_ROLE, I_T1, I_T2, I_STATE, I_PENDING, I_S0, I_YIELDING = range(9)
 N_RI = 9
-# Phases.
-WAIT, DECIDE, APPROACH, HOLD = range(4)
+# Phases (SEARCH: a leg of the search behaviour, partial observability only).
+WAIT, DECIDE, APPROACH, HOLD, SEARCH = range(5)
 # Entity status.
 SINGLE, CLUSTERED, HELD, DELIVERED = range(4)
 # Condition flags (int array).
@@ -58,6 +60,11 @@ N_FLAGS = 6
 # Learning parameters (float array).
 L_ALPHA, L_GAMMA, L_W, L_LEADER_WEIGHT, L_LEADER_RADIUS = range(5)
 N_LEARN = 5
+# The observation model (``core.observation``; scenario ``observation:``): float and int parameters.
+O_ENTITY_RANGE, O_ROBOT_RANGE, O_NOISE, O_WIDTH, O_HEIGHT = range(5)
+N_OF = 5
+OI_PARTIAL, OI_MEMORY, OI_COLUMNS, OI_ROWS = range(4)
+N_OI = 4
 # Per-trial outputs (float array columns).
 (R_COMPLETION, R_STATES, R_STATE_ACTIONS, R_MIN_VALUE, R_CONFLICTS_AVOIDED, R_ABORTS, R_DECISIONS, R_ROBOT_STATES,
  R_ROBOT_STATE_ACTIONS) = range(9)
@@ -226,12 +233,16 @@ def refresh_candidates(rs_f, rs_i, rp_f, ent, entity_radius, cand, n_cand, e):
                                          rp_f[k, P_RADIUS] + entity_radius, cand, k, n_cand[k], e)
 
 
-def start_trial(entity_start, n_robots, n_actions, deliveries):
+def start_trial(entity_start, n_robots, n_actions, deliveries, obs_i):
     """The state of a new trial on ``entity_start``: every entity a single, every robot about to decide.
 
     Returns the arrays ``run_events`` and ``finish_trial`` work on (the ``E_*``, ``B_*``, ``M_*``,
-    ``RM_*``, ``TG_*``, ``PT_*``, ``T_*`` and ``TF_*`` rows and columns name their parts); robots are
-    placed by ``place_robots``. ``deliveries`` is cleared.
+    ``RM_*``, ``TG_*``, ``PT_*``, ``T_*`` and ``TF_*`` rows and columns name their parts), then the
+    robots' views under partial observability (``obs_i[OI_PARTIAL]``; one-element placeholders
+    otherwise): per robot its ``observation`` memory (known, believed positions, [state, partner] rows,
+    robots seen, robots' last seen poses), its search grid's last-seen times, the true poses at a
+    decision, and two rows of scratch (known singles, known cluster anchors). Robots are placed by
+    ``place_robots`` (and their views reset by ``reset_views``). ``deliveries`` is cleared.
     """
     n = entity_start.shape[0]
     ent = entity_start.copy()
@@ -257,7 +268,153 @@ def start_trial(entity_start, n_robots, n_actions, deliveries):
         deliveries[e, 0] = 0.0
         deliveries[e, 1] = -1.0
         deliveries[e, 2] = -1.0
-    return ent, ent_i, ent_b, field_counts, cand, n_cand, rs_f, rs_i, masks, roles, pair, points, tally_i, tally_f
+    partial = obs_i[OI_PARTIAL] != 0
+    m_v = n_robots if partial else 1
+    n_v = n if partial else 1
+    cells = obs_i[OI_COLUMNS] * obs_i[OI_ROWS] if partial else 1
+    view_b = np.zeros((m_v, n_v), dtype=np.bool_)
+    view_xy = np.zeros((m_v, n_v, 2))
+    view_i = np.full((2, m_v, n_v), -1, dtype=np.int64)
+    seen = np.zeros((m_v, m_v), dtype=np.bool_)
+    robot_mem = np.zeros((m_v, m_v, 3))
+    last_seen = np.full((m_v, cells), -math.inf)
+    poses = np.zeros((m_v, 3))
+    view_ok = np.zeros((2, n_v), dtype=np.bool_)
+    return (ent, ent_i, ent_b, field_counts, cand, n_cand, rs_f, rs_i, masks, roles, pair, points, tally_i, tally_f,
+            view_b, view_xy, view_i, seen, robot_mem, last_seen, poses, view_ok)
+
+
+def reset_views(rp_f, obs_i, view_b, robot_mem, last_seen):
+    """Every robot's view at a trial's start: no entity known, every teammate at its start pose (static
+    knowledge), no search cell seen. A no-op with the model off."""
+    if obs_i[OI_PARTIAL] == 0:
+        return
+    m = rp_f.shape[0]
+    for j in range(m):
+        for e in range(view_b.shape[1]):
+            view_b[j, e] = False
+        for k in range(m):
+            robot_mem[j, k, 0] = rp_f[k, P_START_X]
+            robot_mem[j, k, 1] = rp_f[k, P_START_Y]
+            robot_mem[j, k, 2] = 0.0
+        for c in range(last_seen.shape[1]):
+            last_seen[j, c] = -math.inf
+
+
+def true_poses(rs_f, t, poses):
+    """Every robot's true (x, y, yaw) at time t into ``poses`` (yaw along its current segment, 0 at rest)."""
+    for k in range(rs_f.shape[0]):
+        x, y = segment_point(rs_f[k, F_X0], rs_f[k, F_Y0], rs_f[k, F_T0], rs_f[k, F_X1], rs_f[k, F_Y1],
+                             rs_f[k, F_T1], t)
+        poses[k, 0] = x
+        poses[k, 1] = y
+        hx = rs_f[k, F_X1] - rs_f[k, F_X0]
+        hy = rs_f[k, F_Y1] - rs_f[k, F_Y0]
+        poses[k, 2] = math.atan2(hy, hx) if hx != 0.0 or hy != 0.0 else 0.0
+
+
+def look(rs_f, rp_f, obs_f, obs_i, rngs, j, t, ent, status, partner, entity_radius, view_b, view_xy, view_i,
+         seen, robot_mem, last_seen, poses):
+    """Robot j observes at time t (``observation.observe`` on its own generator ``rngs[j]``) and stamps the
+    search cells it sees."""
+    true_poses(rs_f, t, poses)
+    observe(poses, ent, status, partner, j, obs_f[O_ENTITY_RANGE], obs_f[O_ROBOT_RANGE], obs_f[O_NOISE],
+            rp_f[j, P_RADIUS] + entity_radius, obs_i[OI_MEMORY] != 0, rngs[j], view_b[j], view_xy[j], view_i[0, j],
+            view_i[1, j], seen[j], robot_mem[j])
+    mark_seen(last_seen[j], obs_i[OI_COLUMNS], obs_i[OI_ROWS], obs_f[O_WIDTH], obs_f[O_HEIGHT], poses[j, 0],
+              poses[j, 1], obs_f[O_ENTITY_RANGE], t)
+
+
+def known_view(view_b, view_i, j, view_ok):
+    """Robot j's known singles (``view_ok[0]``) and cluster anchors (``view_ok[1]``, the lower index of a pair
+    both of whose entities it knows as clustered); returns (singles, clustered entities) as it counts them."""
+    singles = 0
+    clusters = 0
+    for e in range(view_b.shape[1]):
+        single = view_b[j, e] and view_i[0, j, e] == SINGLE
+        q = view_i[1, j, e]
+        anchor = (view_b[j, e] and view_i[0, j, e] == CLUSTERED and q > e and view_b[j, q]
+                  and view_i[0, j, q] == CLUSTERED)
+        view_ok[0, e] = single
+        view_ok[1, e] = anchor
+        if single:
+            singles += 1
+        if anchor:
+            clusters += 1
+    return singles, 2 * clusters
+
+
+def count_active_seen(rs_i, rp_i, capacity, seen_row):
+    """``count_active`` as a robot sees it: a teammate out of its robot range counts as active."""
+    count = 0
+    for k in range(rs_i.shape[0]):
+        if rp_i[k, IP_CAPACITY] == capacity and (
+                not seen_row[k] or rs_i[k, I_PHASE] != WAIT or rs_i[k, I_YIELDING] != 0):
+            count += 1
+    return count
+
+
+def filter_seen_superiors(rs_i, rp_f, rp_i, rank_order, j, view_b, view_xy, view_i, seen, robot_mem, entity_radius,
+                          filtering, filtered, filtered_list, n_listed):
+    """Eq. 9 under partial observability: ``filter_superiors``'s rule over the superiors robot j sees
+    approaching, from their seen poses (noisy position, exact heading) and among the entities j knows, at
+    their believed positions. Returns what ``filter_superiors`` returns."""
+    for k in range(n_listed):
+        filtered[filtered_list[k]] = False
+    n_listed = 0
+    approaching = False
+    n_filtered = 0
+    for r in range(rp_i[j, IP_RANK] - 1):
+        k = rank_order[r]
+        if rs_i[k, I_PHASE] != APPROACH or not seen[j, k]:
+            continue
+        approaching = True
+        if not filtering:
+            break
+        x = robot_mem[j, k, 0]
+        y = robot_mem[j, k, 1]
+        hx = math.cos(robot_mem[j, k, 2])
+        hy = math.sin(robot_mem[j, k, 2])
+        max_cross = rp_f[k, P_RADIUS] + entity_radius
+        best = -1
+        best_cross = math.inf
+        best_along = math.inf
+        for e in range(view_b.shape[1]):
+            if view_b[j, e]:
+                cross, along = alignment(x, y, hx, hy, view_xy[j, e, 0], view_xy[j, e, 1], max_cross)
+                if better_aligned(cross, along, best_cross, best_along):
+                    best, best_cross, best_along = e, cross, along
+        if best < 0:
+            continue
+        n_filtered += 1
+        for e in (best, view_i[1, j, best] if view_i[0, j, best] == CLUSTERED else -1):
+            if e >= 0 and not filtered[e]:
+                filtered[e] = True
+                filtered_list[n_listed] = e
+                n_listed += 1
+    return approaching, n_filtered, n_listed
+
+
+def start_search(rs_f, rs_i, rp_f, obs_f, obs_i, last_seen, j, t, pos, goal):
+    """Robot j, knowing of nothing to do, starts a search leg (``observation.search_leg``) from ``pos``;
+    False when there is nowhere to go (a one-cell grid whose centre it stands on: it then waits)."""
+    search_leg(last_seen[j], obs_i[OI_COLUMNS], obs_i[OI_ROWS], obs_f[O_WIDTH], obs_f[O_HEIGHT], pos[0], pos[1],
+               obs_f[O_ENTITY_RANGE], goal)
+    dx = goal[0] - pos[0]
+    dy = goal[1] - pos[1]
+    dist = math.sqrt(dx * dx + dy * dy)
+    if dist <= 0.0:
+        return False
+    rs_f[j, F_X0] = pos[0]
+    rs_f[j, F_Y0] = pos[1]
+    rs_f[j, F_T0] = t
+    rs_f[j, F_X1] = goal[0]
+    rs_f[j, F_Y1] = goal[1]
+    rs_f[j, F_T1] = t + dist / rp_f[j, P_SPEED]
+    rs_f[j, F_NEXT] = rs_f[j, F_T1]
+    rs_i[j, I_PHASE] = SEARCH
+    rs_i[j, I_YIELDING] = 0
+    return True
 
 
 def place_robots(rp_f, rs_f, rs_i):
@@ -288,7 +445,8 @@ def run_events(team, tables, fresh, visited, counters, tau, epsilon, trial_index
                deliveries, state, t_end):
     """Process a trial's events in time order (rank order breaks ties), from ``state`` (``start_trial``'s tuple);
     ``team`` is (rp_f, rp_i, static_masks, role_pref, rank_order, home, entity_radius, cluster_gap, flags,
-    learn, dims, sweeping_useful). Few arguments, so numba can inline it into ``simulate_trial``
+    learn, dims, sweeping_useful, obs_f, obs_i, rngs), the last three the observation model (``O_*``, ``OI_*``)
+    and the robots' own noise generators. Few arguments, so numba can inline it into ``simulate_trial``
     (``INLINE``), where the trial's arrays are allocated: inlined, the trainer's loop is as fast as it was
     written in one function; called, it was 5-15 % slower.
 
@@ -303,11 +461,17 @@ def run_events(team, tables, fresh, visited, counters, tau, epsilon, trial_index
     action in ``tally_i[T_CHOICE]`` (``WAIT_ACTION`` when nothing is available), carries it out.
     """
     (rp_f, rp_i, static_masks, role_pref, rank_order, home, entity_radius, cluster_gap, flags, learn, dims,
-     sweeping_useful) = team
-    ent, ent_i, ent_b, field_counts, cand, n_cand, rs_f, rs_i, masks, roles, pair, points, tally_i, tally_f = state
+     sweeping_useful, obs_f, obs_i, rngs) = team
+    (ent, ent_i, ent_b, field_counts, cand, n_cand, rs_f, rs_i, masks, roles, pair, points, tally_i, tally_f,
+     view_b, view_xy, view_i, seen, robot_mem, last_seen, poses, view_ok) = state
+    partial = obs_i[OI_PARTIAL] != 0
+    # A robot that knows of nothing to do searches only when there may be entities it does not see.
+    searching = partial and obs_f[O_ENTITY_RANGE] != math.inf
     n = ent.shape[0]
     m = rp_f.shape[0]
     n_actions = static_masks.shape[1]
+    # Search legs end in decisions too: a searcher may take one per cell of its grid before it finds anything.
+    decision_cap = MAX_DECISIONS_PER_ENTITY * n * (last_seen.shape[1] if searching else 1)
     status = ent_i[E_STATUS]
     partner = ent_i[E_PARTNER]
     filtered_list = ent_i[E_FILTERED_LIST]
@@ -356,6 +520,10 @@ def run_events(team, tables, fresh, visited, counters, tau, epsilon, trial_index
             return -2
         phase = rs_i[j, I_PHASE]
         wake = False
+        if phase == SEARCH:
+            # The leg's end: look around and choose again.
+            rs_i[j, I_PHASE] = DECIDE
+            continue
         if phase == APPROACH:
             a = rs_i[j, I_ACTION]
             first = rs_i[j, I_T1]
@@ -364,6 +532,12 @@ def run_events(team, tables, fresh, visited, counters, tau, epsilon, trial_index
                 valid = status[first] == SINGLE
             else:
                 valid = status[first] == CLUSTERED and partner[first] == second
+            if partial:
+                # It arrives at its estimate and looks: the target must be there, within grip reach.
+                look(rs_f, rp_f, obs_f, obs_i, rngs, j, t, ent, status, partner, entity_radius, view_b, view_xy,
+                     view_i, seen, robot_mem, last_seen, poses)
+                valid = valid and in_view(rs_f[j, F_X1], rs_f[j, F_Y1], ent[first, 0], ent[first, 1], 0.0,
+                                          rp_f[j, P_RADIUS] + entity_radius)
             if not valid:
                 # The target changed on the way (a sweep turned the single into a cluster part).
                 abort_action(rs_f, rs_i, j, t, other)
@@ -378,6 +552,11 @@ def run_events(team, tables, fresh, visited, counters, tau, epsilon, trial_index
             for k in range(m):
                 if k == j or rs_i[k, I_PHASE] != APPROACH:
                     continue
+                if partial:
+                    # Only a robot that has the entity in view sees it taken; the others find it gone on arrival.
+                    robot_xy(rs_f, k, t, other)
+                    if not in_view(other[0], other[1], px, py, obs_f[O_ENTITY_RANGE], rp_f[k, P_RADIUS] + entity_radius):
+                        continue
                 if (rs_i[k, I_T1] == first or rs_i[k, I_T2] == first
                         or (FIRST_CLUSTER_ACTION <= a < FIRST_SWEEP_ACTION
                             and (rs_i[k, I_T1] == second or rs_i[k, I_T2] == second))):
@@ -479,14 +658,20 @@ def run_events(team, tables, fresh, visited, counters, tau, epsilon, trial_index
                 rs_i[j, I_PENDING] = 0
                 singles = field_counts[0]
                 clustered = field_counts[1]
+                if partial:
+                    singles, clustered = known_view(view_b, view_i, j, view_ok)
             else:
                 decisions += 1
-                if decisions > MAX_DECISIONS_PER_ENTITY * n:
+                if decisions > decision_cap:
                     raise RuntimeError("abstract simulator: too many decisions in one trial")
                 singles = field_counts[0]
                 clustered = field_counts[1]
-                if rs_i[j, I_PENDING] == 0 and fill_masks(static_masks[j], singles, clustered // 2, sweeping_useful,
-                                                          raw_mask, raw_roles) == 0:
+                if partial:
+                    look(rs_f, rp_f, obs_f, obs_i, rngs, j, t, ent, status, partner, entity_radius, view_b, view_xy,
+                         view_i, seen, robot_mem, last_seen, poses)
+                    singles, clustered = known_view(view_b, view_i, j, view_ok)
+                if not searching and rs_i[j, I_PENDING] == 0 and fill_masks(static_masks[j], singles, clustered // 2,
+                                                                            sweeping_useful, raw_mask, raw_roles) == 0:
                     # Woken with no episode to learn from and nothing it could do even unfiltered: the full
                     # decision below would end the same way (waiting, not yielding), at a fraction of the cost.
                     rs_i[j, I_YIELDING] = 0
@@ -494,25 +679,35 @@ def run_events(team, tables, fresh, visited, counters, tau, epsilon, trial_index
                     rs_f[j, F_NEXT] = math.inf
                     continue
                 robot_xy(rs_f, j, t, pos)
-                approaching, n_filtered, n_filtered_list = filter_superiors(
-                    rs_f, rs_i, rp_f, rp_i, rank_order, j, t, ent, on_field, status, partner, entity_radius, cand,
-                    n_cand, filtering, filtered, filtered_list, n_filtered_list)
+                if partial:
+                    approaching, n_filtered, n_filtered_list = filter_seen_superiors(
+                        rs_i, rp_f, rp_i, rank_order, j, view_b, view_xy, view_i, seen, robot_mem, entity_radius,
+                        filtering, filtered, filtered_list, n_filtered_list)
+                else:
+                    approaching, n_filtered, n_filtered_list = filter_superiors(
+                        rs_f, rs_i, rp_f, rp_i, rank_order, j, t, ent, on_field, status, partner, entity_radius, cand,
+                        n_cand, filtering, filtered, filtered_list, n_filtered_list)
                 mu = 1 if approaching and flags[FLAG_MU] != 0 else 0
                 # Targets left after filtering: a filtered cluster has both members marked, its anchor counts it.
                 n_single_ok = singles
                 n_cluster_ok = clustered // 2
                 for k in range(n_filtered_list):
                     e = filtered_list[k]
-                    if single_raw[e]:
+                    if (view_ok[0, e] if partial else single_raw[e]):
                         n_single_ok -= 1
-                    elif cluster_raw[e]:
+                    elif (view_ok[1, e] if partial else cluster_raw[e]):
                         n_cluster_ok -= 1
                 fill_masks(static_masks[j], n_single_ok, n_cluster_ok, sweeping_useful, action_mask, role_mask)
                 s = -1
                 if rs_i[j, I_PENDING] != 0 or role_mask[0] or role_mask[1]:
                     # The observed state, needed to learn or to choose (a robot waiting on does neither).
-                    s = encode_state(singles, clustered // 2, count_active(rs_i, rp_i, 2), count_active(rs_i, rp_i, 1),
-                                     mu, dims[0], dims[1], dims[2])
+                    if partial:
+                        active_p2 = count_active_seen(rs_i, rp_i, 2, seen[j])
+                        active_s_p1 = count_active_seen(rs_i, rp_i, 1, seen[j])
+                    else:
+                        active_p2 = count_active(rs_i, rp_i, 2)
+                        active_s_p1 = count_active(rs_i, rp_i, 1)
+                    s = encode_state(singles, clustered // 2, active_p2, active_s_p1, mu, dims[0], dims[1], dims[2])
                 if rng is None:
                     if rs_i[j, I_PENDING] != 0 or role_mask[0] or role_mask[1]:
                         tally_i[T_CHOOSER] = j
@@ -538,14 +733,28 @@ def run_events(team, tables, fresh, visited, counters, tau, epsilon, trial_index
                 if n_filtered > 0 and fill_masks(static_masks[j], singles, clustered // 2, sweeping_useful,
                                                  raw_mask, raw_roles) > 0:
                     yielding = 1
+                if searching and yielding == 0:
+                    robot_xy(rs_f, j, t, pos)
+                    if start_search(rs_f, rs_i, rp_f, obs_f, obs_i, last_seen, j, t, pos, other):
+                        continue
                 rs_i[j, I_YIELDING] = yielding
                 rs_i[j, I_PHASE] = WAIT
                 rs_f[j, F_NEXT] = math.inf
                 continue
             rs_i[j, I_YIELDING] = 0
-            for e in range(n):
-                single_ok[e] = single_raw[e] and not filtered[e]
-                cluster_ok[e] = cluster_raw[e] and not filtered[e] and not filtered[partner[e]]
+            # What the robot acts on: the field itself, or under partial observability what it knows of it.
+            if partial:
+                e_xy = view_xy[j]
+                e_partner = view_i[1, j]
+                for e in range(n):
+                    single_ok[e] = view_ok[0, e] and not filtered[e]
+                    cluster_ok[e] = view_ok[1, e] and not filtered[e] and not filtered[e_partner[e]]
+            else:
+                e_xy = ent
+                e_partner = partner
+                for e in range(n):
+                    single_ok[e] = single_raw[e] and not filtered[e]
+                    cluster_ok[e] = cluster_raw[e] and not filtered[e] and not filtered[partner[e]]
             if rs_i[j, I_S0] < 0:
                 rs_i[j, I_S0] = s
             if rng is None:
@@ -569,24 +778,31 @@ def run_events(team, tables, fresh, visited, counters, tau, epsilon, trial_index
                 count_choice(visited, counters, row, s, a)
             role = 1 if a >= FIRST_SWEEP_ACTION else 0
             leader = rp_i[j, IP_LEADER]
-            if leader >= 0:
+            if leader >= 0 and partial:
+                leader_pos[0] = robot_mem[j, leader, 0]
+                leader_pos[1] = robot_mem[j, leader, 1]
+            elif leader >= 0:
                 robot_xy(rs_f, leader, t, leader_pos)
             else:
                 leader_pos[0] = pos[0]
                 leader_pos[1] = pos[1]
-            select_target(a, ent, single_ok, cluster_ok, home[0], home[1], pos[0], pos[1],
+            select_target(a, e_xy, single_ok, cluster_ok, home[0], home[1], pos[0], pos[1],
                           leader_pos[0], leader_pos[1], targets)
             if FIRST_CLUSTER_ACTION <= a < FIRST_SWEEP_ACTION:
-                targets[1] = partner[targets[0]]
+                targets[1] = e_partner[targets[0]]
             if n_filtered > 0:
-                select_target(a, ent, single_raw, cluster_raw, home[0], home[1], pos[0], pos[1],
-                              leader_pos[0], leader_pos[1], raw_targets)
+                if partial:
+                    select_target(a, e_xy, view_ok[0], view_ok[1], home[0], home[1], pos[0], pos[1],
+                                  leader_pos[0], leader_pos[1], raw_targets)
+                else:
+                    select_target(a, ent, single_raw, cluster_raw, home[0], home[1], pos[0], pos[1],
+                                  leader_pos[0], leader_pos[1], raw_targets)
                 if raw_targets[0] != targets[0] or raw_targets[1] != targets[1]:
                     conflicts_avoided += 1
             role_counts[j, role] += 1
             action_counts[j, a] += 1
-            goal_x = ent[targets[0], 0]
-            goal_y = ent[targets[0], 1]
+            goal_x = e_xy[targets[0], 0]
+            goal_y = e_xy[targets[0], 1]
             factor = leader_reward_factor(flags[FLAG_LEADER_REWARD] != 0, leader >= 0, goal_x, goal_y,
                                           leader_pos[0], leader_pos[1], learn[L_LEADER_RADIUS],
                                           learn[L_LEADER_WEIGHT], rp_f[j, P_LEADER_KIN])
@@ -615,13 +831,18 @@ def run_events(team, tables, fresh, visited, counters, tau, epsilon, trial_index
                 e = aligned_target_among(pos[0], pos[1], dx / dist, dy / dist, ent, on_field,
                                          rp_f[j, P_RADIUS] + entity_radius, cand, j, n_cand[j])
                 if e >= 0:
-                    e_partner = partner[e] if status[e] == CLUSTERED else -1
+                    e_mate = partner[e] if status[e] == CLUSTERED else -1
                     for k in range(m):
                         if rs_i[k, I_PHASE] != APPROACH or rp_i[k, IP_RANK] <= rp_i[j, IP_RANK]:
                             continue
+                        if partial:
+                            # Only a robot within robot range sees this robot turn towards its target.
+                            robot_xy(rs_f, k, t, other)
+                            if not in_view(other[0], other[1], pos[0], pos[1], obs_f[O_ROBOT_RANGE], 0.0):
+                                continue
                         k1 = rs_i[k, I_T1]
                         k2 = rs_i[k, I_T2]
-                        if k1 == e or k2 == e or (e_partner >= 0 and (k1 == e_partner or k2 == e_partner)):
+                        if k1 == e or k2 == e or (e_mate >= 0 and (k1 == e_mate or k2 == e_mate)):
                             abort_action(rs_f, rs_i, k, t, other)
                             aborts += 1
                             wake_yielding(rs_f, rs_i, t)
@@ -636,14 +857,15 @@ def run_events(team, tables, fresh, visited, counters, tau, epsilon, trial_index
 
 
 def run_events_external(rp_f, rp_i, static_masks, role_pref, rank_order, home, entity_radius, cluster_gap, flags,
-                        learn, dims, sweeping_useful, fresh, counters, role_counts, action_counts, deliveries, ent, ent_i,
-                        ent_b, field_counts, cand, n_cand, rs_f, rs_i, masks, roles, pair, points, tally_i, tally_f,
-                        t_end):
+                        learn, dims, sweeping_useful, obs_f, obs_i, rngs, fresh, counters, role_counts, action_counts,
+                        deliveries, ent, ent_i, ent_b, field_counts, cand, n_cand, rs_f, rs_i, masks, roles, pair, points,
+                        tally_i, tally_f, view_b, view_xy, view_i, seen, robot_mem, last_seen, poses, view_ok, t_end):
     """``run_events`` in external mode, on flat arguments: arrays and numbers cross from Python cheaply, a tuple
     does not."""
     team = (rp_f, rp_i, static_masks, role_pref, rank_order, home, entity_radius, cluster_gap, flags, learn, dims,
-            sweeping_useful)
-    state = (ent, ent_i, ent_b, field_counts, cand, n_cand, rs_f, rs_i, masks, roles, pair, points, tally_i, tally_f)
+            sweeping_useful, obs_f, obs_i, rngs)
+    state = (ent, ent_i, ent_b, field_counts, cand, n_cand, rs_f, rs_i, masks, roles, pair, points, tally_i, tally_f,
+             view_b, view_xy, view_i, seen, robot_mem, last_seen, poses, view_ok)
     return run_events(team, None, fresh, None, counters, 0.0, 0.0, 0, None, role_counts, action_counts, deliveries,
                       state, t_end)
 
@@ -675,8 +897,8 @@ def finish_trial(static_masks, flags, learn, tables, fresh, counters, trial_inde
 
 
 def simulate_trial(entity_start, rp_f, rp_i, static_masks, role_pref, rank_order, home, entity_radius,
-                   cluster_gap, flags, learn, dims, sweeping_useful, tables, fresh, visited, counters, tau, epsilon,
-                   trial_index, rng, role_counts, action_counts, result, deliveries):
+                   cluster_gap, flags, learn, dims, sweeping_useful, obs_f, obs_i, rngs, tables, fresh, visited, counters,
+                   tau, epsilon, trial_index, rng, role_counts, action_counts, result, deliveries):
     """Run one trial, learning online; write its outputs into ``result`` (see R_* columns).
 
     ``deliveries`` (n, 3) is overwritten with, per entity, the number of times it was delivered,
@@ -687,10 +909,11 @@ def simulate_trial(entity_start, rp_f, rp_i, static_masks, role_pref, rank_order
     path actions any robot chose there) and ``counters`` (``C_*``) accumulate over trials;
     ``role_counts`` (m, 2) and ``action_counts`` (m, 8) receive this trial's role and path choices.
     """
-    state = start_trial(entity_start, rp_f.shape[0], static_masks.shape[1], deliveries)
+    state = start_trial(entity_start, rp_f.shape[0], static_masks.shape[1], deliveries, obs_i)
     place_robots(rp_f, state[6], state[7])
+    reset_views(rp_f, obs_i, state[14], state[18], state[19])
     team = (rp_f, rp_i, static_masks, role_pref, rank_order, home, entity_radius, cluster_gap, flags, learn, dims,
-            sweeping_useful)
+            sweeping_useful, obs_f, obs_i, rngs)
     run_events(team, tables, fresh, visited, counters, tau, epsilon, trial_index, rng, role_counts, action_counts,
                deliveries, state, math.inf)
     finish_trial(static_masks, flags, learn, tables, fresh, counters, trial_index, state[6], state[7], state[8],
@@ -699,13 +922,14 @@ def simulate_trial(entity_start, rp_f, rp_i, static_masks, role_pref, rank_order
 
 
 def run_trials(entity_start, rp_f, rp_i, static_masks, role_pref, rank_order, home, entity_radius,
-               cluster_gap, flags, learn, dims, sweeping_useful, tables, fresh, visited, counters, taus, epsilons,
-               first_trial, rng, role_counts, action_counts, results, deliveries):
+               cluster_gap, flags, learn, dims, sweeping_useful, obs_f, obs_i, rngs, tables, fresh, visited, counters,
+               taus, epsilons, first_trial, rng, role_counts, action_counts, results, deliveries):
     """Run ``len(taus)`` consecutive trials (indices first_trial, first_trial + 1, ...) of one experiment.
 
     ``deliveries`` ends up holding the record of the last trial.
     """
     for k in range(taus.shape[0]):
         simulate_trial(entity_start, rp_f, rp_i, static_masks, role_pref, rank_order, home, entity_radius,
-                       cluster_gap, flags, learn, dims, sweeping_useful, tables, fresh, visited, counters, taus[k],
-                       epsilons[k], first_trial + k, rng, role_counts[k], action_counts[k], results[k], deliveries)
+                       cluster_gap, flags, learn, dims, sweeping_useful, obs_f, obs_i, rngs, tables, fresh, visited,
+                       counters, taus[k], epsilons[k], first_trial + k, rng, role_counts[k], action_counts[k], results[k],
+                       deliveries)

@@ -39,6 +39,15 @@ LYING_SINGLE = 0
 LYING_CLUSTERED = 1
 
 
+OBSERVATION_STREAM = 0x0B5E       # keeps the robots' noise streams apart from every other stream of a seed
+
+
+def robot_generators(seed: int, m: int) -> list[np.random.Generator]:
+    """The m robots' own noise generators for an experiment's ``seed``: robot i draws from
+    ``default_rng([seed, OBSERVATION_STREAM, i])`` in every backend, so they draw alike."""
+    return [np.random.default_rng([int(seed), OBSERVATION_STREAM, i]) for i in range(m)]
+
+
 def new_memory(n_entities: int, start_poses: np.ndarray):
     """A robot's memory at the start of a trial: no entity known, every robot at its start pose.
 
@@ -137,15 +146,13 @@ def cell_centre(cell, columns, rows, width, height):
 
 
 def mark_seen(last_seen, columns, rows, width, height, x, y, entity_range, now):
-    """Stamp ``now`` into ``last_seen`` (columns * rows,) for every cell whose centre an observer at (x, y)
-    sees (within ``entity_range``), and for the cell it stands in."""
+    """Stamp ``now`` into ``last_seen`` (columns * rows,) for every cell an observer at (x, y) sees all of
+    (every point of it within ``entity_range``: its centre's distance plus its half-diagonal)."""
+    half_diagonal = 0.5 * math.sqrt((width / columns) ** 2 + (height / rows) ** 2)
     for cell in range(columns * rows):
         cx, cy = cell_centre(cell, columns, rows, width, height)
-        if (cx - x) ** 2 + (cy - y) ** 2 <= entity_range * entity_range:
+        if math.sqrt((cx - x) ** 2 + (cy - y) ** 2) + half_diagonal <= entity_range * (1.0 + 1e-12):
             last_seen[cell] = now
-    col = min(columns - 1, max(0, int((x + 0.5 * width) / (width / columns))))
-    row = min(rows - 1, max(0, int((y + 0.5 * height) / (height / rows))))
-    last_seen[row * columns + col] = now
 
 
 def search_cell(last_seen, columns, rows, width, height, x, y):

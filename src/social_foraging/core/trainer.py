@@ -11,12 +11,14 @@ import math
 from dataclasses import dataclass, fields, replace
 
 import numpy as np
+from numba.typed import List
 
 from social_foraging.core import abstract_sim as sim
 from social_foraging.core import kernels
 from social_foraging.core.abstract_state import StateEncoding, state_encoding
 from social_foraging.core.actions import N_ACTIONS, N_ROLES, static_action_mask
 from social_foraging.core.learners import clone_team_tables, new_team_tables, visited_set
+from social_foraging.core.observation import robot_generators, search_grid_shape
 from social_foraging.core.q_table import fresh_row
 from social_foraging.core.scenario import Scenario, schedule_value
 from social_foraging.core.social_structure import SocialStructure, build_social_structure
@@ -127,6 +129,8 @@ class TeamArrays:
     sweeping_useful: bool
     encoding: StateEncoding
     q_floor: float
+    obs_f: np.ndarray
+    obs_i: np.ndarray
 
 
 def q_floor(scenario: Scenario) -> float:
@@ -147,6 +151,35 @@ def start_positions(scenario: Scenario) -> np.ndarray:
     angles = 2.0 * np.pi * np.arange(m) / m
     r = scenario.field.home_radius
     return np.stack([scenario.field.home_x + r * np.cos(angles), scenario.field.home_y + r * np.sin(angles)], axis=1)
+
+
+def observation_arrays(scenario: Scenario) -> tuple[np.ndarray, np.ndarray]:
+    """The scenario's observation model for the kernel (``abstract_sim.O_*`` / ``OI_*``); off when full."""
+    spec = scenario.observation
+    obs_f = np.zeros(sim.N_OF)
+    obs_i = np.zeros(sim.N_OI, dtype=np.int64)
+    obs_f[sim.O_ENTITY_RANGE] = spec.entity_range
+    obs_f[sim.O_ROBOT_RANGE] = spec.robot_range
+    obs_f[sim.O_NOISE] = spec.pose_noise
+    obs_f[sim.O_WIDTH] = scenario.field.width
+    obs_f[sim.O_HEIGHT] = scenario.field.height
+    obs_i[sim.OI_PARTIAL] = not spec.full
+    obs_i[sim.OI_MEMORY] = spec.memory
+    obs_i[sim.OI_COLUMNS], obs_i[sim.OI_ROWS] = search_grid_shape(scenario.field.width, scenario.field.height,
+                                                                  spec.entity_range)
+    return obs_f, obs_i
+
+
+def kernel_generators(scenario: Scenario, seed: int) -> List:
+    """The robots' noise generators (``observation.robot_generators``) as the kernel takes them; with the model
+    off, one unused placeholder (nothing draws from it)."""
+    generators = List()
+    if scenario.observation.full:
+        generators.append(np.random.default_rng(0))
+    else:
+        for generator in robot_generators(seed, scenario.n_robots):
+            generators.append(generator)
+    return generators
 
 
 def build_team_arrays(scenario: Scenario, condition: Condition,
@@ -192,13 +225,15 @@ def build_team_arrays(scenario: Scenario, condition: Condition,
     ent = scenario.entities
     # A swept single ends centre-to-centre halfway between touching and the cluster distance.
     cluster_gap = 0.5 * (2.0 * ent.radius + ent.cluster_distance)
+    obs_f, obs_i = observation_arrays(scenario)
     return TeamArrays(
         rp_f=rp_f, rp_i=rp_i, static_masks=masks,
         role_pref=np.ascontiguousarray(structure.role_preference, dtype=float),
         rank_order=np.argsort(structure.rank, kind="stable").astype(np.int64),
         home=np.array([scenario.field.home_x, scenario.field.home_y, scenario.field.home_radius]),
         entity_radius=ent.radius, cluster_gap=cluster_gap, flags=flags, learn=learn, dims=dims,
-        sweeping_useful=scenario.count_of_type("P2") > 0, encoding=encoding, q_floor=q_floor(scenario))
+        sweeping_useful=scenario.count_of_type("P2") > 0, encoding=encoding, q_floor=q_floor(scenario),
+        obs_f=obs_f, obs_i=obs_i)
 
 
 def trial_schedules(scenario: Scenario, first_trial: int, n_trials: int) -> tuple[np.ndarray, np.ndarray]:
@@ -215,11 +250,13 @@ def trial_schedules(scenario: Scenario, first_trial: int, n_trials: int) -> tupl
 
 
 def run_experiment(scenario: Scenario, condition: Condition, placement: np.ndarray, n_trials: int,
-                   rng: np.random.Generator, *, fast: bool = True) -> ExperimentResult:
+                   rng: np.random.Generator, *, fast: bool = True, observation_seed: int = 0) -> ExperimentResult:
     """Run one experiment: fresh learners (role Q = 0, path Q = floor), ``n_trials`` trials on ``placement``.
 
     ``placement``: (n, 2) entity positions (``place_entities``), the same for every trial.
-    ``fast=False`` runs the identical kernels as plain Python (slow; for checks).
+    ``fast=False`` runs the identical kernels as plain Python (slow; for checks). Under partial observability
+    (the scenario's ``observation:`` block) each robot's noise comes from its own generator,
+    ``observation.robot_generators(observation_seed, m)``; ``rng`` drives learning alone.
     """
     if n_trials < 1:
         raise ValueError("n_trials must be >= 1")
@@ -238,7 +275,8 @@ def run_experiment(scenario: Scenario, condition: Condition, placement: np.ndarr
     kernel_set = kernels.fast() if fast else kernels.plain()
     kernel_set.run_trials(placement, team.rp_f, team.rp_i, team.static_masks, team.role_pref, team.rank_order,
                           team.home, team.entity_radius, team.cluster_gap, team.flags, team.learn, team.dims,
-                          team.sweeping_useful, tables, fresh_row(team.q_floor), visited_set(), counters, taus,
+                          team.sweeping_useful, team.obs_f, team.obs_i, kernel_generators(scenario, observation_seed),
+                          tables, fresh_row(team.q_floor), visited_set(), counters, taus,
                           epsilons, 0, rng, role_counts, action_counts, results, deliveries)
     return ExperimentResult(
         completion_time=results[:, sim.R_COMPLETION].copy(),
@@ -254,11 +292,12 @@ def run_experiment(scenario: Scenario, condition: Condition, placement: np.ndarr
 
 
 def completion_time_on_tables(scenario: Scenario, condition: Condition, placement: np.ndarray, tables,
-                              trial_index: int, rng: np.random.Generator, *, learn: bool = False) -> float:
+                              trial_index: int, rng: np.random.Generator, *, learn: bool = False,
+                              observation_seed: int = 0) -> float:
     """One abstract-simulator trial with a team's ``q_table`` tables (copied, never changed); its completion time (s).
 
     Mirrors a team acting on learned tables: at ``trial_index``'s temperature, and, unless ``learn``,
-    with exploration off and no table change within the trial (alpha = 0).
+    with exploration off and no table change within the trial (alpha = 0). Noise as in ``run_experiment``.
     """
     placement = np.ascontiguousarray(placement, dtype=float)
     team = build_team_arrays(scenario, condition)
@@ -271,7 +310,9 @@ def completion_time_on_tables(scenario: Scenario, condition: Condition, placemen
     results = np.zeros((1, sim.N_RESULTS))
     kernels.fast().run_trials(placement, team.rp_f, team.rp_i, team.static_masks, team.role_pref, team.rank_order,
                               team.home, team.entity_radius, team.cluster_gap, team.flags, learn_array, team.dims,
-                              team.sweeping_useful, clone_team_tables(tables), fresh_row(team.q_floor), visited_set(),
+                              team.sweeping_useful, team.obs_f, team.obs_i,
+                              kernel_generators(scenario, observation_seed), clone_team_tables(tables),
+                              fresh_row(team.q_floor), visited_set(),
                               np.zeros(sim.N_COUNTERS, dtype=np.int64), taus, epsilons, trial_index, rng,
                               np.zeros((1, m, N_ROLES), dtype=np.int64), np.zeros((1, m, N_ACTIONS), dtype=np.int64),
                               results, np.zeros((scenario.entities.count, 3)))

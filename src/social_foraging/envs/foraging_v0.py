@@ -34,7 +34,7 @@ from social_foraging.core import kernels
 from social_foraging.core.actions import N_ACTIONS, N_ROLES
 from social_foraging.core.q_table import fresh_row
 from social_foraging.core.scenario import Scenario
-from social_foraging.core.trainer import build_team_arrays
+from social_foraging.core.trainer import build_team_arrays, kernel_generators
 from social_foraging.envs.arguments import check_positive, check_render_mode, resolve_condition, resolve_scenario
 from social_foraging.envs.turns import TRIAL_OVER, TIMED_OUT, DecisionAECEnv, TurnParallelEnv
 
@@ -46,7 +46,7 @@ __all__ = ["AbstractTask", "TIMED_OUT", "TRIAL_OVER", "env", "parallel_env", "ra
 class AbstractTask:
     """One trial of the abstract simulator at a time, stopped at every decision for the caller to take."""
 
-    def __init__(self, scenario: Scenario, condition, timeout: float) -> None:
+    def __init__(self, scenario: Scenario, condition, timeout: float, observation_seed: int = 0) -> None:
         self.scenario = scenario
         self.team = build_team_arrays(scenario, condition)
         self.m = scenario.n_robots
@@ -58,7 +58,7 @@ class AbstractTask:
         # numbers cross into the compiled loop (a typed container or a generator costs ~20 us a call).
         self._fixed = (team.rp_f, team.rp_i, team.static_masks, team.role_pref, team.rank_order, team.home,
                        team.entity_radius, team.cluster_gap, team.flags, team.learn, team.dims, team.sweeping_useful,
-                       fresh_row(team.q_floor), np.zeros(sim.N_COUNTERS, dtype=np.int64),
+                       team.obs_f, team.obs_i, kernel_generators(scenario, observation_seed), fresh_row(team.q_floor), np.zeros(sim.N_COUNTERS, dtype=np.int64),
                        np.zeros((self.m, N_ROLES), dtype=np.int64), np.zeros((self.m, N_ACTIONS), dtype=np.int64))
         self.deliveries = np.zeros((self.n, 3))
         self.state: tuple = ()
@@ -66,8 +66,9 @@ class AbstractTask:
 
     def reset(self, placement: np.ndarray) -> int:
         """Start a trial on ``placement``; the first decider's index (or ``TRIAL_OVER`` / ``TIMED_OUT``)."""
-        self.state = self.kernels.start_trial(placement, self.m, N_ACTIONS, self.deliveries)
+        self.state = self.kernels.start_trial(placement, self.m, N_ACTIONS, self.deliveries, self.team.obs_i)
         self.kernels.place_robots(self.team.rp_f, self.rs_f, self.rs_i)
+        self.kernels.reset_views(self.team.rp_f, self.team.obs_i, self.state[14], self.state[18], self.state[19])
         self._args = (*self._fixed, self.deliveries, *self.state, self.timeout)
         return self._run()
 
