@@ -105,7 +105,8 @@ def run(args: argparse.Namespace, job_runner: Callable | None = None) -> int:
     config = study_config(args)
     if args.observability:
         from social_foraging.experiments.observability import run_observability
-        written = run_observability(Path(config.out), quick=args.quick, workers=config.workers, seed=config.seed)
+        written = run_observability(Path(config.out), quick=args.quick, workers=config.workers, seed=config.seed,
+                                    experiments=args.experiments, trials=args.trials)
         print(f"wrote {written}")
         return 0
     try:

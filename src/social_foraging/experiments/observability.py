@@ -39,7 +39,7 @@ class Sizing:
     trials: int
 
 
-FULL = Sizing(experiments=10, trials=200)
+FULL = Sizing(experiments=20, trials=300)
 QUICK = Sizing(experiments=2, trials=12)
 QUICK_SCENARIOS = ("scenario_2", "team_10")
 
@@ -252,9 +252,12 @@ def plot(lines: list[list], path: Path) -> None:
     write_bytes_atomic(path, buffer.getvalue())
 
 
-def run_observability(out: Path, *, quick: bool, workers: int, seed: int) -> Path:
-    """Run the study and write its table (markdown, CSV) and plot into ``out``; returns the markdown's path."""
+def run_observability(out: Path, *, quick: bool, workers: int, seed: int, experiments: int | None = None,
+                      trials: int | None = None) -> Path:
+    """Run the study and write its table (markdown, CSV) and plot into ``out``; returns the markdown's path.
+    ``experiments`` / ``trials`` override the sizing (``FULL``, or ``QUICK`` with ``quick``)."""
     sizing = QUICK if quick else FULL
+    sizing = Sizing(experiments or sizing.experiments, trials or sizing.trials)
     out.mkdir(parents=True, exist_ok=True)
     lines = table(reduce(run_jobs(plan(sizing, QUICK_SCENARIOS if quick else SCENARIOS, seed), workers)))
     write_text_atomic(out / "observability.md", markdown(lines, sizing))
