@@ -214,8 +214,8 @@ def markdown(lines: list[list], sizing: Sizing) -> str:
 
 
 def csv_text(lines: list[list]) -> str:
-    """The table as CSV (``HEADER``)."""
-    return "\n".join(",".join(_cell(v) if isinstance(v, float) else str(v) for v in line)
+    """The table as CSV (``HEADER``), numbers at full precision."""
+    return "\n".join(",".join(repr(float(v)) if isinstance(v, float) else str(v) for v in line)
                      for line in [HEADER, *lines]) + "\n"
 
 
