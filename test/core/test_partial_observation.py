@@ -82,3 +82,34 @@ def test_every_trial_ends_with_each_entity_delivered_once(entity_range, robot_ra
     assert np.all(np.isfinite(result.completion_time)) and np.all(result.completion_time > 0)
     assert math.isclose(deliveries[:, 1].max(), result.completion_time[-1])
     assert np.all(np.diff(result.robot_state_actions) >= 0)               # table entries only grow
+
+
+def test_the_model_seeing_everything_is_the_paper_bit_for_bit(monkeypatch):
+    """The partial-observation path (each robot's own memory, observed at its events) with infinite ranges and no
+    noise gives exactly the full-observation run, trial for trial, in both conditions."""
+    from numba.typed import List
+
+    from social_foraging.core import trainer
+    from social_foraging.core.observation import robot_generators
+    full_arrays = trainer.observation_arrays
+
+    def partial_but_unlimited(scenario):
+        obs_f, obs_i = full_arrays(scenario)
+        obs_i = obs_i.copy()
+        obs_i[sim.OI_PARTIAL] = 1
+        return obs_f, obs_i
+
+    def own_generators(scenario, seed):
+        generators = List()
+        for generator in robot_generators(seed, scenario.n_robots):
+            generators.append(generator)
+        return generators
+
+    placement = experiment_placement(SCENARIO, 1)
+    for condition in (Condition.social_default(), Condition.non_social()):
+        full = run_experiment(SCENARIO, condition, placement, 30, np.random.default_rng(3))
+        with monkeypatch.context() as patch:
+            patch.setattr(trainer, "observation_arrays", partial_but_unlimited)
+            patch.setattr(trainer, "kernel_generators", own_generators)
+            partial = run_experiment(SCENARIO, condition, placement, 30, np.random.default_rng(3))
+        assert all(np.array_equal(a, b) for a, b in zip(fields(full), fields(partial))), condition.label
