@@ -61,17 +61,21 @@ class PhysicalTask:
         while True:
             self._frame = frame
             self.now = frame.stamp_ns / 1e9 - self.sequencer.world.trial_start
-            self._obs = obs = observation(frame)
+            received = observation(frame)
+            self._obs: dict[int, object] = {}
             self._outs: dict[int, StepOutput] = {}
             self._views: dict[int, object] = {}
+            self._search: dict[int, bool] = {}
             self._deciders: list[tuple[int, tuple, float]] = []
             for rid in frame.active_ids:
                 agent = self.agents[rid]
+                obs = self._obs[rid] = agent.sense(received)
                 out = self._outs[rid] = StepOutput()
                 view = self._views[rid] = agent.begin_tick(obs, out)
                 if view is None or agent.current is not None:
                     continue
                 inputs = agent.decision_inputs(obs, view)
+                self._search[rid] = agent.searches(inputs)
                 episode, agent.pending = agent.pending, None
                 if episode is not None or inputs[2].any():
                     self._deciders.append((rid, inputs, 0.0 if episode is None else episode.reward))
@@ -96,7 +100,7 @@ class PhysicalTask:
             out = self._outs[rid]
             view = self._views[rid]
             if view is not None:
-                self.agents[rid].end_tick(self._obs, view, out)
+                self.agents[rid].end_tick(self._obs[rid], view, out, self._search.get(rid, False))
             commands[rid] = (out.linear, out.angular)
             requests[rid] = out.gripper
         self.ticks += 1
@@ -106,8 +110,8 @@ class PhysicalTask:
         """Start the current decider's choice (``WAIT``: nothing); the next decider of this tick or a later one."""
         rid, inputs, _ = self._deciders.pop(0)
         if choice != WAIT:
-            self.agents[rid].start_action(self._obs, self._views[rid], inputs, int(ROLE_OF_ACTION[choice]), choice,
-                                          self._outs[rid])
+            self.agents[rid].start_action(self._obs[rid], self._views[rid], inputs, int(ROLE_OF_ACTION[choice]),
+                                          choice, self._outs[rid])
         if self._deciders:
             return self._deciders[0][0] - 1
         return self._begin_tick(self._end_tick())

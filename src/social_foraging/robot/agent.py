@@ -27,6 +27,7 @@ from social_foraging.core.scenario import ROLE_NAMES, Scenario
 from social_foraging.core.social_structure import build_social_structure
 from social_foraging.core.trainer import Condition, q_floor
 from social_foraging.robot.go_to_goal import ControllerGains, Neighbour, go_to_goal, turn_to, wrap_angle
+from social_foraging.robot.sensor import SEARCH_ARRIVAL, EntityArrays, Sensor, entity_arrays
 from social_foraging.world.entity_view import CLUSTERED, DELIVERED, GRIP_MARGIN, SINGLE, EntityView
 
 GRIP, RELEASE, PUSH_START, PUSH_END = 0, 1, 2, 3     # GripperCommand constants
@@ -49,7 +50,9 @@ def parking_ring_radius(scenario: Scenario) -> float:
 
 @dataclass(frozen=True)
 class Observation:
-    """What a robot sees at one tick."""
+    """What a robot receives at one tick (the world's lists), or what it sees of them (``RobotAgent.sense``:
+    then ``poses`` are the robots in sight, ``seen`` the entities it knows of, ``proximity`` the true poses
+    its controller avoids)."""
 
     now: float                                       # sim time, s
     trial_index: int
@@ -57,6 +60,8 @@ class Observation:
     active_ids: tuple[int, ...]
     poses: dict[int, tuple[float, float, float]]     # active robots' (x, y, yaw), own included
     entities: tuple[EntityView, ...]
+    seen: EntityArrays | None = None                 # None: every entity of ``entities``, exactly
+    proximity: dict[int, tuple[float, float, float]] | None = None    # None: ``poses``
 
 
 @dataclass(frozen=True)
@@ -137,17 +142,6 @@ class _Episode:
     reward: float
 
 
-@dataclass(frozen=True)
-class _View:
-    """The entity list as arrays indexed like the trainer's (ascending entity id)."""
-
-    ids: np.ndarray
-    xy: np.ndarray
-    state: np.ndarray
-    partner_index: np.ndarray       # index of the cluster partner, -1 when not clustered
-    carrier: np.ndarray
-
-
 class RobotAgent:
     """The decision and execution logic of one robot (see module docstring).
 
@@ -192,6 +186,10 @@ class RobotAgent:
                                         temporal=self.condition.temporal_tiebreak)
         self.intent = IntentEstimator(max_cross=self.kind.radius + scenario.entities.radius)
         self.reach = self.kind.radius + scenario.entities.radius + GRIP_MARGIN
+        # The sensor's noise comes from a child of the robot's generator: spawning draws nothing, so the
+        # decisions draw what they drew before, and every backend seeding the robot alike sees alike.
+        self.sensor = None if scenario.observation.full else Sensor(scenario, self.robot_id, rng.spawn(1)[0],
+                                                                     self.reach)
         self.trial_index = -1
         self.trial_closed = False
         self.current: _Action | None = None
@@ -204,25 +202,17 @@ class RobotAgent:
         self._view_cache: tuple | None = None
 
     # -- observation helpers -----------------------------------------------------------------
-    def _view(self, obs: Observation) -> _View:
-        """The entity list as arrays; rebuilt only when a new list arrives (the same tuple object is the
+    def _view(self, obs: Observation) -> EntityArrays:
+        """The entities the robot knows of, as arrays: what its sensor sees (``obs.seen``), or under full
+        observability the published list, rebuilt only when a new list arrives (the same tuple object is the
         same list: a robot node keeps the last one it received)."""
+        if obs.seen is not None:
+            return obs.seen
         if self._view_cache is not None and self._view_cache[0] is obs.entities:
             return self._view_cache[1]
-        view = self._build_view(obs)
+        view = entity_arrays(obs.entities)
         self._view_cache = (obs.entities, view)
         return view
-
-    @staticmethod
-    def _build_view(obs: Observation) -> _View:
-        entities = sorted(obs.entities, key=lambda e: e.entity_id)
-        ids = np.array([e.entity_id for e in entities], dtype=np.int64)
-        position = {int(e.entity_id): k for k, e in enumerate(entities)}
-        partner = np.array([position.get(e.cluster_id, -1) if e.state == CLUSTERED else -1 for e in entities],
-                           dtype=np.int64)
-        return _View(ids, np.array([[e.x, e.y] for e in entities], dtype=float).reshape(-1, 2),
-                     np.array([e.state for e in entities], dtype=np.int64), partner,
-                     np.array([e.carrier_id for e in entities], dtype=np.int64))
 
     def _radius_of(self, robot_id: int) -> float:
         return self.scenario.robot_types[self.scenario.robots[robot_id - 1].type].radius
@@ -238,7 +228,7 @@ class RobotAgent:
             return None
         return heading
 
-    def _approaching_superiors(self, obs: Observation, view: _View) -> list[tuple[int, tuple]]:
+    def _approaching_superiors(self, obs: Observation, view: EntityArrays) -> list[tuple[int, tuple]]:
         """Higher-ranked active robots seen approaching something: driving straight, carrying nothing."""
         result = []
         for rid in obs.active_ids:
@@ -255,11 +245,12 @@ class RobotAgent:
 
         Only robots the controller can react to are listed: go_to_goal ignores a robot whose gap is
         ``avoid_range`` or more (the same test, on the same numbers), and estimating every far robot's
-        heading made this the m^2 part of a large team's tick.
+        heading made this the m^2 part of a large team's tick. Under partial observability these are the
+        true poses (``obs.proximity``: collision avoidance is short-range sensing, not the observation model).
         """
         result = []
         x, y, _ = obs.poses[self.robot_id]
-        for rid, (ox, oy, _) in obs.poses.items():
+        for rid, (ox, oy, _) in (obs.poses if obs.proximity is None else obs.proximity).items():
             if rid == self.robot_id:
                 continue
             other_radius = self._radius_of(rid)
@@ -270,12 +261,12 @@ class RobotAgent:
             result.append(Neighbour(ox, oy, other_radius, moving and self.structure.rank[rid - 1] < self.rank))
         return result
 
-    def _aligned(self, rid: int, heading: tuple, view: _View, on_field: np.ndarray) -> int:
+    def _aligned(self, rid: int, heading: tuple, view: EntityArrays, on_field: np.ndarray) -> int:
         x, y, hx, hy, _ = heading
         return int(kernels.fast().aligned_target(x, y, hx, hy, view.xy, on_field,
                                                  self._radius_of(rid) + self.scenario.entities.radius))
 
-    def decision_inputs(self, obs: Observation, view: _View):
+    def decision_inputs(self, obs: Observation, view: EntityArrays):
         """State index, masks and filtered target sets of the trainer's DECIDE step: (state index, action mask,
         role mask, single_raw, cluster_raw, single_ok, cluster_ok, any filtered, (g, c, n_p2, n_s_p1, mu))."""
         single_raw = view.state == SINGLE
@@ -304,17 +295,29 @@ class RobotAgent:
                 bool(filtered.any()), (singles, clusters, p2, s_p1, mu))
 
     # -- the tick ----------------------------------------------------------------------------
+    def sense(self, obs: Observation) -> Observation:
+        """What this robot sees of the world's lists ``obs`` under the scenario's observation model (one
+        ``core.observation.observe`` call); ``obs`` itself under full observability. Called once per tick,
+        before ``begin_tick``: it draws the tick's pose noise."""
+        if self.sensor is None:
+            return obs
+        sensed = self.sensor.sense(obs.now, obs.trial_index, obs.poses, obs.entities)
+        return Observation(obs.now, obs.trial_index, obs.trial_running, obs.active_ids, sensed.poses, (),
+                           sensed.entities, sensed.proximity)
+
     def step(self, obs: Observation) -> StepOutput:
-        """One control tick: learn from what ended, choose what to do next, and steer."""
+        """One control tick on the world's lists: sense, learn from what ended, choose what to do next, and steer."""
         out = StepOutput()
+        obs = self.sense(obs)
         view = self.begin_tick(obs, out)
         if view is not None:
+            search = False
             if self.current is None:
-                self._choose(obs, view, out)
-            self.end_tick(obs, view, out)
+                search = self._choose(obs, view, out)
+            self.end_tick(obs, view, out, search)
         return out
 
-    def begin_tick(self, obs: Observation, out: StepOutput) -> _View | None:
+    def begin_tick(self, obs: Observation, out: StepOutput) -> EntityArrays | None:
         """A tick's first part: trial bookkeeping, the others' poses into the intent estimate, the running
         action's progress. Returns the entity view when the robot acts this tick (then a decision, if
         ``current`` is None, and ``end_tick``), else None (not active, or the trial is over)."""
@@ -345,12 +348,21 @@ class RobotAgent:
             self._progress(obs, view, out)
         return view
 
-    def end_tick(self, obs: Observation, view: _View, out: StepOutput) -> None:
-        """A tick's last part: the command of the running action, or parking when there is none."""
+    def end_tick(self, obs: Observation, view: EntityArrays, out: StepOutput, search: bool = False) -> None:
+        """A tick's last part: the command of the running action; when there is none, searching (``search``,
+        see ``searches``) or parking."""
         if self.current is not None:
             self._steer(obs, view, out)
+        elif search:
+            self._search(obs, out)
         else:
             self._park(obs, out)
+
+    def searches(self, inputs) -> bool:
+        """Whether a robot with no action running and this tick's ``decision_inputs`` searches: its sensor
+        has a finite entity range, it knows of nothing it could do, and it does not give way to a superior
+        under eq. 9 (``docs/model.md``, "Partial observability")."""
+        return self.sensor is not None and self.sensor.searches and not inputs[2].any() and not inputs[7]
 
     def _close_trial(self, obs: Observation, out: StepOutput) -> None:
         """The trial is over: an action still running ends with it; the last episode is terminal."""
@@ -368,7 +380,8 @@ class RobotAgent:
         self.trial_closed = True
 
     # -- choosing ----------------------------------------------------------------------------
-    def _choose(self, obs: Observation, view: _View, out: StepOutput) -> None:
+    def _choose(self, obs: Observation, view: EntityArrays, out: StepOutput) -> bool:
+        """Learn from the ended episode and start the next action; True when there is none and the robot searches."""
         inputs = self.decision_inputs(obs, view)
         state_index, mask, roles = inputs[0], inputs[1], inputs[2]
         if self.pending is not None:
@@ -379,7 +392,7 @@ class RobotAgent:
                                          self.trial_offset + self.trial_index, mask)
             self.pending = None
         if not roles.any():
-            return
+            return self.searches(inputs)
         trial = self.trial_offset + self.trial_index
         tau = self.scenario.learning.temperature.at(trial)
         role = self.role_learner.choose(state_index, roles, self.rng, tau)
@@ -395,14 +408,15 @@ class RobotAgent:
         if self.learn:
             self.table.mark_chosen(state_index, action)
         self.start_action(obs, view, inputs, role, action, out)
+        return False
 
-    def start_action(self, obs: Observation, view: _View, inputs, role: int, action: int, out: StepOutput) -> None:
+    def start_action(self, obs: Observation, view: EntityArrays, inputs, role: int, action: int, out: StepOutput) -> None:
         """Start path ``action`` (of ``role``) chosen on ``inputs`` (``decision_inputs`` of this tick): its
         targets by the trainer's rule on the filtered sets, its leader-follower reward factor."""
         state_index, single_raw, cluster_raw, single_ok, cluster_ok, any_filtered = (
             inputs[0], inputs[3], inputs[4], inputs[5], inputs[6], inputs[7])
         me = obs.poses[self.robot_id]
-        leader = obs.poses.get(self.leader_id, me) if self.leader_id else me
+        leader = self._leader_pose(obs, me)
         targets = self._select(action, view, single_ok, cluster_ok, me, leader)
         if targets[0] < 0:
             return
@@ -422,7 +436,16 @@ class RobotAgent:
         self.episode_index += 1
         out.actions.append(self._record(obs, STARTED, False))
 
-    def _select(self, action: int, view: _View, single_ok, cluster_ok, me, leader) -> tuple[int, int]:
+    def _leader_pose(self, obs: Observation, me: tuple) -> tuple:
+        """The group leader's position for the "closest to my leader" targets and the leader-follower reward:
+        as seen, or under partial observability its last seen one (a robot not in the team: my own)."""
+        if not self.leader_id:
+            return me
+        if self.sensor is None:
+            return obs.poses.get(self.leader_id, me)
+        return self.sensor.last_pose(self.leader_id) if self.leader_id in obs.active_ids else me
+
+    def _select(self, action: int, view: EntityArrays, single_ok, cluster_ok, me, leader) -> tuple[int, int]:
         """Target indices of the trainer's rule (a cluster pick names anchor and partner)."""
         chosen = np.full(2, -1, dtype=np.int64)
         home = self.scenario.field
@@ -433,7 +456,7 @@ class RobotAgent:
         return int(chosen[0]), int(chosen[1])
 
     # -- executing ---------------------------------------------------------------------------
-    def _progress(self, obs: Observation, view: _View, out: StepOutput) -> None:
+    def _progress(self, obs: Observation, view: EntityArrays, out: StepOutput) -> None:
         """Advance the running action's phase; complete or abort it when the world says so."""
         action = self.current
         index = {int(eid): k for k, eid in enumerate(view.ids)}
@@ -471,11 +494,11 @@ class RobotAgent:
             elif obs.now > action.deadline:
                 action.phase = "to_home"             # the release was refused: try again
 
-    def _push_distance(self, view: _View, ks: list[int]) -> float:
+    def _push_distance(self, view: EntityArrays, ks: list[int]) -> float:
         (ax, ay), (bx, by) = view.xy[ks[0]], view.xy[ks[1]]
         return math.hypot(bx - ax, by - ay)
 
-    def _superior_heads_for(self, obs: Observation, view: _View, ks: list[int]) -> bool:
+    def _superior_heads_for(self, obs: Observation, view: EntityArrays, ks: list[int]) -> bool:
         """Abort rule: a higher-ranked robot seen approaching one of my targets and nearer to it than me.
 
         The trainer applies the rule once, when the superior chooses (its heading is then exact); here
@@ -493,7 +516,7 @@ class RobotAgent:
                     return True
         return False
 
-    def _steer(self, obs: Observation, view: _View, out: StepOutput) -> None:
+    def _steer(self, obs: Observation, view: EntityArrays, out: StepOutput) -> None:
         """Command for the running action's phase (and the gripper requests that start a phase)."""
         action = self.current
         x, y, yaw = obs.poses[self.robot_id]
@@ -507,6 +530,9 @@ class RobotAgent:
             half_span = float(np.max(np.hypot(view.xy[ks, 0] - tx, view.xy[ks, 1] - ty)))
             stop = self.reach - half_span - 0.05
             if math.hypot(tx - x, ty - y) <= stop + 1e-6:
+                if not self._at_hand(view, ks):
+                    self._end(obs, out, ABORTED)      # not where the robot believed it: choose again
+                    return
                 out.gripper.append((GRIP, action.targets))
                 action.phase = "gripping"
                 action.deadline = obs.now + self.kind.grip_time + 3.0 * self.gains.control_period
@@ -530,6 +556,9 @@ class RobotAgent:
             behind = self.kind.radius + self.scenario.entities.radius
             sx, sy = ax - behind * ux, ay - behind * uy
             if math.hypot(sx - x, sy - y) <= 0.1:
+                if not self._at_hand(view, ks[:1]):
+                    self._end(obs, out, ABORTED)      # single A is not where the robot believed it
+                    return
                 out.angular, aligned = turn_to(yaw, math.atan2(uy, ux), self.gains)
                 if aligned:
                     out.gripper.append((PUSH_START, (action.targets[0],)))
@@ -543,6 +572,20 @@ class RobotAgent:
             bx, by = view.xy[ks[1]]
             out.linear, out.angular = go_to_goal(x, y, yaw, self.kind.radius, bx, by, 0.0, self.kind.sweep_speed,
                                                  [], self.gains)
+
+    @staticmethod
+    def _at_hand(view: EntityArrays, ks: list[int]) -> bool:
+        """Whether the robot sees the entities ``ks`` exactly (always under full observability; else only
+        within grip reach): where it arrived by its estimate, are they really there?"""
+        return view.exact is None or bool(view.exact[ks].all())
+
+    def _search(self, obs: Observation, out: StepOutput) -> None:
+        """Nothing known to do (``searches``): drive to the centre of the search cell the robot saw least
+        recently (``Sensor.search_target``), at its own speed, avoiding the others as on any drive."""
+        x, y, yaw = obs.poses[self.robot_id]
+        gx, gy = self.sensor.search_target(x, y)
+        out.linear, out.angular = go_to_goal(x, y, yaw, self.kind.radius, gx, gy, 0.5 * SEARCH_ARRIVAL,
+                                             self.kind.speed, self._neighbours(obs), self.gains)
 
     def _park(self, obs: Observation, out: StepOutput) -> None:
         """Nothing to do: wait in this robot's slot on a ring outside home (``park_radius``), out of the way
