@@ -18,12 +18,12 @@ RUN_TEAM = REPO / "scripts" / "run_team.py"
 
 
 
-def train_small_policy(path: Path, seed: int = 0, trials: int = 1500) -> Path:
-    """Train and save a policy for the small scenario with the fast trainer (seconds)."""
+def train_small_policy(path: Path, seed: int = 0, trials: int = 1500, scenario_file: Path = SMALL_SCENARIO) -> Path:
+    """Train and save a policy for the small scenario (or ``scenario_file``) with the fast trainer (seconds)."""
     from social_foraging.core.condition import Condition
     from social_foraging.scenario_file import load_scenario
     from social_foraging.team.policy import train_policy
-    return train_policy(load_scenario(SMALL_SCENARIO), Condition.social_default(), seed, trials, path)
+    return train_policy(load_scenario(scenario_file), Condition.social_default(), seed, trials, path)
 
 
 def ros_env(domain_id: int) -> dict:
@@ -115,13 +115,14 @@ class TeamProcesses:
             log.close()
 
 
-def local_completion_times(policy_path: Path, trials: int, seed: int = 0) -> list[float]:
+def local_completion_times(policy_path: Path, trials: int, seed: int = 0,
+                           scenario_file: Path = SMALL_SCENARIO) -> list[float]:
     """The same experiment stepped in-process (no ROS): the lockstep run must match it exactly."""
     from social_foraging.core.policy_table import load_policy
     from social_foraging.team.in_process import agents_acting_on, run_local_team
     from social_foraging.core.scenario import experiment_placement
     from social_foraging.scenario_file import load_scenario
-    scenario = load_scenario(SMALL_SCENARIO)
+    scenario = load_scenario(scenario_file)
     agents = agents_acting_on(scenario, load_policy(policy_path), seed)
     run = run_local_team(scenario, experiment_placement(scenario, seed), agents, trials)
     return [record.completion_time for record in run.records]

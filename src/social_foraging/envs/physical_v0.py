@@ -9,6 +9,11 @@ headings) and the reward of its ended episode (-duration, times the leader-follo
 completed). The chosen action is then executed by the go-to-goal controller, tick by tick, until it
 completes or aborts; the robots that decide at the same tick do so in id order, all on that tick's
 frame. ``terminated`` when every entity is home; ``truncated`` at ``timeout`` seconds of simulated time.
+
+With an ``observation:`` block in the scenario each robot first senses the frame (``RobotAgent.sense``):
+its eq. 6 state and action mask count only what it sees and remembers, and a robot that knows of
+nothing to do searches instead of deciding (``docs/model.md``, "Partial observability in the physical
+team"). The ``positions`` extras stay the frame's true positions, as ``render`` draws them.
 """
 
 from __future__ import annotations
@@ -33,8 +38,11 @@ class PhysicalTask:
     """One trial on the pymunk world at a time, stopped at every decision of a robot for the caller to take."""
 
     def __init__(self, scenario: Scenario, condition, timeout: float, control_period: float,
-                 physics_dt: float) -> None:
+                 physics_dt: float, seed: int = 0) -> None:
+        """``seed``: the robots' generators are seeded (seed, robot id), as the team's; under partial
+        observability their sensors draw the pose noise from them."""
         self.scenario = scenario
+        self.seed = int(seed)
         self.condition = condition
         self.timeout = float(timeout)
         self.control_period = float(control_period)
@@ -50,9 +58,9 @@ class PhysicalTask:
         """Start a trial on ``placement``; the first decider's index (or the trial's end)."""
         self.sequencer = WorldSequencer(self.scenario, placement, 1, self.control_period, self.physics_dt,
                                         self.timeout)
-        # The agents never draw: every choice is the caller's.
-        self.agents = {robot.id: RobotAgent(self.scenario, robot.id, np.random.default_rng(0), self.condition,
-                                            learn=False) for robot in self.scenario.robots}
+        # The agents' decisions never draw (every choice is the caller's); their sensors may.
+        self.agents = {robot.id: RobotAgent(self.scenario, robot.id, np.random.default_rng([self.seed, robot.id]),
+                                            self.condition, learn=False) for robot in self.scenario.robots}
         self._final: dict[int, float] = {}
         return self._begin_tick(self.sequencer.begin())
 
@@ -150,7 +158,7 @@ class raw_env(DecisionAECEnv):
         resolved = resolve_scenario(NAME, scenario)
         task = PhysicalTask(resolved, resolve_condition(NAME, condition), check_positive(NAME, "timeout", timeout),
                             check_positive(NAME, "control_period", control_period),
-                            check_positive(NAME, "physics_dt", physics_dt))
+                            check_positive(NAME, "physics_dt", physics_dt), 0 if seed is None else seed)
         super().__init__(NAME, resolved, task, seed, positions, fixed_placement, check_render_mode(NAME, render_mode))
 
 

@@ -190,6 +190,10 @@ class RobotAgent:
         # decisions draw what they drew before, and every backend seeding the robot alike sees alike.
         self.sensor = None if scenario.observation.full else Sensor(scenario, self.robot_id, rng.spawn(1)[0],
                                                                      self.reach)
+        # Whether a robot close by moves (its right of way): from the poses the robot sees, or under partial
+        # observability from the true ones of the proximity sensing (noisy poses make a parked robot
+        # look as if it moved, and a robot giving way to it waited for ever).
+        self.motion = self.intent if self.sensor is None else IntentEstimator(max_cross=self.intent.max_cross)
         self.trial_index = -1
         self.trial_closed = False
         self.current: _Action | None = None
@@ -256,7 +260,7 @@ class RobotAgent:
             other_radius = self._radius_of(rid)
             if math.hypot(ox - x, oy - y) - self.kind.radius - other_radius >= self.gains.avoid_range:
                 continue
-            heading = self.intent.heading(rid, obs.now)
+            heading = self.motion.heading(rid, obs.now)
             moving = heading is not None and heading[4]
             result.append(Neighbour(ox, oy, other_radius, moving and self.structure.rank[rid - 1] < self.rank))
         return result
@@ -332,9 +336,14 @@ class RobotAgent:
             self.last_reward = 0.0
             for rid in range(1, self.scenario.n_robots + 1):
                 self.intent.forget(rid)
+                self.motion.forget(rid)
         for rid, (x, y, yaw) in obs.poses.items():
             if rid != self.robot_id:
                 self.intent.observe(rid, obs.now, x, y, yaw)
+        if self.motion is not self.intent:
+            for rid, (x, y, yaw) in obs.proximity.items():
+                if rid != self.robot_id:
+                    self.motion.observe(rid, obs.now, x, y, yaw)
         if self.robot_id not in obs.poses:
             return None
         if not obs.trial_running:
