@@ -10,6 +10,11 @@ entities and active robots, the role learner (Boltzmann, eq. 4), the path learne
 eq. 8 choice), the action masks and target rules, and the intent estimator on the other robots'
 pose histories for eq. 9's filtering and the abort rule. Execution (go to the target, grip, go
 home, release; or go behind single A, push it to single B) uses the fixed go-to-goal controller.
+
+Under a scenario's ``observation:`` block the agent first filters the observation through its sensor
+(``sense``, ``robot.sensor``: the core's observation rule on the world's lists), and everything above
+works on what the robot sees: the entities it knows of at their believed positions, the robots in
+sight. A robot that knows of nothing it could do searches the field (``searches``).
 """
 
 from __future__ import annotations
@@ -470,6 +475,9 @@ class RobotAgent:
         action = self.current
         index = {int(eid): k for k, eid in enumerate(view.ids)}
         if any(eid not in index for eid in action.targets):
+            # Only under partial observability: a target the robot no longer sees (taken out of sight).
+            if action.phase == "pushing":
+                out.gripper.append((PUSH_END, ()))
             self._end(obs, out, ABORTED)
             return
         ks = [index[eid] for eid in action.targets]
