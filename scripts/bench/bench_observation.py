@@ -33,7 +33,7 @@ from social_foraging.core.condition import Condition
 from social_foraging.core.scenario import experiment_placement
 from social_foraging.errors import run_cli
 from social_foraging.resources import shipped_scenario
-from social_foraging.robot.agent import RobotAgent
+from social_foraging.robot.agent import RobotAgent, robot_noise
 from social_foraging.scenario_file import load_scenario
 from social_foraging.team.in_process import observation
 from social_foraging.world.sequencer import WorldSequencer
@@ -55,7 +55,8 @@ def scenario_files(m: int, directory: Path) -> dict[str, Path]:
 def agents_ms_per_tick(path: Path, ticks: int, seed: int = 0) -> float:
     """Wall ms per tick of every agent's step over ``ticks`` ticks of the in-process team (fresh tables)."""
     scenario = load_scenario(path)
-    agents = {robot.id: RobotAgent(scenario, robot.id, np.random.default_rng([seed, robot.id]), learn=False)
+    agents = {robot.id: RobotAgent(scenario, robot.id, np.random.default_rng([seed, robot.id]), learn=False,
+                                   noise_rng=robot_noise(seed, robot.id, scenario.n_robots))
               for robot in scenario.robots}
     sequencer = WorldSequencer(scenario, experiment_placement(scenario, seed), 1, CONTROL_PERIOD,
                                trial_timeout=ticks * CONTROL_PERIOD + 1.0)

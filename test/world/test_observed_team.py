@@ -16,7 +16,7 @@ from hypothesis import strategies as st
 from social_foraging.core.scenario import experiment_placement, validate_scenario
 from social_foraging.envs import physical_v0
 from social_foraging.envs.spaces import WAIT
-from social_foraging.robot.agent import STARTED, RobotAgent
+from social_foraging.robot.agent import STARTED, RobotAgent, robot_noise
 from social_foraging.team.in_process import drive_team
 from social_foraging.world.entity_view import CLUSTERED, SINGLE
 from social_foraging.world.sequencer import WorldSequencer
@@ -34,7 +34,8 @@ def observed(block: dict):
 
 def fresh_team(scenario, seed: int) -> dict[int, RobotAgent]:
     """Non-learning agents on fresh tables (their choices are Boltzmann draws over equal values)."""
-    return {robot.id: RobotAgent(scenario, robot.id, np.random.default_rng([seed, robot.id]), learn=False)
+    return {robot.id: RobotAgent(scenario, robot.id, np.random.default_rng([seed, robot.id]), learn=False,
+                                 noise_rng=robot_noise(seed, robot.id, scenario.n_robots))
             for robot in scenario.robots}
 
 

@@ -26,7 +26,7 @@ from social_foraging.core.scenario import Scenario
 from social_foraging.envs.arguments import check_positive, check_render_mode, resolve_condition, resolve_scenario
 from social_foraging.envs.spaces import WAIT
 from social_foraging.envs.turns import TIMED_OUT, TRIAL_OVER, DecisionAECEnv, TurnParallelEnv
-from social_foraging.robot.agent import RobotAgent, StepOutput
+from social_foraging.robot.agent import RobotAgent, StepOutput, robot_noise
 from social_foraging.team.in_process import observation
 from social_foraging.world.sequencer import WorldSequencer
 
@@ -39,8 +39,8 @@ class PhysicalTask:
 
     def __init__(self, scenario: Scenario, condition, timeout: float, control_period: float,
                  physics_dt: float, seed: int = 0) -> None:
-        """``seed``: the robots' generators are seeded (seed, robot id), as the team's; under partial
-        observability their sensors draw the pose noise from them."""
+        """``seed``: the robots' generators are seeded (seed, robot id) and their noise generators are
+        ``robot_noise(seed, robot id)``, as the team's."""
         self.scenario = scenario
         self.seed = int(seed)
         self.condition = condition
@@ -60,7 +60,9 @@ class PhysicalTask:
                                         self.timeout)
         # The agents' decisions never draw (every choice is the caller's); their sensors may.
         self.agents = {robot.id: RobotAgent(self.scenario, robot.id, np.random.default_rng([self.seed, robot.id]),
-                                            self.condition, learn=False) for robot in self.scenario.robots}
+                                            self.condition, learn=False,
+                                            noise_rng=robot_noise(self.seed, robot.id, self.n_robots))
+                       for robot in self.scenario.robots}
         self._final: dict[int, float] = {}
         return self._begin_tick(self.sequencer.begin())
 

@@ -54,7 +54,7 @@ from social_foraging.nodes.executors import EXECUTORS, check_executor
 from social_foraging.nodes.lean_node import LeanNode
 from social_foraging.nodes.spin import make_executor, spin_until
 from social_foraging.robot.go_to_goal import ControllerGains
-from social_foraging.robot.agent import Observation, RobotAgent, StepOutput
+from social_foraging.robot.agent import Observation, RobotAgent, StepOutput, robot_noise
 from social_foraging.scenario_file import load_scenario_parameter
 
 POSE_SOURCES = ("team_poses", "pose_topics")
@@ -149,7 +149,7 @@ class RobotNode(LeanNode):
             trial_offset = policy.next_trial_index
         self.agent = RobotAgent(self.scenario, self.robot_id, np.random.default_rng([int(self.seed), self.robot_id]),
                                 self.condition, bool(self.learn), ControllerGains(control_period=control_period),
-                                trial_offset, table)
+                                trial_offset, table, robot_noise(int(self.seed), self.robot_id, scenario.n_robots))
         if rank != self.agent.rank:
             raise InputError(source, "rank", f"robot {self.robot_id} has task-force rank {self.agent.rank} in "
                                              f"{scenario_file}, got {rank}")

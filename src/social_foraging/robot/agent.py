@@ -28,11 +28,12 @@ from social_foraging.core import actions as act
 from social_foraging.core import kernels
 from social_foraging.core.abstract_state import build_abstract_state, state_encoding
 from social_foraging.core.learners import IntentEstimator, PathLearner, QTable, RoleLearner, available_actions
+from social_foraging.core.observation import robot_generators
 from social_foraging.core.scenario import ROLE_NAMES, Scenario
 from social_foraging.core.social_structure import build_social_structure
 from social_foraging.core.trainer import Condition, q_floor
 from social_foraging.robot.go_to_goal import ControllerGains, Neighbour, go_to_goal, turn_to, wrap_angle
-from social_foraging.robot.sensor import SEARCH_ARRIVAL, EntityArrays, Sensor, entity_arrays
+from social_foraging.robot.sensor import SEARCH_MARGIN, EntityArrays, Sensor, entity_arrays
 from social_foraging.world.entity_view import CLUSTERED, DELIVERED, GRIP_MARGIN, SINGLE, EntityView
 
 GRIP, RELEASE, PUSH_START, PUSH_END = 0, 1, 2, 3     # GripperCommand constants
@@ -42,6 +43,12 @@ STRAIGHT_TOLERANCE = 0.3                              # rad between displacement
 # (at 50 robots on a ring 1 m outside the disc the gaps were a quarter of a diameter: carriers never got in).
 PARK_SPACING_DIAMETERS = 3.0
 STARTED, COMPLETED, ABORTED = 0, 1, 2                 # ActionState status constants
+
+
+def robot_noise(seed: int, robot_id: int, n_robots: int) -> np.random.Generator:
+    """Robot ``robot_id``'s noise generator for experiment ``seed``: the core's (``robot_generators``), the
+    same in the in-process team, the ROS robot nodes, ``physical_v0`` and the abstract simulator."""
+    return robot_generators(seed, n_robots)[robot_id - 1]
 
 
 def parking_ring_radius(scenario: Scenario) -> float:
@@ -157,11 +164,13 @@ class RobotAgent:
 
     def __init__(self, scenario: Scenario, robot_id: int, rng: np.random.Generator,
                  condition: Condition | None = None, learn: bool = True, gains: ControllerGains | None = None,
-                 trial_offset: int = 0, table: QTable | None = None) -> None:
+                 trial_offset: int = 0, table: QTable | None = None,
+                 noise_rng: np.random.Generator | None = None) -> None:
         """``trial_offset``: trials already learned (a loaded policy's count), for the schedules.
 
         ``table``: this robot's learned table from a policy (an empty one when None); a learning
-        agent updates it in place.
+        agent updates it in place. ``noise_rng``: the robot's own noise generator under the scenario's
+        observation model (``robot_noise``), needed only when the scenario has an ``observation:`` block.
         """
         self.scenario = scenario
         self.robot_id = int(robot_id)
@@ -191,10 +200,12 @@ class RobotAgent:
                                         temporal=self.condition.temporal_tiebreak)
         self.intent = IntentEstimator(max_cross=self.kind.radius + scenario.entities.radius)
         self.reach = self.kind.radius + scenario.entities.radius + GRIP_MARGIN
-        # The sensor's noise comes from a child of the robot's generator: spawning draws nothing, so the
-        # decisions draw what they drew before, and every backend seeding the robot alike sees alike.
-        self.sensor = None if scenario.observation.full else Sensor(scenario, self.robot_id, rng.spawn(1)[0],
-                                                                     self.reach)
+        self.sensor = None
+        if not scenario.observation.full:
+            if noise_rng is None:
+                raise ValueError(f"robot {self.robot_id}: the scenario has an observation block, and the agent "
+                                 "was given no noise generator (robot_noise)")
+            self.sensor = Sensor(scenario, self.robot_id, noise_rng, self.reach)
         # Whether a robot close by moves (its right of way): from the poses the robot sees, or under partial
         # observability from the true ones of the proximity sensing (noisy poses make a parked robot
         # look as if it moved, and a robot giving way to it waited for ever).
@@ -601,7 +612,7 @@ class RobotAgent:
         recently (``Sensor.search_target``), at its own speed, avoiding the others as on any drive."""
         x, y, yaw = obs.poses[self.robot_id]
         gx, gy = self.sensor.search_target(x, y)
-        out.linear, out.angular = go_to_goal(x, y, yaw, self.kind.radius, gx, gy, 0.5 * SEARCH_ARRIVAL,
+        out.linear, out.angular = go_to_goal(x, y, yaw, self.kind.radius, gx, gy, 0.5 * SEARCH_MARGIN,
                                              self.kind.speed, self._neighbours(obs), self.gains)
 
     def _park(self, obs: Observation, out: StepOutput) -> None:

@@ -28,7 +28,10 @@ from social_foraging.core.trainer import start_positions
 from social_foraging.world.entity_view import CLUSTERED, EntityView
 
 LYING = (model.LYING_SINGLE, model.LYING_CLUSTERED)
-SEARCH_ARRIVAL = 0.1    # m from a search cell's centre at which a searching robot has reached it
+# m: a physical robot's search grid is sized for its entity range less this, so that a robot within this
+# distance of a cell's centre sees all of the cell (the controller stops short of a point; the abstract
+# simulator's searcher stands on it).
+SEARCH_MARGIN = 0.1
 
 
 @dataclass(frozen=True)
@@ -72,8 +75,8 @@ class Sensed:
 class Sensor:
     """One robot's observation model, memory and search grid over a trial (see the module docstring).
 
-    ``rng`` is the robot's own generator for the pose noise (``observe`` draws from it only when the
-    scenario has ``pose_noise`` > 0); ``grip_reach`` (m) is the distance within which the robot grips an
+    ``rng`` is the robot's own noise generator (``core.observation.robot_generators``; ``observe`` draws
+    from it only when the scenario has ``pose_noise`` > 0); ``grip_reach`` (m) is the distance within which the robot grips an
     entity and so sees it exactly.
     """
 
@@ -88,7 +91,8 @@ class Sensor:
         field = scenario.field
         self.width, self.height = field.width, field.height
         self.searches = self.spec.entity_range != math.inf
-        self.columns, self.rows = model.search_grid_shape(field.width, field.height, self.spec.entity_range)
+        self.columns, self.rows = model.search_grid_shape(field.width, field.height,
+                                                          self.spec.entity_range - SEARCH_MARGIN)
         # The start layout is static knowledge: a teammate not yet seen is believed at its start position
         # (its yaw is never read while it is unseen).
         self.start = np.column_stack([start_positions(scenario), np.zeros(scenario.n_robots)])
@@ -101,7 +105,6 @@ class Sensor:
         self.trial_index = trial_index
         self.memory = model.new_memory(self.n_entities, self.start)
         self.last_seen = np.full(self.columns * self.rows, -math.inf)
-        self.search_goal = -1
 
     def _published(self, entities: tuple[EntityView, ...]) -> EntityArrays:
         """The published list as arrays; rebuilt only when a new list arrives (the same tuple object is the
@@ -151,20 +154,12 @@ class Sensor:
         return float(x), float(y)
 
     def search_target(self, x: float, y: float) -> tuple[float, float]:
-        """The centre of the search cell a robot at (x, y) drives to: the one ``core.observation.search_cell``
-        chose when the robot reached the previous one (within ``SEARCH_ARRIVAL``), or first searched.
-
-        The robot holds on to its cell until it stands at the centre, where it sees all of the cell: the
-        cell counts as seen (``mark_seen``) as soon as its centre is in range, and a robot that then
-        turned to the next cell would never look at the cell's corners (an entity in a field corner
-        stayed unseen and the trial never ended)."""
+        """The centre of the search cell a robot at (x, y) drives to (``core.observation.search_cell``: the one
+        it saw all of least recently, then the nearest). A cell counts as seen once the robot has seen all of
+        it (``mark_seen``), so the target holds until the robot is near enough to its centre."""
         fast = kernels.fast()
-        if self.search_goal >= 0:
-            cx, cy = fast.cell_centre(self.search_goal, self.columns, self.rows, self.width, self.height)
-            if math.hypot(cx - x, cy - y) > SEARCH_ARRIVAL:
-                return cx, cy
-        self.search_goal = fast.search_cell(self.last_seen, self.columns, self.rows, self.width, self.height, x, y)
-        return fast.cell_centre(self.search_goal, self.columns, self.rows, self.width, self.height)
+        cell = fast.search_cell(self.last_seen, self.columns, self.rows, self.width, self.height, x, y)
+        return fast.cell_centre(cell, self.columns, self.rows, self.width, self.height)
 
 
 def _merge(believed: EntityArrays, truth: EntityArrays, exact_rows: np.ndarray) -> EntityArrays:

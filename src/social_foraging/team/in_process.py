@@ -13,7 +13,7 @@ import numpy as np
 from social_foraging.core.policy_table import PolicyTables
 from social_foraging.core.scenario import Scenario
 from social_foraging.robot.pose_math import as_received
-from social_foraging.robot.agent import Observation, RobotAgent
+from social_foraging.robot.agent import Observation, RobotAgent, robot_noise
 from social_foraging.world.sequencer import TickFrame, TrialRecord, WorldSequencer
 
 
@@ -34,11 +34,13 @@ def observation(frame: TickFrame) -> Observation:
 
 def agents_acting_on(scenario: Scenario, tables: PolicyTables, seed: int) -> dict[int, RobotAgent]:
     """One non-learning agent per robot on its learned tables, seeded (seed, robot id) like the robot nodes,
-    continuing the trial count where training ended."""
+    continuing the trial count where training ended; under partial observability each senses with its own
+    noise generator of ``seed`` (``robot_noise``), as a robot node does."""
     agents = {}
     for robot in scenario.robots:
         agents[robot.id] = RobotAgent(scenario, robot.id, np.random.default_rng([seed, robot.id]), learn=False,
-                                      trial_offset=tables.next_trial_index, table=tables.robot(robot.id))
+                                      trial_offset=tables.next_trial_index, table=tables.robot(robot.id),
+                                      noise_rng=robot_noise(seed, robot.id, scenario.n_robots))
     return agents
 
 
