@@ -210,6 +210,13 @@ class RobotAgent:
         # observability from the true ones of the proximity sensing (noisy poses make a parked robot
         # look as if it moved, and a robot giving way to it waited for ever).
         self.motion = self.intent if self.sensor is None else IntentEstimator(max_cross=self.intent.max_cross)
+        # Only a robot within this distance can be a neighbour within one estimator window (both driving
+        # at full speed toward each other): the others' motion is not tracked (at 50 robots it was the tick's
+        # largest part).
+        kinds = scenario.robot_types.values()
+        fastest = max(max(k.speed, k.carry_speed, k.sweep_speed or 0.0) for k in kinds)
+        self.motion_zone = (self.gains.avoid_range + self.kind.radius + max(k.radius for k in kinds)
+                            + 2.0 * self.motion.window * fastest)
         self.trial_index = -1
         self.trial_closed = False
         self.current: _Action | None = None
@@ -356,10 +363,15 @@ class RobotAgent:
         for rid, (x, y, yaw) in obs.poses.items():
             if rid != self.robot_id:
                 self.intent.observe(rid, obs.now, x, y, yaw)
-        if self.motion is not self.intent:
+        if self.motion is not self.intent and self.robot_id in obs.poses:
+            mx, my, _ = obs.poses[self.robot_id]
             for rid, (x, y, yaw) in obs.proximity.items():
-                if rid != self.robot_id:
+                if rid == self.robot_id:
+                    continue
+                if math.hypot(x - mx, y - my) < self.motion_zone:
                     self.motion.observe(rid, obs.now, x, y, yaw)
+                else:
+                    self.motion.forget(rid)     # back in the zone, its motion is measured afresh
         if self.robot_id not in obs.poses:
             return None
         if not obs.trial_running:

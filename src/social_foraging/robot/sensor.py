@@ -27,7 +27,6 @@ from social_foraging.core.scenario import Scenario
 from social_foraging.core.trainer import start_positions
 from social_foraging.world.entity_view import CLUSTERED, EntityView
 
-LYING = (model.LYING_SINGLE, model.LYING_CLUSTERED)
 # m: a physical robot's search grid is sized for its entity range less this, so that a robot within this
 # distance of a cell's centre sees all of the cell (the controller stops short of a point; the abstract
 # simulator's searcher stands on it).
@@ -134,11 +133,13 @@ class Sensor:
             kernels.fast().mark_seen(self.last_seen, self.columns, self.rows, self.width, self.height, x, y,
                                      spec.entity_range, now)
         known, known_xy, known_state, known_partner, robot_seen, robot_xy = self.memory
-        at_hand = np.array([model.in_view(x, y, ex, ey, 0.0, self.grip_reach) for ex, ey in truth.xy.tolist()],
-                           dtype=np.bool_).reshape(-1)
-        seen_ids = {k + 1 for k in np.flatnonzero(robot_seen)}
-        held_in_sight = np.isin(truth.carrier, list(seen_ids))
-        lying = np.isin(truth.state, LYING)
+        # observe's in_view(..., 0, grip_reach) on every entity at once, the same arithmetic
+        dx = truth.xy[:, 0] - x
+        dy = truth.xy[:, 1] - y
+        at_hand = dx * dx + dy * dy <= self.grip_reach * self.grip_reach
+        seen_by_id = np.concatenate(([False], robot_seen))       # carrier 0 is nobody
+        held_in_sight = seen_by_id[truth.carrier]
+        lying = (truth.state == model.LYING_SINGLE) | (truth.state == model.LYING_CLUSTERED)
         # Not lying on the field, the observation model forgets an entity; the robot still sees one at its
         # gripper (held, or just delivered) and one a robot in sight carries.
         extra = ~lying & (at_hand | held_in_sight)
