@@ -200,6 +200,20 @@ class RobotAgent:
                                         temporal=self.condition.temporal_tiebreak)
         self.intent = IntentEstimator(max_cross=self.kind.radius + scenario.entities.radius)
         self.reach = self.kind.radius + scenario.entities.radius + GRIP_MARGIN
+        self._init_sensing(scenario, noise_rng)
+        self.trial_index = -1
+        self.trial_closed = False
+        self.current: _Action | None = None
+        self.pending: _Episode | None = None
+        self.closed_episode: _Episode | None = None     # the last trial's final episode, for an outside learner
+        self.episode_index = 0
+        self.last_reward = 0.0
+        self.tally = TrialTally()
+        self.tallies: dict[int, TrialTally] = {}
+        self._view_cache: tuple | None = None
+
+    def _init_sensing(self, scenario: Scenario, noise_rng: np.random.Generator | None) -> None:
+        """The sensor under partial observability (None under full), and the estimator of close robots' motion."""
         self.sensor = None
         if not scenario.observation.full:
             if noise_rng is None:
@@ -217,16 +231,6 @@ class RobotAgent:
         fastest = max(max(k.speed, k.carry_speed, k.sweep_speed or 0.0) for k in kinds)
         self.motion_zone = (self.gains.avoid_range + self.kind.radius + max(k.radius for k in kinds)
                             + 2.0 * self.motion.window * fastest)
-        self.trial_index = -1
-        self.trial_closed = False
-        self.current: _Action | None = None
-        self.pending: _Episode | None = None
-        self.closed_episode: _Episode | None = None     # the last trial's final episode, for an outside learner
-        self.episode_index = 0
-        self.last_reward = 0.0
-        self.tally = TrialTally()
-        self.tallies: dict[int, TrialTally] = {}
-        self._view_cache: tuple | None = None
 
     # -- observation helpers -----------------------------------------------------------------
     def _view(self, obs: Observation) -> EntityArrays:
@@ -364,14 +368,7 @@ class RobotAgent:
             if rid != self.robot_id:
                 self.intent.observe(rid, obs.now, x, y, yaw)
         if self.motion is not self.intent and self.robot_id in obs.poses:
-            mx, my, _ = obs.poses[self.robot_id]
-            for rid, (x, y, yaw) in obs.proximity.items():
-                if rid == self.robot_id:
-                    continue
-                if math.hypot(x - mx, y - my) < self.motion_zone:
-                    self.motion.observe(rid, obs.now, x, y, yaw)
-                else:
-                    self.motion.forget(rid)     # back in the zone, its motion is measured afresh
+            self._track_motion(obs)
         if self.robot_id not in obs.poses:
             return None
         if not obs.trial_running:
@@ -384,6 +381,17 @@ class RobotAgent:
         if self.current is not None:
             self._progress(obs, view, out)
         return view
+
+    def _track_motion(self, obs: Observation) -> None:
+        """Under partial observability: the true poses of the robots within ``motion_zone`` into ``motion``."""
+        mx, my, _ = obs.poses[self.robot_id]
+        for rid, (x, y, yaw) in obs.proximity.items():
+            if rid == self.robot_id:
+                continue
+            if math.hypot(x - mx, y - my) < self.motion_zone:
+                self.motion.observe(rid, obs.now, x, y, yaw)
+            else:
+                self.motion.forget(rid)     # back in the zone, its motion is measured afresh
 
     def end_tick(self, obs: Observation, view: EntityArrays, out: StepOutput, search: bool = False) -> None:
         """A tick's last part: the command of the running action; when there is none, searching (``search``,
