@@ -13,6 +13,8 @@ pytest.importorskip("social_foraging_interfaces.msg")
 
 from team_support import SMALL_SCENARIO, local_completion_times, run_team_cli, table_rows, train_small_policy  # noqa: E402
 
+pytestmark = [pytest.mark.ros, pytest.mark.slow]
+
 # Short ranges on the 8 m field and noise on every pose seen: robots search, miss and retry.
 BLOCK = {"entity_range": 2.0, "robot_range": 3.0, "pose_noise": 0.1, "memory": True}
 

@@ -75,8 +75,8 @@ class Sensor:
     """One robot's observation model, memory and search grid over a trial (see the module docstring).
 
     ``rng`` is the robot's own noise generator (``core.observation.robot_generators``; ``observe`` draws
-    from it only when the scenario has ``pose_noise`` > 0); ``grip_reach`` (m) is the distance within which the robot grips an
-    entity and so sees it exactly.
+    from it only when the scenario has ``pose_noise`` > 0); ``grip_reach`` (m) is the distance within which
+    the robot grips an entity and so sees it exactly.
     """
 
     def __init__(self, scenario: Scenario, robot_id: int, rng: np.random.Generator, grip_reach: float) -> None:
@@ -132,7 +132,15 @@ class Sensor:
         if self.searches:
             kernels.fast().mark_seen(self.last_seen, self.columns, self.rows, self.width, self.height, x, y,
                                      spec.entity_range, now)
-        known, known_xy, known_state, known_partner, robot_seen, robot_xy = self.memory
+        robot_xy, robot_seen = self.memory[5], self.memory[4]
+        seen = {k + 1: (float(robot_xy[k, 0]), float(robot_xy[k, 1]), float(robot_xy[k, 2]))
+                for k in np.flatnonzero(robot_seen)}
+        return Sensed(self._known_entities(truth, x, y), seen, poses)
+
+    def _known_entities(self, truth: EntityArrays, x: float, y: float) -> EntityArrays:
+        """The entities the robot at (x, y) knows of after this tick's ``observe``: its memory's, at their
+        believed positions, and those it sees outside the model (at its gripper, carried by a robot in sight)."""
+        known, known_xy, known_state, known_partner, robot_seen, _ = self.memory
         # observe's in_view(..., 0, grip_reach) on every entity at once, the same arithmetic
         dx = truth.xy[:, 0] - x
         dy = truth.xy[:, 1] - y
@@ -144,10 +152,7 @@ class Sensor:
         # gripper (held, or just delivered) and one a robot in sight carries.
         extra = ~lying & (at_hand | held_in_sight)
         believed = EntityArrays(truth.ids, known_xy, known_state, known_partner, np.zeros(len(truth.ids), np.int64))
-        arrays = _select(_merge(believed, truth, extra), known | extra, at_hand, extra)
-        seen = {k + 1: (float(robot_xy[k, 0]), float(robot_xy[k, 1]), float(robot_xy[k, 2]))
-                for k in np.flatnonzero(robot_seen)}
-        return Sensed(arrays, seen, poses)
+        return _select(_merge(believed, truth, extra), known | extra, at_hand, extra)
 
     def last_pose(self, robot_id: int) -> tuple[float, float]:
         """Where the robot last saw robot ``robot_id`` (its start position until first seen)."""
