@@ -9,6 +9,11 @@ headings) and the reward of its ended episode (-duration, times the leader-follo
 completed). The chosen action is then executed by the go-to-goal controller, tick by tick, until it
 completes or aborts; the robots that decide at the same tick do so in id order, all on that tick's
 frame. ``terminated`` when every entity is home; ``truncated`` at ``timeout`` seconds of simulated time.
+
+With an ``observation:`` block in the scenario each robot first senses the frame (``RobotAgent.sense``):
+its eq. 6 state and action mask count only what it sees and remembers, and a robot that knows of
+nothing to do searches instead of deciding (``docs/model.md``, "Partial observability in the physical
+team"). The ``positions`` extras stay the frame's true positions, as ``render`` draws them.
 """
 
 from __future__ import annotations
@@ -21,7 +26,7 @@ from social_foraging.core.scenario import Scenario
 from social_foraging.envs.arguments import check_positive, check_render_mode, resolve_condition, resolve_scenario
 from social_foraging.envs.spaces import WAIT
 from social_foraging.envs.turns import TIMED_OUT, TRIAL_OVER, DecisionAECEnv, TurnParallelEnv
-from social_foraging.robot.agent import RobotAgent, StepOutput
+from social_foraging.robot.agent import RobotAgent, StepOutput, robot_noise
 from social_foraging.team.in_process import observation
 from social_foraging.world.sequencer import WorldSequencer
 
@@ -33,8 +38,11 @@ class PhysicalTask:
     """One trial on the pymunk world at a time, stopped at every decision of a robot for the caller to take."""
 
     def __init__(self, scenario: Scenario, condition, timeout: float, control_period: float,
-                 physics_dt: float) -> None:
+                 physics_dt: float, seed: int = 0) -> None:
+        """``seed``: the robots' generators are seeded (seed, robot id) and their noise generators are
+        ``robot_noise(seed, robot id)``, as the team's."""
         self.scenario = scenario
+        self.seed = int(seed)
         self.condition = condition
         self.timeout = float(timeout)
         self.control_period = float(control_period)
@@ -50,9 +58,11 @@ class PhysicalTask:
         """Start a trial on ``placement``; the first decider's index (or the trial's end)."""
         self.sequencer = WorldSequencer(self.scenario, placement, 1, self.control_period, self.physics_dt,
                                         self.timeout)
-        # The agents never draw: every choice is the caller's.
-        self.agents = {robot.id: RobotAgent(self.scenario, robot.id, np.random.default_rng(0), self.condition,
-                                            learn=False) for robot in self.scenario.robots}
+        # The agents' decisions never draw (every choice is the caller's); their sensors may.
+        self.agents = {robot.id: RobotAgent(self.scenario, robot.id, np.random.default_rng([self.seed, robot.id]),
+                                            self.condition, learn=False,
+                                            noise_rng=robot_noise(self.seed, robot.id, self.n_robots))
+                       for robot in self.scenario.robots}
         self._final: dict[int, float] = {}
         return self._begin_tick(self.sequencer.begin())
 
@@ -61,17 +71,21 @@ class PhysicalTask:
         while True:
             self._frame = frame
             self.now = frame.stamp_ns / 1e9 - self.sequencer.world.trial_start
-            self._obs = obs = observation(frame)
+            received = observation(frame)
+            self._obs: dict[int, object] = {}
             self._outs: dict[int, StepOutput] = {}
             self._views: dict[int, object] = {}
+            self._search: dict[int, bool] = {}
             self._deciders: list[tuple[int, tuple, float]] = []
             for rid in frame.active_ids:
                 agent = self.agents[rid]
+                obs = self._obs[rid] = agent.sense(received)
                 out = self._outs[rid] = StepOutput()
                 view = self._views[rid] = agent.begin_tick(obs, out)
                 if view is None or agent.current is not None:
                     continue
                 inputs = agent.decision_inputs(obs, view)
+                self._search[rid] = agent.searches(inputs)
                 episode, agent.pending = agent.pending, None
                 if episode is not None or inputs[2].any():
                     self._deciders.append((rid, inputs, 0.0 if episode is None else episode.reward))
@@ -96,7 +110,7 @@ class PhysicalTask:
             out = self._outs[rid]
             view = self._views[rid]
             if view is not None:
-                self.agents[rid].end_tick(self._obs, view, out)
+                self.agents[rid].end_tick(self._obs[rid], view, out, self._search.get(rid, False))
             commands[rid] = (out.linear, out.angular)
             requests[rid] = out.gripper
         self.ticks += 1
@@ -106,8 +120,8 @@ class PhysicalTask:
         """Start the current decider's choice (``WAIT``: nothing); the next decider of this tick or a later one."""
         rid, inputs, _ = self._deciders.pop(0)
         if choice != WAIT:
-            self.agents[rid].start_action(self._obs, self._views[rid], inputs, int(ROLE_OF_ACTION[choice]), choice,
-                                          self._outs[rid])
+            self.agents[rid].start_action(self._obs[rid], self._views[rid], inputs, int(ROLE_OF_ACTION[choice]),
+                                          choice, self._outs[rid])
         if self._deciders:
             return self._deciders[0][0] - 1
         return self._begin_tick(self._end_tick())
@@ -146,7 +160,7 @@ class raw_env(DecisionAECEnv):
         resolved = resolve_scenario(NAME, scenario)
         task = PhysicalTask(resolved, resolve_condition(NAME, condition), check_positive(NAME, "timeout", timeout),
                             check_positive(NAME, "control_period", control_period),
-                            check_positive(NAME, "physics_dt", physics_dt))
+                            check_positive(NAME, "physics_dt", physics_dt), 0 if seed is None else seed)
         super().__init__(NAME, resolved, task, seed, positions, fixed_placement, check_render_mode(NAME, render_mode))
 
 
