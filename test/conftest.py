@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import os
 import pathlib
+import signal
 import sys
 
 from social_foraging.core.refcounts import use_plain_refcounts
@@ -16,6 +17,12 @@ from social_foraging.world.invariants import CHECK_ENV
 sys.path.insert(0, str(pathlib.Path(__file__).resolve().parent))   # ros_domains, shared by every directory
 
 os.environ[CHECK_ENV] = "1"
+
+# A shell without job control starts a background command (`make test &`, a CI runner's job) with SIGINT
+# ignored, and every process it starts inherits that: the tests that press Ctrl-C on a command would find
+# it deaf, as Python keeps an inherited SIG_IGN. The suite takes Ctrl-C back, for itself and its children.
+if signal.getsignal(signal.SIGINT) == signal.SIG_IGN:
+    signal.signal(signal.SIGINT, signal.default_int_handler)
 
 # The suite's own process makes the choice the commands make for theirs, before anything compiles, so
 # it shares the plain-refcount kernel cache with the team's processes and the study's workers: a fresh
