@@ -1,13 +1,14 @@
 #!/usr/bin/env python3
 """Benchmark: the ceiling that the lockstep itself puts on the ROS team (not a timed test).
 
-    python scripts/bench_lockstep_floor.py --robots 5,20
+    python scripts/bench/bench_lockstep_floor.py --robots 5,20 [--robots-per-process K]
 
-For each size, one process per robot that does nothing but answer the tick: a WorldTick (with a pose
-snapshot of the team) in, a StepAck out, with the robot node's QoS, LeanNode and EventsExecutor. A driver
-plays the world: it publishes the next tick once every robot acked the last one. No physics and no
-learning, so ticks/s here bounds what run_team can reach with one process per robot on this machine;
-the real-time factor is that rate times the default control period (0.25 s).
+For each size, robot nodes that do nothing but answer the tick: a WorldTick (with a pose snapshot of the
+team) in, a StepAck out, with the robot node's QoS, LeanNode and EventsExecutor, one process per robot or
+K robot nodes per process (as run_team groups them). A driver plays the world: it publishes the next tick
+once every robot acked the last one. No physics and no learning, so ticks/s here bounds what run_team
+can reach with that grouping on this machine; the real-time factor is that rate times the default
+control period (0.25 s).
 """
 
 from __future__ import annotations
@@ -25,14 +26,11 @@ CONTROL_PERIOD = 0.25      # sim s per tick, run_team's default
 DISCOVERY_TIMEOUT = 60.0   # wall s for every echo to match the driver
 
 
-def echo(robot_id: int) -> None:
-    """One robot that only answers ticks, until SIGTERM."""
-    import rclpy
-    from rclpy.experimental import EventsExecutor
+def _echo_node(robot_id: int):
+    """A robot node that only answers ticks."""
     from social_foraging_interfaces.msg import StepAck, WorldTick
     from social_foraging.nodes import qos
     from social_foraging.nodes.lean_node import LeanNode
-    rclpy.init()
     node = LeanNode("robot", namespace=f"/robot_{robot_id}")
     ack_pub = node.create_publisher(StepAck, "step_ack", qos.LOCKSTEP)
 
@@ -44,8 +42,17 @@ def echo(robot_id: int) -> None:
         ack_pub.publish(ack)
 
     node.create_subscription(WorldTick, "/world/tick", on_tick, qos.LOCKSTEP)
+    return node
+
+
+def echo(robot_ids: list[int]) -> None:
+    """Robot nodes that only answer ticks, sharing this process, until SIGTERM."""
+    import rclpy
+    from rclpy.experimental import EventsExecutor
+    rclpy.init()
     executor = EventsExecutor()
-    executor.add_node(node)
+    for robot_id in robot_ids:
+        executor.add_node(_echo_node(robot_id))
     signal.signal(signal.SIGTERM, lambda *_: rclpy.try_shutdown())
     try:
         while rclpy.ok():
@@ -54,14 +61,17 @@ def echo(robot_id: int) -> None:
         pass
 
 
-def measure(robots: int, ticks: int) -> float:
-    """Ticks per wall second of a lockstep of ``robots`` echo processes."""
+def measure(robots: int, ticks: int, per_process: int = 1) -> float:
+    """Ticks per wall second of a lockstep of ``robots`` echo nodes, ``per_process`` to a process."""
     import rclpy
     from rclpy.experimental import EventsExecutor
     from social_foraging_interfaces.msg import StepAck, TeamPoses, WorldTick
     from social_foraging.nodes import qos
     from social_foraging.nodes.lean_node import LeanNode
-    children = [subprocess.Popen([sys.executable, __file__, "--echo", str(rid)]) for rid in range(1, robots + 1)]
+    from social_foraging.team.placement import robot_process_groups
+    groups = robot_process_groups(list(range(1, robots + 1)), per_process)
+    children = [subprocess.Popen([sys.executable, __file__, "--echo", ",".join(map(str, ids))])
+                for ids in groups.values()]
     try:
         rclpy.init()
         node = LeanNode("world_sim")
@@ -113,11 +123,12 @@ def measure(robots: int, ticks: int) -> float:
 
 def main() -> int:
     if "--echo" in sys.argv:
-        echo(int(sys.argv[sys.argv.index("--echo") + 1]))
+        echo([int(v) for v in sys.argv[sys.argv.index("--echo") + 1].split(",")])
         return 0
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--robots", default="5,20", help="comma-separated team sizes (default 5,20)")
     parser.add_argument("--ticks", type=int, default=2000, help="ticks measured per size (default 2000)")
+    parser.add_argument("--robots-per-process", type=int, default=1, help="robot nodes per process (default 1)")
     parser.add_argument("--domain-id", type=int, default=None, help="ROS_DOMAIN_ID (default: a free one)")
     args = parser.parse_args()
     try:
@@ -126,6 +137,8 @@ def main() -> int:
         raise InputError("command line", "--robots", f"expected comma-separated integers, got {args.robots!r}") from None
     if not sizes or min(sizes) < 1 or args.ticks < 1:
         raise InputError("command line", "--robots", "team sizes and --ticks must be >= 1")
+    if args.robots_per_process < 1:
+        raise InputError("command line", "--robots-per-process", "must be >= 1")
     from social_foraging.team.processes import claim_domain
     domain, lock = claim_domain(args.domain_id)
     os.environ["ROS_DOMAIN_ID"] = str(domain)
@@ -133,7 +146,8 @@ def main() -> int:
     try:
         for robots in sizes:
             # Each size in a fresh process: rclpy initialises once per process.
-            out = subprocess.run([sys.executable, __file__, "--one", str(robots), str(args.ticks)],
+            out = subprocess.run([sys.executable, __file__, "--one", str(robots), str(args.ticks),
+                                  str(args.robots_per_process)],
                                  capture_output=True, text=True, check=False)
             sys.stdout.write(out.stdout)
             if out.returncode != 0:
@@ -146,9 +160,9 @@ def main() -> int:
 
 if __name__ == "__main__":
     if "--one" in sys.argv:
-        robots, ticks = (int(v) for v in sys.argv[sys.argv.index("--one") + 1:][:2])
-        rate = measure(robots, ticks)
-        print(f"robots {robots:3d}: {rate:7.0f} ticks/s, real-time factor {rate * CONTROL_PERIOD:5.1f} "
-              f"(control period {CONTROL_PERIOD:g} s), nothing computed")
+        robots, ticks, per_process = (int(v) for v in sys.argv[sys.argv.index("--one") + 1:][:3])
+        rate = measure(robots, ticks, per_process)
+        print(f"robots {robots:3d}, {per_process} per process: {rate:7.0f} ticks/s, real-time factor "
+              f"{rate * CONTROL_PERIOD:5.1f} (control period {CONTROL_PERIOD:g} s), nothing computed")
         sys.exit(0)
     run_cli(main)

@@ -4,6 +4,7 @@
     python scripts/bench_team.py [--trials N] [--seed S] [--record] [--executor single_threaded]
     python scripts/bench_team.py [--record] --compare-qos-events | --compare-executors [--rounds R]
     python scripts/bench_team.py --robots 5,10,20,50 [--robots-per-process K] [--plot FILE.png]
+    python scripts/bench_team.py --robots 5,20,50 --floor [--rounds 3] [--ticks 800,600,400]
 
 Runs world_sim and the five robot processes (and the recorder with --record) exactly as run_team.py
 does, and prints sim seconds, wall seconds of the world's stepping, the CPU seconds its processes
@@ -18,18 +19,33 @@ A sweep (``--robots``) runs one trial per team size m (scenario 2 for m = 5, els
 the shipped team_<m>), recorder off and on, and prints per run the real-time factor, the
 team's CPU seconds, the peak of the summed RSS of all the team's processes (sampled every 0.2 s) and
 the start-up time (spawn to the world's first step); ``--plot`` draws them against m.
+
+The ceiling (``--robots ... --floor``) runs, for each team size and at run_team's defaults for that size
+(its robots-per-process grouping included), R alternating rounds of four runs of the same ticks: the
+lockstep floor (``bench_lockstep_floor.py`` with the same grouping), the team with the recorder off, the
+team with the recorder on, and the in-process team (world and agents in this process, no ROS: the bound
+of what physics and agents cost). Each team run is one trial cut at the round's ticks (``trial_timeout``).
+It prints every round, then a table of medians with the spread (min-max): real-time factor, the floor's,
+their ratio, recorder on/off, the team's CPU s per sim s, peak memory and start-up, and last
+``floor ratio: m=5 <a> m=20 <b> ...; recorder on/off: m=5 <d> ...`` (medians of the per-round ratios).
 """
 
 from __future__ import annotations
 
 import argparse
 import os
+import re
 import resource
+import shutil
 import statistics
-from dataclasses import replace
+import subprocess
+import sys
+import tempfile
+import time
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 
-from social_foraging.errors import run_cli
+from social_foraging.errors import InputError, run_cli
 from social_foraging.nodes.lean_node import QOS_EVENTS_ENV
 from social_foraging.nodes.executors import EXECUTORS
 from social_foraging.team.options import DEFAULT_SCENARIO, TeamOptions
@@ -45,14 +61,16 @@ COMPARISONS = {
 }
 
 
-def _run(options: TeamOptions, qos_events: str = "0") -> tuple[TeamResult, float]:
-    """One team run; its result and the CPU seconds of its processes."""
+def _run(options: TeamOptions, qos_events: str = "0", complete: bool = True) -> tuple[TeamResult, float]:
+    """One team run; its result and the CPU seconds of its processes. ``complete``: every trial must
+    complete (else: the run must only have no problems, for a trial cut by its timeout)."""
     os.environ[QOS_EVENTS_ENV] = qos_events
     before = resource.getrusage(resource.RUSAGE_CHILDREN)
     result = run_team(options, say=lambda _line: None)
     after = resource.getrusage(resource.RUSAGE_CHILDREN)
-    if not result.all_completed:
-        raise SystemExit(f"bench_team: a trial did not complete (run directory {result.run_dir})")
+    if (not result.all_completed) if complete else (result.problems or not result.trials):
+        raise SystemExit(f"bench_team: a trial did not complete (run directory {result.run_dir}): "
+                         f"{'; '.join(result.problems)}")
     return result, (after.ru_utime - before.ru_utime) + (after.ru_stime - before.ru_stime)
 
 
@@ -118,6 +136,138 @@ def _sweep(args, options: TeamOptions) -> int:
     return 0
 
 
+DEFAULT_CEILING_TICKS = {5: 800, 20: 600, 50: 400}    # ticks per round (fewer for larger teams: slower)
+FLOOR_SCRIPT = Path(__file__).with_name("bench_lockstep_floor.py")
+
+
+@dataclass
+class _SizeRuns:
+    """Every round's figures of one team size in the ceiling benchmark."""
+
+    m: int
+    per_process: int
+    ticks: int
+    floor: list[float] = field(default_factory=list)           # real-time factors
+    off: list[float] = field(default_factory=list)
+    on: list[float] = field(default_factory=list)
+    local: list[float] = field(default_factory=list)
+    cpu_off: list[float] = field(default_factory=list)          # team CPU s per sim s
+    cpu_on: list[float] = field(default_factory=list)
+    memory_on: list[float] = field(default_factory=list)        # MB
+    startup_on: list[float] = field(default_factory=list)       # s
+    team_ticks: list[int] = field(default_factory=list)
+
+    def floor_ratios(self) -> list[float]:
+        """Per round: the team's real-time factor (recorder off) over the floor's."""
+        return [t / f for t, f in zip(self.off, self.floor)]
+
+    def recorder_ratios(self) -> list[float]:
+        """Per round: recorder on over recorder off."""
+        return [on / off for on, off in zip(self.on, self.off)]
+
+
+def _spread(values: list[float], digits: int = 1) -> str:
+    """``median (min-max)`` of a round's figures."""
+    return f"{statistics.median(values):.{digits}f} ({min(values):.{digits}f}-{max(values):.{digits}f})"
+
+
+def _floor_rtf(m: int, ticks: int, per_process: int, control_period: float) -> float:
+    """The lockstep floor's real-time factor at m robots, ``per_process`` to a process, in a fresh process."""
+    out = subprocess.run([sys.executable, str(FLOOR_SCRIPT), "--one", str(m), str(ticks), str(per_process)],
+                         capture_output=True, text=True, check=False)
+    found = re.search(r"([\d.]+) ticks/s", out.stdout)
+    if out.returncode != 0 or found is None:
+        raise SystemExit(f"bench_team: the floor at {m} robots failed: {out.stderr.strip()[-500:]}")
+    return float(found.group(1)) * control_period
+
+
+def _local_rtf(options: TeamOptions, ticks: int) -> float:
+    """The in-process team's real-time factor over the same ticks: world and agents, no ROS."""
+    from social_foraging.team.in_process import agents_acting_on, run_local_team
+    from social_foraging.team.plan import prepare_team
+    plan = prepare_team(replace(options, trials=1), say=lambda _line: None)
+    shutil.rmtree(plan.run_dir, ignore_errors=True)
+    agents = agents_acting_on(plan.scenario, plan.policy, options.seed)
+    started = time.perf_counter()
+    run = run_local_team(plan.scenario, plan.placement, agents, 1, options.control_period, options.physics_dt,
+                         options.trial_timeout, max_ticks=ticks)
+    return run.ticks * options.control_period / (time.perf_counter() - started)
+
+
+def _team_round(runs: _SizeRuns, options: TeamOptions, record: bool, bags: Path, round_index: int) -> str:
+    """One team run of the round, recorder off or on; its figures appended to ``runs``."""
+    bag = bags / f"m{runs.m}_round{round_index}.mcap"
+    with _PeakMemory() as memory:
+        result, cpu = _run(replace(options, record=record, bag=bag if record else None), complete=False)
+    bag.unlink(missing_ok=True)
+    Path(f"{bag}.index").unlink(missing_ok=True)
+    shutil.rmtree(result.run_dir, ignore_errors=True)
+    rtf = result.real_time_factor
+    (runs.on if record else runs.off).append(rtf)
+    (runs.cpu_on if record else runs.cpu_off).append(cpu / result.sim_seconds)
+    if record:
+        runs.memory_on.append(memory.peak_kb / 1024.0)
+        runs.startup_on.append(result.startup_seconds)
+    else:
+        runs.team_ticks.append(round(result.sim_seconds / options.control_period))
+    return (f"recorder {'on' if record else 'off'} {rtf:.1f}x ({cpu / result.sim_seconds:.2f} CPU s/sim s, "
+            f"{memory.peak_kb / 1024:.0f} MB, start-up {result.startup_seconds:.1f} s)")
+
+
+def _ceiling_round(runs: _SizeRuns, options: TeamOptions, bags: Path, round_index: int) -> None:
+    """The floor, the team off and on, and the in-process team, at one size, one after the other."""
+    parts = []
+    runs.floor.append(_floor_rtf(runs.m, runs.ticks, runs.per_process, options.control_period))
+    parts.append(f"floor {runs.floor[-1]:.1f}x")
+    for record in (False, True):
+        parts.append(_team_round(runs, options, record, bags, round_index))
+    runs.local.append(_local_rtf(options, runs.ticks))
+    parts.append(f"in-process {runs.local[-1]:.1f}x")
+    print(f"m={runs.m} round {round_index}: " + ", ".join(parts), flush=True)
+
+
+def _ceiling_table(sizes: list[_SizeRuns]) -> None:
+    """The medians (min-max) of every size, then the line to quote."""
+    print("| robots | per process | ticks per round | RTF (recorder off) | floor RTF | ratio | RTF (recorder on) "
+          "| on/off | in-process RTF | team CPU s per sim s (off / on) | peak memory (on) | start-up (on) |")
+    print("| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |")
+    for r in sizes:
+        print(f"| {r.m} | {r.per_process} | {statistics.median(r.team_ticks):.0f} | {_spread(r.off)} | "
+              f"{_spread(r.floor)} | {_spread(r.floor_ratios(), 2)} | {_spread(r.on)} | "
+              f"{_spread(r.recorder_ratios(), 2)} | {_spread(r.local)} | {statistics.median(r.cpu_off):.2f} / "
+              f"{statistics.median(r.cpu_on):.2f} | {statistics.median(r.memory_on) / 1024:.2f} GB | "
+              f"{statistics.median(r.startup_on):.1f} s |")
+    print("floor ratio: " + " ".join(f"m={r.m} {statistics.median(r.floor_ratios()):.2f}" for r in sizes)
+          + "; recorder on/off: " + " ".join(f"m={r.m} {statistics.median(r.recorder_ratios()):.2f}" for r in sizes))
+
+
+def _ceiling(args, options: TeamOptions) -> int:
+    """The team against its lockstep floor, recorder off and on, and the in-process bound, per size."""
+    from social_foraging.team.placement import default_robots_per_process
+    from social_foraging.team.processes import claim_domain
+    ticks = args.ticks or [DEFAULT_CEILING_TICKS.get(m, 400) for m in args.robots]
+    if len(ticks) != len(args.robots) or min(ticks) < 1:
+        raise InputError("command line", "--ticks", "give one tick count >= 1 per team size")
+    sizes = []
+    with tempfile.TemporaryDirectory(prefix="bench_team_") as bags:
+        for m, size_ticks in zip(args.robots, ticks):
+            per_process = args.robots_per_process or default_robots_per_process(m)
+            runs = _SizeRuns(m, per_process, size_ticks)
+            sized = replace(options, scenario="scenario_2" if m == 5 else f"team_{m}", trials=1,
+                            robots_per_process=per_process, trial_timeout=size_ticks * options.control_period)
+            domain, lock = claim_domain(None, say=lambda _line: None)     # the floor's, while this size runs
+            os.environ["ROS_DOMAIN_ID"] = str(domain)
+            os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
+            try:
+                for round_index in range(1, args.rounds + 1):
+                    _ceiling_round(runs, sized, Path(bags), round_index)
+            finally:
+                lock.close()
+            sizes.append(runs)
+    _ceiling_table(sizes)
+    return 0
+
+
 def _plot(rows, path: Path) -> None:
     import matplotlib
     matplotlib.use("Agg")
@@ -158,14 +308,21 @@ def main() -> int:
     parser.add_argument("--rounds", type=int, default=3, help="rounds of a comparison (default 3)")
     parser.add_argument("--robots", type=lambda text: [int(v) for v in text.split(",")],
                         help="sweep over team sizes, e.g. 5,10,20,50")
-    parser.add_argument("--robots-per-process", type=int, default=1, help="robot nodes per process (default 1)")
+    parser.add_argument("--robots-per-process", type=int, default=0,
+                        help="robot nodes per process (default: run_team's choice for the team's size)")
     parser.add_argument("--plot", type=Path, help="PNG of the sweep")
+    parser.add_argument("--floor", action="store_true",
+                        help="with --robots: the team against its lockstep floor, recorder off and on, R rounds")
+    parser.add_argument("--ticks", type=lambda text: [int(v) for v in text.split(",")],
+                        help="with --floor: ticks per round, one per team size (default 800 at 5, 600 at 20, 400 else)")
     args = parser.parse_args()
     options = TeamOptions(scenario=args.scenario, trials=args.trials, seed=args.seed, record=args.record,
                           control_period=args.control_period, executor=args.executor,
                           robots_per_process=args.robots_per_process, progress=False)
     print(f"scenario: {args.scenario.name}, lockstep, tick {args.control_period:g} s, {args.trials} trials, "
           f"recorder {'on' if args.record else 'off'}", flush=True)
+    if args.robots and args.floor:
+        return _ceiling(args, options)
     if args.robots:
         return _sweep(args, options)
     if args.compare is None:

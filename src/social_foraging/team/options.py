@@ -34,7 +34,7 @@ class TeamOptions:
     control_period: float = 0.25
     physics_dt: float = 0.05
     executor: str = "events"               # rclpy executor of world_sim and the robots (nodes/spin.py)
-    robots_per_process: int = 1            # robot nodes sharing one process (one context, one DDS participant)
+    robots_per_process: int = 0            # robot nodes sharing one process (one DDS participant); 0 = by team size
     pose_source: str = "team_poses"        # what the robots read poses from (nodes/robot.py POSE_SOURCES)
     step_timeout: float = 5.0
     world_silence_timeout: float = 60.0    # wall s without a tick before a robot exits by itself (0 = never)
@@ -82,8 +82,9 @@ def add_team_arguments(parser: argparse.ArgumentParser) -> None:
                              "(robots on other hosts end with a world that died; 0 = never; default 60)")
     parser.add_argument("--executor", choices=EXECUTORS, default="events",
                         help="rclpy executor of world_sim and the robots; events (experimental upstream) is faster")
-    parser.add_argument("--robots-per-process", type=int, default=1,
-                        help="robot nodes per process, sharing one DDS participant (default 1: a process each)")
+    parser.add_argument("--robots-per-process", type=int, default=0,
+                        help="robot nodes per process, sharing one DDS participant (default 0: chosen by team "
+                             "size, a process each up to 5 robots, else two processes per core)")
     parser.add_argument("--pose-source", choices=POSE_SOURCES, default="team_poses",
                         help="robots read poses from the tick's snapshot (default: one message per tick) or from "
                              "every /robot_<j>/pose")

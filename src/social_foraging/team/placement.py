@@ -5,11 +5,15 @@ and on which host each process runs."""
 from __future__ import annotations
 
 import json
+import math
+import os
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Protocol
 
 EXECUTABLES = ("world_sim", "robot", "recorder", "view")   # social_foraging.nodes.<name>, lib/social_foraging/<name>
+SMALL_TEAM = 5             # robots up to which each robot gets a process of its own by default
+PROCESSES_PER_CORE = 2     # robot processes per core by default for larger teams
 
 
 @dataclass(frozen=True)
@@ -41,8 +45,20 @@ class NodeProcess:
         return argv
 
 
+def default_robots_per_process(robots: int) -> int:
+    """Robot nodes per process that run_team chooses for a team of ``robots`` on this machine's cores.
+
+    Robots sharing a process share its DDS participant, its deliveries and its warm caches, so a large
+    team on few cores runs faster and in far less memory grouped (docs/benchmarks.md); a small team
+    keeps a process per robot, as a robot on its own computer would."""
+    return 1 if robots <= SMALL_TEAM else math.ceil(robots / (PROCESSES_PER_CORE * (os.cpu_count() or 1)))
+
+
 def robot_process_groups(robot_ids: list[int], per_process: int) -> dict[str, list[int]]:
-    """Process name -> the robot ids it runs: ``robot_<id>`` each by default, else runs of ``per_process``."""
+    """Process name -> the robot ids it runs: ``robot_<id>`` each with ``per_process`` 1, runs of
+    ``per_process`` else, and 0 for run_team's choice by team size (``default_robots_per_process``)."""
+    if per_process == 0:
+        per_process = default_robots_per_process(len(robot_ids))
     if per_process <= 1:
         return {f"robot_{rid}": [rid] for rid in robot_ids}
     chunks = [robot_ids[k:k + per_process] for k in range(0, len(robot_ids), per_process)]

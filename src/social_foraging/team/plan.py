@@ -43,7 +43,7 @@ def validate(options: TeamOptions) -> Scenario:
                "must be 0 (never) or longer than the step timeout"),
               ("--condition", options.condition in CONDITIONS, "must be social or non_social"),
               ("--executor", options.executor in EXECUTORS, f"must be one of {', '.join(EXECUTORS)}"),
-              ("--robots-per-process", options.robots_per_process >= 1, "must be >= 1"),
+              ("--robots-per-process", options.robots_per_process >= 0, "must be >= 0 (0: by team size)"),
               ("--pose-source", options.pose_source in POSE_SOURCES,
                "must be team_poses or pose_topics"),
               ("--domain-id", options.domain_id is None or 0 <= options.domain_id <= 101, "must be in 0..101"))
