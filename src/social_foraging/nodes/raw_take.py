@@ -79,9 +79,16 @@ class _SerializedTake:
         }
 
 
+# Messages taken from one ready raw subscription per wake-up: every one waiting, up to this bound (so one
+# busy topic cannot starve the others). rclpy takes one message per subscription per wait otherwise, and
+# rebuilding the wait set in Python cost the recorder three quarters of its CPU (docs/benchmarks.md).
+MAX_TAKEN_PER_WAKE = 256
+
+
 class GidTakingExecutor(SingleThreadedExecutor):
     """A single-threaded executor that takes every raw subscription's messages with the publisher's
-    gid in the info dict; the callbacks of raw subscriptions must take ``(data, info)``."""
+    gid in the info dict; the callbacks of raw subscriptions must take ``(data, info)``. A ready raw
+    subscription is drained (up to ``MAX_TAKEN_PER_WAKE``) per wake-up, in order."""
 
     def __init__(self, *args, **kwargs) -> None:
         super().__init__(*args, **kwargs)
@@ -91,15 +98,21 @@ class GidTakingExecutor(SingleThreadedExecutor):
         # Overrides rclpy's (7.1) take of one ready subscription; the others keep it.
         if not sub.raw:
             return super()._take_subscription(sub)
+        taken = []
         try:
             with sub.handle:
-                taken = self._take_serialized(sub.handle.pointer)
+                while len(taken) < MAX_TAKEN_PER_WAKE:
+                    message = self._take_serialized(sub.handle.pointer)
+                    if message is None:
+                        break
+                    taken.append(message)
         except InvalidHandle:  # destroyed meanwhile, as rclpy's own take allows
-            return None
-        if taken is None:
+            pass
+        if not taken:
             return None
 
         async def _execute():
-            await await_or_execute(sub.callback, *taken)
+            for message in taken:
+                await await_or_execute(sub.callback, *message)
 
         return _execute
