@@ -218,12 +218,11 @@ def test_the_run_ends_and_its_bag_holds_the_views_markers_for_any_reader(team):
 
 
 def _bag_poses(bag: Path) -> dict[int, dict[int, tuple[float, float]]]:
-    """stamp -> robot -> (x, y) of every /robot_N/pose, by mcap's ROS 2 reader."""
+    """stamp -> robot -> (x, y) of every /world/tick's pose snapshot, by mcap's ROS 2 reader."""
     poses: dict[int, dict[int, tuple[float, float]]] = {}
-    for channel, pose in _decoded(bag, [f"/robot_{r}/pose" for r in ROBOTS]):
-        stamp = pose.header.stamp.sec * NS + pose.header.stamp.nanosec
-        poses.setdefault(stamp, {})[int(channel.topic.split("/")[1][len("robot_"):])] = (
-            pose.pose.position.x, pose.pose.position.y)
+    for _, tick in _decoded(bag, ["/world/tick"]):
+        stamp = tick.header.stamp.sec * NS + tick.header.stamp.nanosec
+        poses[stamp] = {int(r): (x, y) for r, x, y in zip(tick.poses.robot_ids, tick.poses.x, tick.poses.y)}
     return poses
 
 

@@ -10,8 +10,9 @@ Definitions, matching what ``run_team.py`` prints:
   ``filtered_by_higher_rank`` on a STARTED ActionState) + actions ended early because a
   higher-ranked robot approached the target (``aborted_by_higher_rank`` on an ABORTED one);
 - aborted actions = ActionStates with status ABORTED;
-- distance = sum of the straight-line steps between consecutive ``/robot_N/pose`` messages whose
-  stamps fall in the trial.
+- distance = sum of the straight-line steps between consecutive poses whose stamps fall in the
+  trial: the pose snapshots of ``/world/tick`` (what run_team records; a re-sent tick counted once),
+  or, in a bag without ticks, each ``/robot_N/pose``.
 
 Messages are assigned to a trial by their header stamp (sim time), between the trial's START
 stamp and END stamp.
@@ -42,6 +43,7 @@ from social_foraging.bag.writer import SCENARIO_METADATA_NAME
 
 TRIAL_TOPIC = "/world/trial"
 ENTITIES_TOPIC = "/world/entities"
+TICK_TOPIC = "/world/tick"
 _ROBOT_TOPIC = re.compile(r"^/robot_(\d+)/(pose|role|action)$")
 STATUS_STARTED, STATUS_COMPLETED, STATUS_ABORTED = 0, 1, 2
 ROLE_COLORS = {"picker": "tab:blue", "sweeper": "tab:orange"}
@@ -173,6 +175,24 @@ def _robot_topics(contents: BagContents) -> dict[int, dict[str, str]]:
     return dict(sorted(robots.items()))
 
 
+def robot_poses(contents: BagContents, robots: dict[int, dict[str, str]]) -> dict[int, list[tuple[float, float, float]]]:
+    """Each robot's recorded (t, x, y), in order: from the ticks' pose snapshots when the bag has ticks
+    (a re-sent tick once), else from its ``/robot_N/pose``."""
+    if TICK_TOPIC not in contents.topic_types():
+        return {rid: [(_seconds(m.header.stamp), m.pose.position.x, m.pose.position.y)
+                      for _, m in contents.decoded(t["pose"])] for rid, t in robots.items() if "pose" in t}
+    poses: dict[int, list[tuple[float, float, float]]] = defaultdict(list)
+    seen: set[tuple[int, int]] = set()
+    for _, tick in contents.decoded(TICK_TOPIC):
+        if (int(tick.trial_index), int(tick.tick)) in seen:
+            continue
+        seen.add((int(tick.trial_index), int(tick.tick)))
+        t = _seconds(tick.poses.header.stamp)
+        for rid, x, y in zip(tick.poses.robot_ids, tick.poses.x, tick.poses.y):
+            poses[int(rid)].append((t, float(x), float(y)))
+    return dict(poses)
+
+
 def _in(window: TrialWindow, t: float) -> bool:
     return window.start <= t <= (window.end if window.end is not None else math.inf)
 
@@ -194,9 +214,9 @@ def analyze(contents: BagContents) -> BagAnalysis:
                          field_map=scenario_field(contents), loss=recorder_loss(contents))
     windows = trial_windows(contents)
     robots = _robot_topics(contents)
-    poses = {rid: [(_seconds(m.header.stamp), m.pose.position.x, m.pose.position.y)
-                   for _, m in contents.decoded(t["pose"])] if "pose" in t else []
-             for rid, t in robots.items()}
+    poses = robot_poses(contents, robots)
+    robots = {rid: robots.get(rid, {}) for rid in sorted(set(robots) | set(poses))}
+    poses = {rid: poses.get(rid, []) for rid in robots}
     roles = {rid: [(_seconds(m.header.stamp), str(m.role)) for _, m in contents.decoded(t["role"])]
              if "role" in t else [] for rid, t in robots.items()}
     actions = {rid: [(_seconds(m.header.stamp), m) for _, m in contents.decoded(t["action"])]
@@ -264,7 +284,7 @@ def analyze_bag(path: str | os.PathLike[str]) -> BagAnalysis:
 
 def is_analysed_topic(topic: str) -> bool:
     """Topics the analysis decodes (the others are not kept in memory)."""
-    return topic in (TRIAL_TOPIC, ENTITIES_TOPIC) or _ROBOT_TOPIC.match(topic) is not None
+    return topic in (TRIAL_TOPIC, ENTITIES_TOPIC, TICK_TOPIC) or _ROBOT_TOPIC.match(topic) is not None
 
 
 def write_report(analysis: BagAnalysis, out_dir: Path) -> list[Path]:

@@ -60,12 +60,15 @@ def validate(options: TeamOptions) -> Scenario:
 
 
 def recorded_topics(scenario: Scenario, view: bool = False) -> list[str]:
-    """What the bag keeps: every topic of the team except the lockstep handshake (/world/tick and
-    /robot_N/step_ack say nothing about the trial and would be a third of the messages); with the view,
-    its markers too (the scene, roles and targets included, for a bag opened in Foxglove or RViz)."""
-    topics = ["/clock", "/world/entities", "/world/trial", "/world/markers"] + (["/view/markers"] if view else [])
+    """What the bag keeps: the world's ticks (each with every active robot's pose: one message per tick
+    instead of m pose topics, which the world then need not publish), every robot's step_ack (the command
+    and gripper requests the world applied; cmd_vel and gripper repeat them, and are then not published),
+    the entities, trial events, markers, roles and actions; with the view, its markers too (the scene,
+    roles and targets included, for a bag opened in Foxglove or RViz)."""
+    topics = ["/clock", "/world/tick", "/world/entities", "/world/trial", "/world/markers"] + (
+        ["/view/markers"] if view else [])
     for robot in scenario.robots:
-        topics += [f"/robot_{robot.id}/{name}" for name in ("pose", "cmd_vel", "gripper", "role", "action")]
+        topics += [f"/robot_{robot.id}/{name}" for name in ("step_ack", "role", "action")]
     return topics
 
 

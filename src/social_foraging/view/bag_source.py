@@ -1,8 +1,8 @@
 """The team's scene from a bag, with no ROS: the recorded messages folded in sim-time order.
 
-A bag holds no ``/world/tick`` (the recorder leaves the handshake out), so the poses come from each
-``/robot_N/pose``; the field and the robots from the scenario the recorder stored in the bag. A tick of
-the bag is one header stamp of the pose messages. The replay's view (``serve_bag``) and the video
+The poses come from the ``/world/tick`` snapshots run_team records (or, in a bag without ticks, from each
+``/robot_N/pose``); the field and the robots from the scenario the recorder stored in the bag. A tick of
+the bag is one header stamp of those messages. The replay's view (``serve_bag``) and the video
 (``view.video``) both take their scenes from a ``BagTimeline``.
 """
 
@@ -16,18 +16,20 @@ from typing import Callable, Iterator
 
 import yaml
 
-from social_foraging.bag.analysis import TrialWindow, is_analysed_topic, trial_windows
+from social_foraging.bag.analysis import TICK_TOPIC, TrialWindow, is_analysed_topic, trial_windows
 from social_foraging.bag.reader import BagContents, read_bag
 from social_foraging.bag.writer import SCENARIO_METADATA_NAME
 from social_foraging.core.scenario import validate_scenario
 from social_foraging.errors import InputError
 from social_foraging.view.scene import (NS_PER_S, Scene, SceneLayout, TeamState, apply_action, apply_entities,
-                                        apply_pose, apply_role, apply_trial, build_scene, stamp_of)
+                                        apply_pose, apply_role, apply_tick, apply_trial, build_scene,
+                                        stamp_of)
 
 TRIAL_TOPIC = "/world/trial"
 ENTITIES_TOPIC = "/world/entities"
 ROBOT_TOPIC = re.compile(r"^/robot_(\d+)/(pose|role|action)$")
-KIND_ORDER = {"trial": 0, "entities": 1, "role": 2, "action": 3, "pose": 4}   # within one stamp
+KIND_ORDER = {"trial": 0, "entities": 1, "role": 2, "action": 3, "pose": 4, "tick": 4}   # within one stamp
+POSE_KINDS = ("pose", "tick")
 
 
 def read_scene_bag(path: str | Path) -> BagContents:
@@ -63,15 +65,17 @@ _APPLY: dict[str, Callable[[TeamState, Event], None]] = {
     "role": lambda state, e: apply_role(state, e.message),
     "action": lambda state, e: apply_action(state, e.message),
     "pose": lambda state, e: apply_pose(state, e.robot_id, e.message),
+    "tick": lambda state, e: apply_tick(state, e.message),
 }
 
 
 def _events(contents: BagContents) -> list[Event]:
     events = []
+    kinds = {TRIAL_TOPIC: "trial", ENTITIES_TOPIC: "entities", TICK_TOPIC: "tick"}
     for topic in contents.topic_types():
         match = ROBOT_TOPIC.match(topic)
-        if topic == TRIAL_TOPIC or topic == ENTITIES_TOPIC or match:
-            kind = match.group(2) if match else ("trial" if topic == TRIAL_TOPIC else "entities")
+        if topic in kinds or match:
+            kind = match.group(2) if match else kinds[topic]
             robot_id = int(match.group(1)) if match else 0
             events += [Event(stamp_of(m.header), kind, robot_id, m) for _, m in contents.decoded(topic)]
     events.sort(key=lambda e: (e.stamp_ns, KIND_ORDER[e.kind]))
@@ -86,8 +90,8 @@ class BagTimeline:
         self.layout = bag_layout(contents)
         self.events = _events(contents)
         self.trials: list[TrialWindow] = trial_windows(contents)
-        if not any(e.kind == "pose" for e in self.events):
-            raise InputError(str(contents.path), "/robot_N/pose", "the bag holds no robot poses to draw")
+        if not any(e.kind in POSE_KINDS for e in self.events):
+            raise InputError(str(contents.path), "/world/tick", "the bag holds no robot poses to draw")
 
     def trial(self, index: int, option: str = "--trial") -> TrialWindow:
         """Trial ``index``'s window; InputError when the bag has not its START (or, for a video, its END)."""
@@ -99,7 +103,7 @@ class BagTimeline:
 
     def tick_stamps(self, start_ns: int = 0, end_ns: int | None = None) -> list[int]:
         """The distinct stamps of the pose messages from ``start_ns`` to ``end_ns``: the bag's ticks."""
-        return sorted({e.stamp_ns for e in self.events if e.kind == "pose" and e.stamp_ns >= start_ns
+        return sorted({e.stamp_ns for e in self.events if e.kind in POSE_KINDS and e.stamp_ns >= start_ns
                        and (end_ns is None or e.stamp_ns <= end_ns)})
 
     def fold(self, times_ns: list[int], on_event: Callable[[Event], None] | None = None) -> Iterator[Scene]:
