@@ -62,8 +62,8 @@ COMPARISONS = {
 
 
 def _run(options: TeamOptions, qos_events: str = "0", complete: bool = True) -> tuple[TeamResult, float]:
-    """One team run; its result and the CPU seconds of its processes. ``complete``: every trial must
-    complete (else: the run must only have no problems, for a trial cut by its timeout)."""
+    """One team run; its result and the CPU seconds of its processes (start-up included). ``complete``:
+    every trial must complete (else: the run must only have no problems, for a trial cut by its timeout)."""
     os.environ[QOS_EVENTS_ENV] = qos_events
     before = resource.getrusage(resource.RUSAGE_CHILDREN)
     result = run_team(options, say=lambda _line: None)
@@ -75,11 +75,14 @@ def _run(options: TeamOptions, qos_events: str = "0", complete: bool = True) -> 
 
 
 class _PeakMemory:
-    """Peak of the summed RSS of this process's descendants, sampled in a thread."""
+    """Samples this process's descendants in a thread: the peak of their summed RSS, and their summed CPU
+    seconds over time, so that the CPU of the world's stepping alone can be told from the start-up's."""
 
-    def __init__(self, period: float = 0.2) -> None:
+    def __init__(self, period: float = 0.1) -> None:
         import threading
         self.peak_kb = 0
+        self.cpu: list[tuple[float, float, bool]] = []   # (epoch s, CPU s of every descendant so far, world alive)
+        self._last_cpu: dict[int, float] = {}
         self._stop = threading.Event()
         self._thread = threading.Thread(target=self._run, args=(period,), daemon=True)
 
@@ -93,30 +96,54 @@ class _PeakMemory:
 
     def _run(self, period: float) -> None:
         while not self._stop.wait(period):
-            self.peak_kb = max(self.peak_kb, _descendants_rss_kb(os.getpid()))
+            rss_kb, world_alive = 0, False
+            for pid, (cpu, rss, is_world) in _descendants(os.getpid()).items():
+                self._last_cpu[pid] = cpu
+                rss_kb += rss
+                world_alive = world_alive or is_world
+            self.peak_kb = max(self.peak_kb, rss_kb)
+            self.cpu.append((time.time(), sum(self._last_cpu.values()), world_alive))
+
+    def stepping_cpu(self, started_at: float) -> float:
+        """CPU s of the team from ``started_at`` (epoch: the world's first step) to the world's last sample."""
+        during = [c for t, c, alive in self.cpu if t >= started_at and alive]
+        before = [c for t, c, _alive in self.cpu if t < started_at]
+        return (during[-1] - (before[-1] if before else 0.0)) if during else 0.0
 
 
-def _descendants_rss_kb(root: int) -> int:
-    parents: dict[int, int] = {}
-    rss: dict[int, int] = {}
+_TICKS_PER_S = os.sysconf("SC_CLK_TCK")
+_PAGE_KB = os.sysconf("SC_PAGE_SIZE") // 1024
+
+
+def _descendants(root: int) -> dict[int, tuple[float, int, bool]]:
+    """pid -> (CPU s, RSS kB, is world_sim) of every descendant of ``root``, from /proc."""
+    stats: dict[int, tuple[int, float, int]] = {}
     for entry in os.listdir("/proc"):
         if not entry.isdigit():
             continue
         try:
-            with open(f"/proc/{entry}/status", encoding="utf-8") as handle:
-                fields = dict(line.split(":", 1) for line in handle if ":" in line)
-        except OSError:
+            with open(f"/proc/{entry}/stat", encoding="utf-8") as handle:
+                fields = handle.read().rsplit(")", 1)[1].split()
+        except (OSError, IndexError):
             continue
-        parents[int(entry)] = int(fields.get("PPid", "0"))
-        rss[int(entry)] = int(fields.get("VmRSS", "0 kB").split()[0])
-    total = 0
-    for pid in rss:
-        ancestor = parents.get(pid, 0)
+        stats[int(entry)] = (int(fields[1]), (int(fields[11]) + int(fields[12])) / _TICKS_PER_S,
+                             int(fields[21]) * _PAGE_KB)
+    found = {}
+    for pid, (_parent, cpu, rss) in stats.items():
+        ancestor = stats[pid][0]
         while ancestor and ancestor != root:
-            ancestor = parents.get(ancestor, 0)
+            ancestor = stats.get(ancestor, (0,))[0]
         if ancestor == root:
-            total += rss[pid]
-    return total
+            found[pid] = (cpu, rss, _is_world(pid))
+    return found
+
+
+def _is_world(pid: int) -> bool:
+    try:
+        with open(f"/proc/{pid}/cmdline", "rb") as handle:
+            return b"social_foraging.nodes.world_sim" in handle.read()
+    except OSError:
+        return False
 
 
 def _sweep(args, options: TeamOptions) -> int:
@@ -198,7 +225,8 @@ def _team_round(runs: _SizeRuns, options: TeamOptions, record: bool, bags: Path,
     """One team run of the round, recorder off or on; its figures appended to ``runs``."""
     bag = bags / f"m{runs.m}_round{round_index}.mcap"
     with _PeakMemory() as memory:
-        result, cpu = _run(replace(options, record=record, bag=bag if record else None), complete=False)
+        result, _ = _run(replace(options, record=record, bag=bag if record else None), complete=False)
+    cpu = _stepping_cpu(memory, result)
     bag.unlink(missing_ok=True)
     Path(f"{bag}.index").unlink(missing_ok=True)
     shutil.rmtree(result.run_dir, ignore_errors=True)
@@ -212,6 +240,13 @@ def _team_round(runs: _SizeRuns, options: TeamOptions, record: bool, bags: Path,
         runs.team_ticks.append(round(result.sim_seconds / options.control_period))
     return (f"recorder {'on' if record else 'off'} {rtf:.1f}x ({cpu / result.sim_seconds:.2f} CPU s/sim s, "
             f"{memory.peak_kb / 1024:.0f} MB, start-up {result.startup_seconds:.1f} s)")
+
+
+def _stepping_cpu(memory: _PeakMemory, result: TeamResult) -> float:
+    """CPU s of the team's processes while the world stepped (start-up and shutdown left out)."""
+    from social_foraging.team.report import read_json
+    started = (read_json(result.run_dir / "world.json") or {}).get("stepping_started_at", 0.0)
+    return memory.stepping_cpu(started)
 
 
 def _ceiling_round(runs: _SizeRuns, options: TeamOptions, bags: Path, round_index: int) -> None:
@@ -314,7 +349,8 @@ def main() -> int:
     parser.add_argument("--floor", action="store_true",
                         help="with --robots: the team against its lockstep floor, recorder off and on, R rounds")
     parser.add_argument("--ticks", type=lambda text: [int(v) for v in text.split(",")],
-                        help="with --floor: ticks per round, one per team size (default 800 at 5, 600 at 20, 400 else)")
+                        help="with --floor: ticks per round, one per team size (default 800 at 5, 600 at 20, 400 else); "
+                             "without: each trial cut at that many ticks")
     args = parser.parse_args()
     options = TeamOptions(scenario=args.scenario, trials=args.trials, seed=args.seed, record=args.record,
                           control_period=args.control_period, executor=args.executor,
@@ -325,12 +361,16 @@ def main() -> int:
         return _ceiling(args, options)
     if args.robots:
         return _sweep(args, options)
+    if args.ticks and not args.robots:
+        options = replace(options, trial_timeout=args.ticks[0] * args.control_period)
     if args.compare is None:
-        result, cpu = _run(options)
+        with _PeakMemory() as memory:
+            result, cpu = _run(options, complete=not args.ticks)
         print(f"executor: {args.executor}")
         print(f"sim seconds: {result.sim_seconds:.1f}")
         print(f"wall seconds: {result.wall_seconds:.1f}")
         print(f"CPU seconds of the team's processes (start-up included): {cpu:.1f}")
+        print(f"CPU seconds of the team's processes while the world stepped: {_stepping_cpu(memory, result):.1f}")
         print(f"real-time factor: {result.real_time_factor:.1f}")
         return 0
     variants = COMPARISONS[args.compare]
