@@ -12,6 +12,7 @@ publication sequence number and ``publisher_gid`` (16 bytes, as in
 from __future__ import annotations
 
 import ctypes
+import time
 
 import rclpy  # noqa: F401 - loads librcl and librcutils, which ctypes then finds by name
 from rclpy.exceptions import InvalidHandle
@@ -88,11 +89,22 @@ MAX_TAKEN_PER_WAKE = 256
 class GidTakingExecutor(SingleThreadedExecutor):
     """A single-threaded executor that takes every raw subscription's messages with the publisher's
     gid in the info dict; the callbacks of raw subscriptions must take ``(data, info)``. A ready raw
-    subscription is drained (up to ``MAX_TAKEN_PER_WAKE``) per wake-up, in order."""
+    subscription is drained (up to ``MAX_TAKEN_PER_WAKE``) per wake-up, in order.
 
-    def __init__(self, *args, **kwargs) -> None:
+    ``gather_s`` > 0: before each new wait, sleep that long, so that one wait (and one rebuild of the
+    wait set, in Python) serves every message that arrived meanwhile instead of a wait per message. The
+    messages wait in their readers' queues (DDS acknowledges them on receipt), so none is lost while
+    the queues hold ``gather_s`` of traffic."""
+
+    def __init__(self, *args, gather_s: float = 0.0, **kwargs) -> None:
         super().__init__(*args, **kwargs)
         self._take_serialized = _SerializedTake()
+        self._gather_s = gather_s
+
+    def _wait_for_ready_callbacks(self, *args, **kwargs):
+        if self._gather_s > 0:
+            time.sleep(self._gather_s)
+        yield from super()._wait_for_ready_callbacks(*args, **kwargs)
 
     def _take_subscription(self, sub):
         # Overrides rclpy's (7.1) take of one ready subscription; the others keep it.

@@ -12,7 +12,10 @@ its executor takes each message with its publisher's gid (``social_foraging.node
 Parameters: ``bag_path`` (default ``bags/recording_<UTC time>.mcap``; an existing file is never
 overwritten), ``topics`` (default: all), ``scenario_path`` (stored in the bag for the analysis's
 field map), ``discovery_period_s`` (0.2), ``chunk_size`` (bytes, 768 KiB), ``max_chunk_age_s``
-(1.0), ``qos_depth`` (subscription queue per topic, 1000), ``compression`` (none | zstd | lz4).
+(1.0), ``qos_depth`` (subscription queue per topic, 1000), ``compression`` (none | zstd | lz4),
+``gather_period_s`` (0.02: wall s the executor lets messages gather before each wait, so that one
+wake-up takes many; the queues hold ``qos_depth`` messages per topic, far more than that at the team's
+rates).
 
 Times written per message (nanoseconds):
 - log time = receive time on this node's clock: sim time (the last /clock) with
@@ -76,6 +79,7 @@ from social_foraging.nodes.lean_node import LeanNode
 from social_foraging.nodes.raw_take import GidTakingExecutor
 
 _SEQUENCE_MODULUS = 1 << 32
+DEFAULT_GATHER_PERIOD_S = 0.02
 
 
 def offered_qos(endpoint: TopicEndpointInfo) -> QosProfile:
@@ -113,6 +117,11 @@ class Recorder(LeanNode):
         self.declare_parameter("max_chunk_age_s", DEFAULT_MAX_CHUNK_AGE_S)
         self.declare_parameter("qos_depth", 1000)
         self.declare_parameter("compression", "none")
+        self.declare_parameter("gather_period_s", DEFAULT_GATHER_PERIOD_S)
+        self.gather_period_s = float(self.get_parameter("gather_period_s").value)
+        if not 0.0 <= self.gather_period_s <= 1.0:
+            raise InputError("recorder parameters", "gather_period_s",
+                             f"must be in [0, 1] s, got {self.gather_period_s!r}")
         bag_path = self.get_parameter("bag_path").value or str(default_bag_path())
         self._requested = [name for name in self.get_parameter("topics").value if name]
         self._depth = int(self.get_parameter("qos_depth").value)
@@ -228,7 +237,7 @@ def main() -> int:
     recorder = None
     try:
         recorder = Recorder()
-        executor = GidTakingExecutor()
+        executor = GidTakingExecutor(gather_s=recorder.gather_period_s)
         executor.add_node(recorder)
         try:
             executor.spin()
