@@ -2,11 +2,11 @@
 
 Each control tick (``control_period`` of sim time, ``control_period / physics_dt`` physics substeps)
 it applies every robot's latest ``cmd_vel`` and pending gripper requests, steps the PhysicsWorld,
-then publishes ``/clock``, ``/world/entities`` (when they changed, and at ``entities_period`` while a
-single is being pushed) and ``/world/tick``, which carries every active robot's pose; after the tick,
-while the robots compute, it publishes what tools and the bag read: each robot's ``pose``,
-``/world/team_poses`` (both only when subscribed), ``/world/markers`` (every ``markers_period``) and
-``/world/trial`` events.
+then publishes ``/clock`` (only when subscribed: the tick is the robots' clock), ``/world/entities`` (when
+they changed, and at ``entities_period`` while a single is being pushed) and ``/world/tick``, which carries
+every active robot's pose; after the tick, while the robots compute, it publishes what tools and the bag
+read: each robot's ``pose``, ``/world/team_poses``, ``/world/markers`` (every ``markers_period``; the three
+only when subscribed) and ``/world/trial`` events.
 
 Lockstep (default): the next tick is computed only when every active robot has answered the current
 tick with a ``step_ack``, which carries the robot's velocity command and gripper requests for that tick:
@@ -312,7 +312,8 @@ class WorldSim(LeanNode):
         """Publish a frame: /clock, the entity list (when changed) and the tick with its pose snapshot,
         which is all a robot needs; then what tools and the bag read (the per-robot poses, the snapshot
         on /world/team_poses, markers at their rate, trial events), while the robots already compute."""
-        if not resend:
+        # /clock is for tools on sim time and the bag (the tick is the robots' clock): not built for no one.
+        if not resend and self.clock_pub.get_subscription_count() > 0:
             self.clock_pub.publish(ClockMsg(clock=time_msg(frame.stamp_ns)))
         if frame.entities_changed or resend:
             self.entities_pub.publish(entity_array_msg(frame.entities_stamp_ns, frame.trial_index, list(frame.entities)))
@@ -340,7 +341,8 @@ class WorldSim(LeanNode):
         if not resend and (self.last_markers_ns is None
                            or frame.stamp_ns - self.last_markers_ns >= self.markers_period * 1e9):
             self.last_markers_ns = frame.stamp_ns
-            self.markers_pub.publish(self._markers(frame))
+            if self.markers_pub.get_subscription_count() > 0:     # for RViz, Foxglove and the bag only
+                self.markers_pub.publish(self._markers(frame))
         if not resend:
             for event in frame.trial_events:
                 self._publish_trial_event(frame.stamp_ns, event)
