@@ -7,6 +7,7 @@ can ignore it (with a throttled warning) instead of feeding it to the core.
 from __future__ import annotations
 
 import math
+import struct
 
 from builtin_interfaces.msg import Time
 from geometry_msgs.msg import PoseStamped, Twist
@@ -112,17 +113,58 @@ def entity_array_msg(stamp: int, trial_index: int, views: list[EntityView]) -> E
     return msg
 
 
-def entities_from_msg(msg: EntityArray) -> list[EntityView] | None:
-    """The entity views of an EntityArray, or None when a position is not finite, a state is unknown
-    or an id repeats."""
+# CDR of an EntityArray (XCDR1, offsets from the end of the 4-byte encapsulation header): the header's
+# stamp and frame_id, trial_index, the entity count, then the entities. An Entity is id (uint32),
+# position (3 float64, 8-aligned), state (uint8), cluster_id and carrier_id (uint32): 40 bytes when it
+# starts 4 past an 8-byte boundary (as every entity after the first does), 44 with the padding before
+# its position otherwise.
+_ENTITY_AT_4 = "IdddB3xII"
+_ENTITY_AT_0 = "I4xdddB3xII"
+_ENCAPSULATION = {b"\x00\x01": "<", b"\x00\x00": ">"}     # CDR little / big endian
+
+
+def _align(offset: int, size: int) -> int:
+    return (offset + size - 1) // size * size
+
+
+def entities_from_cdr(data: bytes) -> tuple[int, list[EntityView]] | None:
+    """(stamp in ns, entity views) of a serialized EntityArray, read straight from its CDR bytes (a
+    robot reads hundreds of entities per update: building a Python message of each cost a tenth of its
+    time); None when the bytes are not a whole EntityArray, or a position is not finite, a state is unknown
+    or an id is 0 or repeats."""
+    order = _ENCAPSULATION.get(bytes(data[:2]))
+    if order is None:
+        return None
+    body = memoryview(data)[4:]
+    try:
+        sec, nanosec, frame_length = struct.unpack_from(order + "iII", body, 0)
+        offset = _align(12 + frame_length, 4) + 4                     # past frame_id and trial_index
+        (count,) = struct.unpack_from(order + "I", body, offset)
+        offset += 4
+        rows = []
+        if count and offset % 8 == 0:
+            rows.append(struct.unpack_from(order + _ENTITY_AT_0, body, offset))
+            offset += struct.calcsize(order + _ENTITY_AT_0)
+        rest = struct.Struct(order + _ENTITY_AT_4)
+        end = offset + rest.size * (count - len(rows))
+        if end > len(body):
+            return None
+        rows.extend(rest.iter_unpack(body[offset:end]))
+    except struct.error:
+        return None
+    views = _entity_views(rows)
+    return (sec * NS_PER_S + nanosec, views) if views is not None else None
+
+
+def _entity_views(rows) -> list[EntityView] | None:
+    """Views of (id, x, y, z, state, cluster_id, carrier_id) rows; None for a non-finite position, an
+    unknown state, id 0 or a repeated id."""
     views = []
     seen = set()
-    for entity in msg.entities:
-        if not (math.isfinite(entity.position.x) and math.isfinite(entity.position.y)):
+    for entity_id, x, y, _z, state, cluster_id, carrier_id in rows:
+        if not (math.isfinite(x) and math.isfinite(y)) or state > Entity.STATE_DELIVERED or entity_id == 0 \
+                or entity_id in seen:
             return None
-        if entity.state > Entity.STATE_DELIVERED or entity.id in seen or entity.id == 0:
-            return None
-        seen.add(entity.id)
-        views.append(EntityView(int(entity.id), float(entity.position.x), float(entity.position.y), int(entity.state),
-                                int(entity.cluster_id), int(entity.carrier_id)))
+        seen.add(entity_id)
+        views.append(EntityView(entity_id, x, y, state, cluster_id, carrier_id))
     return views

@@ -48,7 +48,7 @@ from social_foraging.core.scenario import ScheduleSpec, scenario_hash
 from social_foraging.core.trainer import CONDITIONS
 from social_foraging.errors import EXIT_BAD_INPUT, EXIT_CRASH, InputError
 from social_foraging.nodes import qos
-from social_foraging.nodes.convert import (entities_from_msg, pose_from_msg, stamp_ns, team_poses_from_msg, time_msg,
+from social_foraging.nodes.convert import (entities_from_cdr, pose_from_msg, stamp_ns, team_poses_from_msg, time_msg,
                                            twist_msg)
 from social_foraging.nodes.executors import EXECUTORS, check_executor
 from social_foraging.nodes.lean_node import LeanNode
@@ -161,7 +161,8 @@ class RobotNode(LeanNode):
         self.action_pub = self.create_publisher(ActionState, "action", qos.EVENT_LOG)
         self.ack_pub = self.create_publisher(StepAck, "step_ack", qos.LOCKSTEP)
         self.create_subscription(WorldTick, "/world/tick", self._on_tick, qos.LOCKSTEP)
-        self.create_subscription(EntityArray, "/world/entities", self._on_entities, qos.LATEST_STATE)
+        # Raw: the entity list is read from its bytes, not built as hundreds of Python messages first.
+        self.create_subscription(EntityArray, "/world/entities", self._on_entities, qos.LATEST_STATE, raw=True)
         self._end_with_the_world(run_over or Future(), silence_timeout, source)
         self.pose_source = pose_source
         if pose_source == "pose_topics":
@@ -226,13 +227,13 @@ class RobotNode(LeanNode):
         for rid, pose in poses.items():
             self.poses[rid] = (stamp, pose)
 
-    def _on_entities(self, msg: EntityArray) -> None:
-        views = entities_from_msg(msg)
-        stamp = stamp_ns(msg.header.stamp)
-        if views is None:
+    def _on_entities(self, data: bytes) -> None:
+        decoded = entities_from_cdr(data)
+        if decoded is None:
             self.get_logger().warning("/world/entities: list with a non-finite position, unknown state or repeated "
                                       "id ignored", throttle_duration_sec=WARN_PERIOD)
             return
+        stamp, views = decoded
         if sorted(view.entity_id for view in views) != self.entity_ids:
             self.get_logger().warning("/world/entities: list with unknown or missing entity ids ignored",
                                       throttle_duration_sec=WARN_PERIOD)
