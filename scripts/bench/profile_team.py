@@ -63,6 +63,22 @@ def _pids(scratch: str) -> dict[str, tuple[int, int]]:
     return found
 
 
+def _wait_for_stepping(scratch: str, team: subprocess.Popen, timeout: float = 120.0) -> dict[str, tuple[int, int]]:
+    """The run's processes once the world steps: world_sim busy for a tenth of a core over half a second
+    (before its first step it only re-sends tick 0)."""
+    deadline = time.monotonic() + timeout
+    while time.monotonic() < deadline and team.poll() is None:
+        pids = _pids(scratch)
+        if "world_sim" in pids and "robot" in pids:
+            before = _cpu(pids["world_sim"][0])[1]
+            time.sleep(0.5)
+            if _cpu(pids["world_sim"][0])[1] - before > 0.05:
+                return pids
+        else:
+            time.sleep(0.2)
+    raise SystemExit("profile_team: the world did not start stepping")
+
+
 def _parts(kind: str, raw: Path) -> Counter:
     """Samples per part of one py-spy raw (collapsed stacks) file."""
     counts: Counter = Counter()
@@ -121,7 +137,7 @@ def main() -> int:
     parser.add_argument("--scenario", default="team_20", help="shipped scenario name or YAML (default team_20)")
     parser.add_argument("--trials", type=int, default=2, help="trials of the run (long enough to sample)")
     parser.add_argument("--seconds", type=int, default=5, help="wall s sampled once the world steps")
-    parser.add_argument("--warm-up", type=float, default=8.0, help="wall s from the team's start to the sampling")
+    parser.add_argument("--warm-up", type=float, default=2.0, help="wall s from the world's first steps to the sampling")
     parser.add_argument("--no-record", action="store_true", help="without the recorder")
     args = parser.parse_args()
     if shutil.which("py-spy") is None:
@@ -133,10 +149,8 @@ def main() -> int:
                                  "--run-dir", str(run_dir), "--bag", str(Path(scratch) / "bag.mcap"),
                                  *(["--no-record"] if args.no_record else [])],
                                 stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
-        while not (run_dir / "processes.json").exists() and team.poll() is None:
-            time.sleep(0.2)
+        pids = _wait_for_stepping(scratch, team)
         time.sleep(args.warm_up)
-        pids = _pids(scratch)
         files, used = _sample(pids, args.seconds, out)
         output, _ = team.communicate()
         rate = _ticks_per_second(run_dir / "world_sim.log")
