@@ -63,20 +63,28 @@ def _pids(scratch: str) -> dict[str, tuple[int, int]]:
     return found
 
 
-def _wait_for_stepping(scratch: str, team: subprocess.Popen, timeout: float = 120.0) -> dict[str, tuple[int, int]]:
-    """The run's processes once the world steps: world_sim busy for a tenth of a core over half a second
-    (before its first step it only re-sends tick 0)."""
+def _wait_for_stepping(scratch: str, run_dir: Path, team: subprocess.Popen,
+                       timeout: float = 180.0) -> dict[str, tuple[int, int]]:
+    """The run's processes once every robot logged that it is ready (the world steps a moment later)."""
     deadline = time.monotonic() + timeout
     while time.monotonic() < deadline and team.poll() is None:
         pids = _pids(scratch)
-        if "world_sim" in pids and "robot" in pids:
-            before = _cpu(pids["world_sim"][0])[1]
-            time.sleep(0.5)
-            if _cpu(pids["world_sim"][0])[1] - before > 0.05:
-                return pids
-        else:
-            time.sleep(0.2)
-    raise SystemExit("profile_team: the world did not start stepping")
+        robots = _robots_of(run_dir)
+        if robots and "world_sim" in pids and sum(
+                log.read_text(encoding="utf-8", errors="replace").count(") ready") for log in
+                run_dir.glob("robot*.log")) >= robots:
+            return pids
+        time.sleep(0.2)
+    raise SystemExit("profile_team: the robots did not all start")
+
+
+def _robots_of(run_dir: Path) -> int:
+    """The team's size, from its parameter file (0 while it is not written)."""
+    try:
+        return sum(1 for line in (run_dir / "team_params.yaml").read_text(encoding="utf-8").splitlines()
+                   if line.startswith("/robot_"))
+    except OSError:
+        return 0
 
 
 def _parts(kind: str, raw: Path) -> Counter:
@@ -149,7 +157,7 @@ def main() -> int:
                                  "--run-dir", str(run_dir), "--bag", str(Path(scratch) / "bag.mcap"),
                                  *(["--no-record"] if args.no_record else [])],
                                 stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
-        pids = _wait_for_stepping(scratch, team)
+        pids = _wait_for_stepping(scratch, run_dir, team)
         time.sleep(args.warm_up)
         files, used = _sample(pids, args.seconds, out)
         output, _ = team.communicate()

@@ -135,6 +135,7 @@ class WorldSim(LeanNode):
         self.exit_code = 0
         self.crash: dict | None = None
         self.last_markers_ns = None
+        self._marker_cache: tuple[list[Marker], dict[int, Marker], Marker] | None = None
         self.wall_start = None
         self.stepping_started_at = 0.0
         self.trial_wall_start = self.steady.now()
@@ -372,12 +373,34 @@ class WorldSim(LeanNode):
     def _markers(self, frame: TickFrame) -> MarkerArray:
         """Field outline, home disc, robots colored by affiliation (grey once stopped), entities by state, in
         the view's palette. Roles, labels and targets are the view's (``/view/markers``): the world does not
-        know them."""
-        markers = []
+        know them. The Marker objects are made once and only restamped and moved: building a Marker costs
+        about a hundred microseconds in rclpy, and publish serializes the array as it is at the call."""
+        if self._marker_cache is None:
+            self._marker_cache = self._make_markers()
+        static, bodies, dots = self._marker_cache
+        stamp = time_msg(frame.stamp_ns)
+        for m in (*static, *bodies.values(), dots):
+            m.header.stamp = stamp
+        for rid, body in bodies.items():
+            x, y, _ = self.world.robot_pose(rid)
+            body.pose.position.x, body.pose.position.y = x, y
+            color = AFFILIATION_COLORS.get(self.affiliation[rid], NO_ROLE_COLOR) if rid in frame.active_ids \
+                else STOPPED_COLOR
+            body.color.r, body.color.g, body.color.b = color[:3]
+        points, colors = [], []
+        for view in self.world.entity_views():
+            if view.state in ENTITY_COLORS:
+                points.append(Point(x=view.x, y=view.y, z=0.3 if view.state == CARRIED else 0.1))
+                r, g, b, a = ENTITY_COLORS[view.state]
+                colors.append(ColorRGBA(r=r, g=g, b=b, a=a))
+        dots.points, dots.colors = points, colors
+        return MarkerArray(markers=[*static, *bodies.values(), dots])
+
+    def _make_markers(self) -> tuple[list[Marker], dict[int, Marker], Marker]:
+        """The markers of ``_markers``: the static ones (outline, home), one per robot, the entities' list."""
 
         def marker(ns: str, mid: int, kind: int) -> Marker:
             m = Marker()
-            m.header.stamp = time_msg(frame.stamp_ns)
             m.header.frame_id = "map"
             m.ns, m.id, m.type, m.action = ns, mid, kind, Marker.ADD
             m.pose.orientation.w = 1.0
@@ -390,32 +413,20 @@ class WorldSim(LeanNode):
         outline.color.r = outline.color.g = outline.color.b = 0.8
         for x, y in ((-1, -1), (1, -1), (1, 1), (-1, 1), (-1, -1)):
             outline.points.append(Point(x=x * f.width / 2.0, y=y * f.height / 2.0))
-        markers.append(outline)
         home = marker("home", 0, Marker.CYLINDER)
         home.scale.x = home.scale.y = 2.0 * f.home_radius
         home.scale.z = 0.01
         home.color.r, home.color.g, home.color.b, home.color.a = 0.9, 0.9, 0.6, 0.5
-        markers.append(home)
+        bodies = {}
         for rid in self.links:
             body = marker("robots", rid, Marker.CYLINDER)
-            x, y, _ = self.world.robot_pose(rid)
-            body.pose.position.x, body.pose.position.y, body.pose.position.z = x, y, 0.1
-            radius = self.world.robots[rid].spec.radius
-            body.scale.x = body.scale.y = 2.0 * radius
+            body.pose.position.z = 0.1
+            body.scale.x = body.scale.y = 2.0 * self.world.robots[rid].spec.radius
             body.scale.z = 0.2
-            color = AFFILIATION_COLORS.get(self.affiliation[rid], NO_ROLE_COLOR) if rid in frame.active_ids \
-                else STOPPED_COLOR
-            body.color.r, body.color.g, body.color.b = color[:3]
-            markers.append(body)
+            bodies[rid] = body
         dots = marker("entities", 0, Marker.SPHERE_LIST)
         dots.scale.x = dots.scale.y = dots.scale.z = 2.0 * self.scenario.entities.radius
-        for view in self.world.entity_views():
-            if view.state in ENTITY_COLORS:
-                dots.points.append(Point(x=view.x, y=view.y, z=0.3 if view.state == CARRIED else 0.1))
-                r, g, b, a = ENTITY_COLORS[view.state]
-                dots.colors.append(ColorRGBA(r=r, g=g, b=b, a=a))
-        markers.append(dots)
-        return MarkerArray(markers=markers)
+        return [outline, home], bodies, dots
 
     def record_crash(self, exc: BaseException) -> None:
         """Note an unexpected exception (trial, sim time, error) in the summary, with the crash exit code."""
