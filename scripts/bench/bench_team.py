@@ -355,10 +355,12 @@ def main() -> int:
     options = TeamOptions(scenario=args.scenario, trials=args.trials, seed=args.seed, record=args.record,
                           control_period=args.control_period, executor=args.executor,
                           robots_per_process=args.robots_per_process, progress=False)
+    if args.robots and args.floor:
+        print(f"the team against its lockstep floor: m = {', '.join(map(str, args.robots))}, lockstep, tick "
+              f"{args.control_period:g} s, {args.rounds} rounds", flush=True)
+        return _ceiling(args, options)
     print(f"scenario: {args.scenario.name}, lockstep, tick {args.control_period:g} s, {args.trials} trials, "
           f"recorder {'on' if args.record else 'off'}", flush=True)
-    if args.robots and args.floor:
-        return _ceiling(args, options)
     if args.robots:
         return _sweep(args, options)
     if args.ticks and not args.robots:

@@ -27,7 +27,13 @@ def test_the_bytes_give_the_messages_views(frame_id, count):
     views = _views(count, np.random.default_rng([count, len(frame_id)]))
     msg = entity_array_msg(1_234_567_891_234, 7, views)
     msg.header.frame_id = frame_id
-    assert entities_from_cdr(serialize_message(msg)) == (1_234_567_891_234, views)
+    assert entities_from_cdr(serialize_message(msg)) == (1_234_567_891_234, tuple(views))
+
+
+def test_the_same_bytes_give_the_same_views_once_read():
+    """Robots sharing a process each receive the list: it is read once, equal bytes give the same object."""
+    data = serialize_message(entity_array_msg(5, 0, _views(50, np.random.default_rng(3))))
+    assert entities_from_cdr(bytes(data)) is entities_from_cdr(bytes(data))
 
 
 def test_a_cut_or_foreign_buffer_is_refused():

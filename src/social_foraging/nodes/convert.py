@@ -6,6 +6,7 @@ can ignore it (with a throttled warning) instead of feeding it to the core.
 
 from __future__ import annotations
 
+import functools
 import math
 import struct
 
@@ -127,11 +128,13 @@ def _align(offset: int, size: int) -> int:
     return (offset + size - 1) // size * size
 
 
-def entities_from_cdr(data: bytes) -> tuple[int, list[EntityView]] | None:
+@functools.lru_cache(maxsize=4)
+def entities_from_cdr(data: bytes) -> tuple[int, tuple[EntityView, ...]] | None:
     """(stamp in ns, entity views) of a serialized EntityArray, read straight from its CDR bytes (a
     robot reads hundreds of entities per update: building a Python message of each cost a tenth of its
     time); None when the bytes are not a whole EntityArray, or a position is not finite, a state is unknown
-    or an id is 0 or repeats."""
+    or an id is 0 or repeats. Robots sharing a process each receive the same bytes: the immutable result
+    of the last few distinct messages is kept, so the process reads each list once."""
     order = _ENCAPSULATION.get(bytes(data[:2]))
     if order is None:
         return None
@@ -153,7 +156,7 @@ def entities_from_cdr(data: bytes) -> tuple[int, list[EntityView]] | None:
     except struct.error:
         return None
     views = _entity_views(rows)
-    return (sec * NS_PER_S + nanosec, views) if views is not None else None
+    return (sec * NS_PER_S + nanosec, tuple(views)) if views is not None else None
 
 
 def _entity_views(rows) -> list[EntityView] | None:
