@@ -16,7 +16,7 @@ import time
 
 import rclpy  # noqa: F401 - loads librcl and librcutils, which ctypes then finds by name
 from rclpy.exceptions import InvalidHandle
-from rclpy.executors import SingleThreadedExecutor, await_or_execute
+from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor, await_or_execute
 
 RMW_GID_STORAGE_SIZE = 16  # Jazzy's rmw
 RCL_RET_OK = 0
@@ -104,6 +104,8 @@ class GidTakingExecutor(SingleThreadedExecutor):
     def _wait_for_ready_callbacks(self, *args, **kwargs):
         if self._gather_s > 0:
             time.sleep(self._gather_s)
+            if not self._context.ok():      # shut down (a signal) meanwhile: as rclpy's own wait says it
+                raise ExternalShutdownException()
         yield from super()._wait_for_ready_callbacks(*args, **kwargs)
 
     def _take_subscription(self, sub):
