@@ -12,10 +12,11 @@ publication sequence number and ``publisher_gid`` (16 bytes, as in
 from __future__ import annotations
 
 import ctypes
+import time
 
 import rclpy  # noqa: F401 - loads librcl and librcutils, which ctypes then finds by name
 from rclpy.exceptions import InvalidHandle
-from rclpy.executors import SingleThreadedExecutor, await_or_execute
+from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor, await_or_execute
 
 RMW_GID_STORAGE_SIZE = 16  # Jazzy's rmw
 RCL_RET_OK = 0
@@ -79,27 +80,53 @@ class _SerializedTake:
         }
 
 
+# Messages taken from one ready raw subscription per wake-up: every one waiting, up to this bound (so one
+# busy topic cannot starve the others). rclpy takes one message per subscription per wait otherwise, and
+# rebuilding the wait set in Python cost the recorder three quarters of its CPU (docs/benchmarks.md).
+MAX_TAKEN_PER_WAKE = 256
+
+
 class GidTakingExecutor(SingleThreadedExecutor):
     """A single-threaded executor that takes every raw subscription's messages with the publisher's
-    gid in the info dict; the callbacks of raw subscriptions must take ``(data, info)``."""
+    gid in the info dict; the callbacks of raw subscriptions must take ``(data, info)``. A ready raw
+    subscription is drained (up to ``MAX_TAKEN_PER_WAKE``) per wake-up, in order.
 
-    def __init__(self, *args, **kwargs) -> None:
+    ``gather_s`` > 0: before each new wait, sleep that long, so that one wait (and one rebuild of the
+    wait set, in Python) serves every message that arrived meanwhile instead of a wait per message. The
+    messages wait in their readers' queues (DDS acknowledges them on receipt), so none is lost while
+    the queues hold ``gather_s`` of traffic."""
+
+    def __init__(self, *args, gather_s: float = 0.0, **kwargs) -> None:
         super().__init__(*args, **kwargs)
         self._take_serialized = _SerializedTake()
+        self._gather_s = gather_s
+
+    def _wait_for_ready_callbacks(self, *args, **kwargs):
+        if self._gather_s > 0:
+            time.sleep(self._gather_s)
+            if not self._context.ok():      # shut down (a signal) meanwhile: as rclpy's own wait says it
+                raise ExternalShutdownException()
+        yield from super()._wait_for_ready_callbacks(*args, **kwargs)
 
     def _take_subscription(self, sub):
         # Overrides rclpy's (7.1) take of one ready subscription; the others keep it.
         if not sub.raw:
             return super()._take_subscription(sub)
+        taken = []
         try:
             with sub.handle:
-                taken = self._take_serialized(sub.handle.pointer)
+                while len(taken) < MAX_TAKEN_PER_WAKE:
+                    message = self._take_serialized(sub.handle.pointer)
+                    if message is None:
+                        break
+                    taken.append(message)
         except InvalidHandle:  # destroyed meanwhile, as rclpy's own take allows
-            return None
-        if taken is None:
+            pass
+        if not taken:
             return None
 
         async def _execute():
-            await await_or_execute(sub.callback, *taken)
+            for message in taken:
+                await await_or_execute(sub.callback, *message)
 
         return _execute

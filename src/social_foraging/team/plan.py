@@ -43,7 +43,7 @@ def validate(options: TeamOptions) -> Scenario:
                "must be 0 (never) or longer than the step timeout"),
               ("--condition", options.condition in CONDITIONS, "must be social or non_social"),
               ("--executor", options.executor in EXECUTORS, f"must be one of {', '.join(EXECUTORS)}"),
-              ("--robots-per-process", options.robots_per_process >= 1, "must be >= 1"),
+              ("--robots-per-process", options.robots_per_process >= 0, "must be >= 0 (0: by team size)"),
               ("--pose-source", options.pose_source in POSE_SOURCES,
                "must be team_poses or pose_topics"),
               ("--domain-id", options.domain_id is None or 0 <= options.domain_id <= 101, "must be in 0..101"))
@@ -60,12 +60,15 @@ def validate(options: TeamOptions) -> Scenario:
 
 
 def recorded_topics(scenario: Scenario, view: bool = False) -> list[str]:
-    """What the bag keeps: every topic of the team except the lockstep handshake (/world/tick and
-    /robot_N/step_ack say nothing about the trial and would be a third of the messages); with the view,
-    its markers too (the scene, roles and targets included, for a bag opened in Foxglove or RViz)."""
-    topics = ["/clock", "/world/entities", "/world/trial", "/world/markers"] + (["/view/markers"] if view else [])
+    """What the bag keeps: the world's ticks (each with every active robot's pose: one message per tick
+    instead of m pose topics, which the world then need not publish), every robot's step_ack (the command
+    and gripper requests the world applied; cmd_vel and gripper repeat them, and are then not published),
+    the entities, trial events, markers, roles and actions; with the view, its markers too (the scene,
+    roles and targets included, for a bag opened in Foxglove or RViz)."""
+    topics = ["/clock", "/world/tick", "/world/entities", "/world/trial", "/world/markers"] + (
+        ["/view/markers"] if view else [])
     for robot in scenario.robots:
-        topics += [f"/robot_{robot.id}/{name}" for name in ("pose", "cmd_vel", "gripper", "role", "action")]
+        topics += [f"/robot_{robot.id}/{name}" for name in ("step_ack", "role", "action")]
     return topics
 
 
