@@ -1,5 +1,5 @@
 #!/usr/bin/env python3
-"""Profile: where a lockstep team's time goes, per robot per tick (not a timed test; needs py-spy).
+"""Profile: where a lockstep team's time goes, per robot per tick (not a timed test; py-spy, from the lock).
 
     python scripts/bench/profile_team.py [--scenario team_20] [--no-record] [--seconds 5] [--trials 2]
 
@@ -149,7 +149,7 @@ def main() -> int:
     parser.add_argument("--no-record", action="store_true", help="without the recorder")
     args = parser.parse_args()
     if shutil.which("py-spy") is None:
-        raise InputError("PATH", "py-spy", "not found: pip install py-spy (a profiler; not a dependency)")
+        raise InputError("PATH", "py-spy", "not found: make setup installs it (requirements.lock), or pip install py-spy==0.4.4")
     with tempfile.TemporaryDirectory(prefix="profile_team_") as scratch:
         run_dir, out = Path(scratch) / "run", Path(scratch)
         team = subprocess.Popen([sys.executable, str(Path(__file__).resolve().parents[1] / "run_team.py"),
