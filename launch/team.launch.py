@@ -1,7 +1,7 @@
 """Launch the foraging team from one parameter file: world_sim, the robots and, optionally, the recorder.
 
     ros2 launch social_foraging team.launch.py params_file:=<run>/team_params.yaml \\
-        [robots_per_process:=1] [record:=true] [bag:=bags/<name>.mcap] [view:=8765]
+        [robots_per_process:=0] [record:=true] [bag:=bags/<name>.mcap] [view:=8765]
 
 The parameter file comes from ``social-foraging team --params-only --run-dir <run>`` (or
 ``python scripts/run_team.py --params-only``), which trains or finds the policy and writes the file.
@@ -70,8 +70,9 @@ def generate_launch_description() -> LaunchDescription:
     """The launch arguments, then the team's nodes from the parameter file."""
     return LaunchDescription([
         DeclareLaunchArgument("params_file", description="the team's parameter file (team_params.yaml)"),
-        DeclareLaunchArgument("robots_per_process", default_value="1",
-                              description="robot nodes per process, sharing one DDS participant"),
+        DeclareLaunchArgument("robots_per_process", default_value="0",
+                              description="robot nodes per process, sharing one DDS participant "
+                                          "(0: run_team's choice by team size)"),
         DeclareLaunchArgument("record", default_value="true", description="start the recorder"),
         DeclareLaunchArgument("bag", default_value="", description="bag file (default bags/<scenario>_<time>.mcap)"),
         DeclareLaunchArgument("view", default_value="", description="port of the live Foxglove view ('' = none)"),
