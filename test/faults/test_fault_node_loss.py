@@ -50,12 +50,13 @@ def test_world_killed_ends_the_run_with_one_problem_line_and_a_valid_bag(fault_t
     assert "Traceback" not in team.stderr
     assert process_group_members(group) == [], "children of run_team are left"
     topics = finalized_bag_messages(bag)
-    # Robots act on the world's ticks only (one /clock each): one answer (the tick's command) per tick,
-    # none once the clock has stopped (the slack: /clock is volatile, the recorder may join a few ticks
-    # late, and a re-sent tick is answered again).
+    # Robots act on the world's ticks only (one /clock each): they answer no tick the world did not send,
+    # none once the clock has stopped (the slack: /clock is volatile and the recorder may join a few ticks
+    # late). A re-sent tick is answered again, so the answers are counted by the tick they answer.
     clocks = len(topics["/clock"])
     for rid in (1, 2, 3):
-        assert 0 < len(topics[f"/robot_{rid}/step_ack"]) <= clocks + 5, rid
+        answered = {ack.tick for ack in topics[f"/robot_{rid}/step_ack"]}
+        assert 0 < len(answered) <= clocks + 5, rid
 
 
 def test_recorder_killed_the_team_finishes_and_the_bag_reads_to_its_last_chunk(fault_team, tmp_path):
