@@ -106,22 +106,25 @@ def test_two_runs_at_once_do_not_see_each_other(fault_team, tmp_path):
     trials = 8
     runs = [TeamRun(["--scenario", str(scenario), "--policy", str(policy), "--trials", str(trials), "--seed",
                      str(seed), "--no-record"], tmp_path / f"run_seed{seed}", None) for seed in (0, 1)]
-    seen = []
     try:
         for run in runs:
             run.wait_until(lambda: run.processes() is not None, 60, "processes.json")
         domains = [run.processes()["domain_id"] for run in runs]
         assert domains[0] != domains[1]
-        # Both probes join at once, as the nodes start: probing one domain after the other let the second
-        # run finish its trials (its nodes gone) before its probe was there, on a loaded machine.
+        # Both probes join at once, as the nodes start, and each keeps the most copies of every name it has
+        # seen: a run may finish its trials (its nodes gone) before the other's probe has seen all of its own.
         probes = [Probe(domain, name="isolation_probe") for domain in domains]
+        seen = [Counter() for _ in probes]
         try:
-            deadline = time.monotonic() + 30.0
-            while not all(set(OWN_NODES) <= set(probe.node.get_node_names_and_namespaces()) for probe in probes):
-                assert time.monotonic() < deadline, "the runs' own nodes were not discovered"
+            deadline, settled = time.monotonic() + 30.0, None
+            while settled is None or time.monotonic() < settled:
+                for probe, most in zip(probes, seen):
+                    most |= Counter(n for n in probe.node.get_node_names_and_namespaces() if n[0] != "isolation_probe")
+                if settled is None and all(set(OWN_NODES) <= set(most) for most in seen):
+                    settled = time.monotonic() + 1.0     # time for any foreign node to show up as well
+                assert settled is not None or time.monotonic() < deadline, ("the runs' own nodes were not discovered",
+                                                                            seen)
                 time.sleep(0.1)
-            time.sleep(1.0)       # time for any foreign node to show up as well
-            seen = [probe.node.get_node_names_and_namespaces() for probe in probes]
         finally:
             for probe in probes:
                 probe.close()
@@ -130,11 +133,11 @@ def test_two_runs_at_once_do_not_see_each_other(fault_team, tmp_path):
         for run in runs:
             run.close()
     assert codes == [0, 0], [run.stdout + run.stderr for run in runs]
-    for nodes in seen:
+    for most in seen:
         # Both runs name their nodes alike, so the other run's would show up as a second copy (or an unknown
-        # name). Each was seen once while the probe waited; a run may finish before this snapshot (fewer names).
-        extra = Counter(n for n in nodes if n[0] != "isolation_probe") - Counter(OWN_NODES)
-        assert not extra, nodes
+        # name): each name was seen at most once at a time.
+        extra = most - Counter(OWN_NODES)
+        assert not extra, most
     for seed, run in zip((0, 1), runs):
         got = [t["completion_time"] for t in json.loads((run.run_dir / "world.json").read_text())["trials"]]
         assert got == _alone_completion_times(scenario, policy, trials, seed), seed

@@ -46,6 +46,7 @@ class FoxgloveClient:
         self.channels: dict[str, dict] = {}
         self.subscriptions: dict[int, dict] = {}
         self.times: list[int] = []
+        self.backlog: list[tuple[str, int, bytes]] = []   # messages one call did not accept, for the next
 
     def _receive(self, timeout: float):
         data = self.socket.recv(timeout=timeout)
@@ -89,7 +90,8 @@ class FoxgloveClient:
 
     def messages(self, count: int, deadline: float = 60.0, accept=lambda topic, log_time, payload: True):
         """The next ``count`` messages (topic, log time ns, payload) of the subscribed channels that ``accept``."""
-        found = []
+        found = [m for m in self.backlog if accept(*m)][:count]
+        self.backlog = [m for m in self.backlog if not any(m is f for f in found)]
         end = time.monotonic() + deadline
         while len(found) < count:
             if time.monotonic() > end:
@@ -103,6 +105,8 @@ class FoxgloveClient:
                 topic = self.subscriptions[sid]["topic"]
                 if accept(topic, log_time, payload):
                     found.append((topic, log_time, payload))
+                else:
+                    self.backlog.append((topic, log_time, payload))
         return found
 
     def close(self) -> None:

@@ -27,6 +27,7 @@ rclpy = pytest.importorskip("rclpy")
 pytest.importorskip("social_foraging_interfaces.msg")
 pytest.importorskip("foxglove")
 
+from rclpy._rclpy_pybind11 import NodeNameNonExistentError  # noqa: E402
 from foxglove_client import FoxgloveClient, protobuf_class  # noqa: E402
 from ros_domains import DomainClaim  # noqa: E402
 from team_support import REPO, RUN_TEAM, SMALL_SCENARIO, ros_env, train_small_policy  # noqa: E402
@@ -94,9 +95,18 @@ class TickRecorder:
             time.sleep(0.02)
         return min(self.poses)
 
-    def view_subscriptions(self) -> set[str]:
-        """The topics the view node subscribes to, as the graph says."""
-        return {name for name, _ in self.node.get_subscriber_names_and_types_by_node("view", "/")}
+    def view_subscriptions(self, deadline: float = 60.0) -> set[str]:
+        """The topics the view node subscribes to, as the graph says, once it shows the view's tick subscription."""
+        end = time.monotonic() + deadline
+        while True:
+            try:
+                topics = {name for name, _ in self.node.get_subscriber_names_and_types_by_node("view", "/")}
+            except NodeNameNonExistentError:       # not discovered yet
+                topics = set()
+            if "/world/tick" in topics:
+                return topics
+            assert time.monotonic() < end, f"the view's subscriptions not discovered: {topics}"
+            time.sleep(0.1)
 
     def close(self) -> None:
         self.stopping = True          # the spin loop ends within one spin_once, then the node goes
@@ -125,7 +135,7 @@ def team(tmp_path_factory):
     port = free_port()
     bag = root / "team.mcap"
     argv = [sys.executable, str(RUN_TEAM), "--no-progress", "--domain-id", str(claim.domain), "--scenario",
-            str(SMALL_SCENARIO), "--trials", "2", "--policy", str(policy), "--bag", str(bag), "--run-dir",
+            str(SMALL_SCENARIO), "--trials", "10", "--policy", str(policy), "--bag", str(bag), "--run-dir",
             str(root / "run"), "--view", str(port)]
     ticks = TickRecorder(claim.domain)
     child = subprocess.Popen(argv, env=ros_env(claim.domain), stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
@@ -133,7 +143,11 @@ def team(tmp_path_factory):
     client = None
     try:
         client = FoxgloveClient(port, deadline=120)
-        yield {"client": client, "ticks": ticks, "child": child, "bag": bag, "root": root}
+        # Subscribed from the start: a short run may be over before a later test would subscribe.
+        client.wait_for_channels(["/robot_1/role"], deadline=60)
+        client.subscribe("/robot_1/role")
+        view_topics = ticks.view_subscriptions()     # while the view node runs
+        yield {"client": client, "ticks": ticks, "child": child, "bag": bag, "root": root, "view_topics": view_topics}
     finally:
         if client is not None:
             client.close()
@@ -171,7 +185,7 @@ def test_the_live_scene_follows_the_tick_snapshot_tick_by_tick(team):
     client.subscribe("/scene")
     # Scenes of ticks this process may have joined too late for are left out (discovery takes a while).
     first = ticks.first_stamp()
-    scenes = client.messages(SCENES, accept=lambda _topic, log_time, _payload: log_time > first)
+    scenes = client.messages(SCENES, accept=lambda topic, log_time, _payload: topic == "/scene" and log_time > first)
     stamps = []
     for _, log_time, payload in scenes:
         update = decode.FromString(payload)
@@ -188,13 +202,12 @@ def test_the_live_scene_follows_the_tick_snapshot_tick_by_tick(team):
     assert stamps == sorted(set(stamps)), "scenes go forward in sim time, one per tick shown"
     assert client.times and client.times[-1] >= stamps[0]           # the server's clock is the sim clock
     # The view reads the snapshot, never the per-robot pose topics (which its subscription would turn on).
-    subscribed = ticks.view_subscriptions()
+    subscribed = team["view_topics"]
     assert "/world/tick" in subscribed and not [t for t in subscribed if t.endswith("/pose")], subscribed
 
 
 def test_the_role_records_reach_the_client_with_their_values(team):
-    client = team["client"]
-    client.subscribe("/robot_1/role")
+    client = team["client"]    # subscribed to /robot_1/role by the fixture
     _, log_time, payload = client.messages(1, accept=lambda topic, *_: topic == "/robot_1/role")[0]
     record = json.loads(payload)
     assert record["robot_id"] == 1 and record["role"] in ("picker", "sweeper")
