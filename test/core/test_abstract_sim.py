@@ -8,7 +8,8 @@ import pytest
 from social_foraging.core.learners import table_arrays
 from social_foraging.core.q_table import CHOSEN, ETA, PATH_Q
 from social_foraging.core.scenario import place_entities
-from social_foraging.core.trainer import COMPONENTS, Condition, run_experiment, start_positions
+from social_foraging.core.condition import COMPONENTS
+from social_foraging.core.trainer import Condition, run_experiment, start_positions
 from social_foraging.scenario_file import load_scenario
 
 SCENARIOS = Path(__file__).resolve().parents[2] / "config" / "scenarios"

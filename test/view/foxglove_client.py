@@ -90,8 +90,10 @@ class FoxgloveClient:
 
     def messages(self, count: int, deadline: float = 60.0, accept=lambda topic, log_time, payload: True):
         """The next ``count`` messages (topic, log time ns, payload) of the subscribed channels that ``accept``."""
-        found = [m for m in self.backlog if accept(*m)][:count]
-        self.backlog = [m for m in self.backlog if not any(m is f for f in found)]
+        found, kept = [], []
+        for message in self.backlog:
+            (found if len(found) < count and accept(*message) else kept).append(message)
+        self.backlog = kept
         end = time.monotonic() + deadline
         while len(found) < count:
             if time.monotonic() > end:

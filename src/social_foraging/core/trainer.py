@@ -8,7 +8,7 @@ Python (``fast=False``); both give identical results for the same generator stat
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, fields, replace
+from dataclasses import dataclass
 
 import numpy as np
 from numba.typed import List
@@ -17,7 +17,7 @@ from social_foraging.core import abstract_sim as sim
 from social_foraging.core import kernels
 from social_foraging.core.abstract_state import StateEncoding, state_encoding
 from social_foraging.core.actions import N_ACTIONS, N_ROLES, static_action_mask
-from social_foraging.core.condition import COMPONENTS, CONDITIONS, Condition
+from social_foraging.core.condition import Condition
 from social_foraging.core.learners import clone_team_tables, new_team_tables, visited_set
 from social_foraging.core.observation import robot_generators, search_grid_shape
 from social_foraging.core.q_table import fresh_row

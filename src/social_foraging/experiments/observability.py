@@ -103,7 +103,7 @@ def observed_scenario(scenario, setting: Setting):
 def run_observability_job(job: ObservabilityJob) -> ObservabilityOutcome:
     """Run one experiment with the real core; its streams are the study's for (seed, scenario, experiment)."""
     from social_foraging.core.scenario import place_entities
-    from social_foraging.core.trainer import CONDITIONS as CORE_CONDITIONS
+    from social_foraging.core.condition import CONDITIONS as CORE_CONDITIONS
     from social_foraging.core.trainer import run_experiment
     from social_foraging.experiments.stats import convergence_trial
     from social_foraging.experiments.study import experiment_streams

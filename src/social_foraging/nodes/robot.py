@@ -45,7 +45,7 @@ from social_foraging.core.policy_table import PolicyTables, check_trained_on, lo
 from social_foraging.core.q_table import PATH_Q
 from social_foraging.core.refcounts import use_plain_refcounts
 from social_foraging.core.scenario import ScheduleSpec, scenario_hash
-from social_foraging.core.trainer import CONDITIONS
+from social_foraging.core.condition import CONDITIONS
 from social_foraging.errors import EXIT_BAD_INPUT, EXIT_CRASH, InputError
 from social_foraging.nodes import qos
 from social_foraging.nodes.convert import (entities_from_cdr, pose_from_msg, stamp_ns, team_poses_from_msg, time_msg,

@@ -13,10 +13,11 @@ from pathlib import Path
 import numpy as np
 
 from social_foraging.core.abstract_state import state_encoding
+from social_foraging.core.condition import CONDITIONS, Condition
 from social_foraging.core.policy_table import (PolicyTables, check_trained_on, load_policy, policy_cache_key,
                                                save_policy, tables_from_result)
 from social_foraging.core.scenario import Scenario, experiment_placement, scenario_hash
-from social_foraging.core.trainer import CONDITIONS, Condition, run_experiment
+from social_foraging.core.trainer import run_experiment
 from social_foraging.errors import InputError
 from social_foraging.team.options import TeamOptions
 

@@ -13,9 +13,10 @@ from pathlib import Path
 import numpy as np
 
 from social_foraging.core.abstract_state import state_encoding
+from social_foraging.core.condition import CONDITIONS, Condition
 from social_foraging.core.policy_table import PolicyTables, load_policy, save_policy
 from social_foraging.core.scenario import Scenario
-from social_foraging.core.trainer import CONDITIONS, Condition, completion_time_on_tables
+from social_foraging.core.trainer import completion_time_on_tables
 from social_foraging.errors import EXIT_INTERRUPTED, InputError
 from social_foraging.team.options import TeamOptions
 
