@@ -60,3 +60,18 @@ def write_bytes_atomic(path: str | Path, data: bytes) -> None:
 def write_text_atomic(path: str | Path, text: str) -> None:
     """Write UTF-8 text atomically (newlines written as given)."""
     write_bytes_atomic(path, text.encode("utf-8"))
+
+
+def remove_unfinished(directory: str | Path) -> list[str]:
+    """Remove the temporary files that writers killed mid-write left in ``directory`` (not below it).
+
+    Only for a directory no writer is using any more: a process stopped by SIGKILL between its
+    temporary write and the rename leaves ``.NAME.XXXX.tmp``, the file it wrote stays as it was.
+    Returns the names removed.
+    """
+    removed = []
+    for candidate in sorted(Path(directory).glob(".*.tmp")):
+        if candidate.is_file():
+            candidate.unlink(missing_ok=True)
+            removed.append(candidate.name)
+    return removed

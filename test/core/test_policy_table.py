@@ -149,3 +149,27 @@ def test_failed_save_keeps_old_file(tmp_path, learned, monkeypatch):
         save_policy(path, tables)
     assert path.read_bytes() == before
     assert [p.name for p in tmp_path.iterdir()] == ["policy.npz"]
+
+
+def test_a_writer_killed_mid_write_leaves_the_old_file_and_its_temporary_is_removable(tmp_path):
+    """SIGKILL between the temporary write and the rename: the file keeps its old bytes, and
+    ``remove_unfinished`` (what run_team calls once its nodes are gone) removes the orphan only."""
+    import signal
+    import subprocess
+    import sys
+    from social_foraging.atomic_write import remove_unfinished, write_text_atomic
+    target = tmp_path / "policy_robot_1.npz"
+    write_text_atomic(target, "old")
+    (tmp_path / "notes.txt").write_text("kept")
+    code = ("import sys, time; from social_foraging.atomic_write import atomic_file\n"
+            "with atomic_file(sys.argv[1]) as f:\n"
+            "    f.write(b'half'); f.flush(); print('writing', flush=True); time.sleep(60)\n")
+    writer = subprocess.Popen([sys.executable, "-c", code, str(target)], stdout=subprocess.PIPE, text=True)
+    assert writer.stdout.readline() == "writing\n"
+    writer.send_signal(signal.SIGKILL)
+    writer.wait(timeout=10)
+    orphans = [p.name for p in tmp_path.glob(".*.tmp")]
+    assert len(orphans) == 1 and orphans[0].startswith(".policy_robot_1.npz.")
+    assert remove_unfinished(tmp_path) == orphans
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["notes.txt", "policy_robot_1.npz"]
+    assert target.read_text() == "old"

@@ -102,37 +102,45 @@ def test_a_claim_passes_by_a_domain_where_a_foreign_node_is_alive(tmp_path):
 
 
 def test_two_runs_at_once_do_not_see_each_other(fault_team, tmp_path):
+    """Two runs started together, with no --domain-id, get different domains, see only their own nodes and
+    reproduce the trials their team gives alone.
+
+    Each run has more trials than it can finish while the probes look, and is stopped by Ctrl-C once both
+    probes have seen all of their run's nodes: how fast a run ends never decides what a probe sees.
+    """
     scenario, policy = fault_team
-    trials = 8
-    runs = [TeamRun(["--scenario", str(scenario), "--policy", str(policy), "--trials", str(trials), "--seed",
+    runs = [TeamRun(["--scenario", str(scenario), "--policy", str(policy), "--trials", "100000", "--seed",
                      str(seed), "--no-record"], tmp_path / f"run_seed{seed}", None) for seed in (0, 1)]
     try:
         for run in runs:
             run.wait_until(lambda: run.processes() is not None, 60, "processes.json")
         domains = [run.processes()["domain_id"] for run in runs]
         assert domains[0] != domains[1]
-        # Both probes join at once, as the nodes start, and each keeps the most copies of every name it has
-        # seen: a run may finish its trials (its nodes gone) before the other's probe has seen all of its own.
         probes = [Probe(domain, name="isolation_probe") for domain in domains]
-        seen = [Counter() for _ in probes]
+        seen = [Counter() for _ in probes]    # the most copies of each node name a probe saw at once
         try:
-            deadline, settled = time.monotonic() + 30.0, None
+            deadline, settled = time.monotonic() + 60.0, None
             while settled is None or time.monotonic() < settled:
                 for probe, most in zip(probes, seen):
                     most |= Counter(n for n in probe.node.get_node_names_and_namespaces() if n[0] != "isolation_probe")
                 if settled is None and all(set(OWN_NODES) <= set(most) for most in seen):
                     settled = time.monotonic() + 1.0     # time for any foreign node to show up as well
                 assert settled is not None or time.monotonic() < deadline, ("the runs' own nodes were not discovered",
-                                                                            seen)
+                                                                            seen, [run.stdout for run in runs])
+                assert all(run.child.poll() is None for run in runs), [run.stdout + run.stderr for run in runs]
                 time.sleep(0.1)
         finally:
             for probe in probes:
                 probe.close()
-        codes = [run.wait(timeout=120) for run in runs]
+        for run in runs:
+            run.wait_until(lambda: len((run.world_summary() or {"trials": []})["trials"]) >= 2, 90, "two trials")
+            os.killpg(run.child.pid, signal.SIGINT)
+        codes = [run.wait(timeout=60) for run in runs]
     finally:
         for run in runs:
             run.close()
-    assert codes == [0, 0], [run.stdout + run.stderr for run in runs]
+    assert all("problem: interrupted by signal 2" in run.stdout for run in runs), \
+        [(code, run.stdout + run.stderr) for code, run in zip(codes, runs)]
     for most in seen:
         # Both runs name their nodes alike, so the other run's would show up as a second copy (or an unknown
         # name): each name was seen at most once at a time.
@@ -140,4 +148,4 @@ def test_two_runs_at_once_do_not_see_each_other(fault_team, tmp_path):
         assert not extra, most
     for seed, run in zip((0, 1), runs):
         got = [t["completion_time"] for t in json.loads((run.run_dir / "world.json").read_text())["trials"]]
-        assert got == _alone_completion_times(scenario, policy, trials, seed), seed
+        assert len(got) >= 2 and got == _alone_completion_times(scenario, policy, len(got), seed), seed

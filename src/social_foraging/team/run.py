@@ -12,7 +12,7 @@ from pathlib import Path
 
 from social_foraging.core.policy_table import PolicyTables
 from social_foraging.core.scenario import Scenario
-from social_foraging.atomic_write import write_text_atomic
+from social_foraging.atomic_write import remove_unfinished, write_text_atomic
 from social_foraging.resources import bags_dir
 from social_foraging.team.options import TeamOptions
 from social_foraging.team.placement import (Launcher, NodeProcess, recorder_process, robot_process_groups,
@@ -93,6 +93,10 @@ def run_team(options: TeamOptions, say=print, launcher: Launcher | None = None,
         result.exit_codes = group.codes()
         domain_lock.close()
     _record_exit_codes(run_dir, result.exit_codes, group.signalled)
+    unfinished = remove_unfinished(run_dir)     # every writer is gone: a node stopped mid-write left these
+    if unfinished:
+        result.notes.append(f"removed {len(unfinished)} unfinished temporary files of stopped nodes from {run_dir} "
+                            "(the files they would have replaced are complete)")
     for name, code in result.exit_codes.items():
         line = crash_description(name, code, run_dir, name in group.signalled)
         if line is None:
