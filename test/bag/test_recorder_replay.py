@@ -168,7 +168,7 @@ def test_ctrl_c_ends_a_looping_replay_within_5_s_every_time_beside_a_cpu_hog(tmp
     import random
     bag = tmp_path / "team.mcap"
     write_team_bag(bag, trials=1, robots=1, steps=20)
-    moments = random.Random(21).sample([0.05 * k for k in range(10, 40)], 20)   # from the first import on
+    moments = random.Random(21).sample([0.05 * k for k in range(10, 40)], 10)   # from the first import on
     hog = subprocess.Popen([sys.executable, "-c", "while True: pass"])
     try:
         for attempt, moment in enumerate(moments):

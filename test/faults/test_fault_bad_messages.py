@@ -16,7 +16,9 @@ from __future__ import annotations
 
 import json
 import math
+import os
 import re
+import signal
 import time
 
 import pytest
@@ -29,7 +31,6 @@ from fault_support import Probe, TeamRun, free_domain  # noqa: E402
 pytestmark = [pytest.mark.ros, pytest.mark.slow]
 INJECT_PERIOD = 0.05        # s between bursts: each kind ~20 times a second
 WARN_PERIOD = 2.0           # the nodes' throttle period
-TRIALS = 20
 ROGUE_TICK = 10 ** 9        # the tick number of injected ticks
 
 
@@ -118,50 +119,63 @@ def _warnings(log: str, text: str) -> int:
     return len(re.findall(re.escape(text), log))
 
 
+EXPECTED = [("robot_1", "/world/tick: pose snapshot with a non-finite number"),
+            ("robot_3", "/world/tick: pose snapshot with a non-finite number"),
+            ("robot_1", "/world/entities: list older than the last one ignored"),
+            ("robot_2", "/world/entities: list with unknown or missing entity ids ignored"),
+            ("robot_3", "/world/entities: list stamped ahead of the sim clock ignored"),
+            ("world_sim", "/robot_1/step_ack: non-finite command ignored"),
+            ("world_sim", "/robot_1/step_ack: request with robot_id 7"),
+            ("world_sim", "/robot_1/step_ack: ack of robot 9 ignored"),
+            # Requests naming entities the world does not have are warned about (a robot's own requests
+            # may be refused for a taken entity; an unknown id is a bad message).
+            ("world_sim", "request naming unknown entities [999] ignored")]
+
+
 def test_injected_bad_messages_are_ignored_with_throttled_warnings_and_the_trials_complete(fault_team, tmp_path):
+    """The team runs more trials than it can finish while the injector works, and is stopped by Ctrl-C once
+    every kind of bad message was warned about: how fast the team is never decides what it was shown."""
     scenario, policy = fault_team
     domain = free_domain()
     run_dir = tmp_path / "run"
     probe = Probe(domain)
-    burst, count = _injector(probe)
+    burst, _ = _injector(probe)
     probe.node.create_timer(INJECT_PERIOD, burst)
-    time.sleep(0.5)
-    # Twenty short trials (the robots exit with the world's run, so its length is their lifetime): long
-    # enough for the injector's publishers to be matched by every node even when discovery is slow.
-    team = TeamRun(["--scenario", str(scenario), "--policy", str(policy), "--trials", str(TRIALS), "--no-record"],
+    team = TeamRun(["--scenario", str(scenario), "--policy", str(policy), "--trials", "100000", "--no-record"],
                    run_dir, domain)
     started = time.monotonic()
+
+    def logs() -> dict[str, str]:
+        return {name: (run_dir / f"{name}.log").read_text() if (run_dir / f"{name}.log").exists() else ""
+                for name in ("world_sim", "robot_1", "robot_2", "robot_3")}
+
+    def everything_warned() -> bool:
+        now = logs()
+        trials = (team.world_summary() or {"trials": []})["trials"]
+        return len(trials) >= 2 and all(_warnings(now[name], text) for name, text in EXPECTED)
+
     try:
-        code = team.wait(timeout=120)
+        team.wait_until(everything_warned, 90, "a warning for every kind of bad message, and two trials")
+        os.killpg(team.child.pid, signal.SIGINT)
+        team.wait(timeout=60)
     finally:
         duration = time.monotonic() - started
         probe.close()
         team.close()
-    assert count["bursts"] > 20, "too little was injected"
-    assert code == 0, team.stdout + team.stderr
+    assert "problem: interrupted by signal 2" in team.stdout, team.stdout + team.stderr
     summary = json.loads((run_dir / "world.json").read_text())
-    assert [t["completed"] for t in summary["trials"]] == [True] * TRIALS
+    trials = summary["trials"]
+    assert len(trials) >= 2 and all(t["completed"] for t in trials)
     # The foreign commands changed nothing: the same trials as the team stepped in one process.
-    assert [t["completion_time"] for t in summary["trials"]] == _alone_completion_times(scenario, policy, TRIALS)
-    assert summary["faults"] == [] and all(t["active_robot_ids"] == [1, 2, 3] for t in summary["trials"])
-    logs = {name: (run_dir / f"{name}.log").read_text() for name in ("world_sim", "robot_1", "robot_2", "robot_3")}
-    for name, log in logs.items():
+    assert [t["completion_time"] for t in trials] == _alone_completion_times(scenario, policy, len(trials))
+    assert summary["faults"] == [] and all(t["active_robot_ids"] == [1, 2, 3] for t in trials)
+    final = logs()
+    for name, log in final.items():
         assert "Traceback" not in log, name
     # The nodes lived for at most ``duration`` s; a throttled warning repeats at most every 2 s.
     most = math.ceil(duration / WARN_PERIOD) + 1
-    expected = [("robot_1", "/world/tick: pose snapshot with a non-finite number"),
-                ("robot_3", "/world/tick: pose snapshot with a non-finite number"),
-                ("robot_1", "/world/entities: list older than the last one ignored"),
-                ("robot_2", "/world/entities: list with unknown or missing entity ids ignored"),
-                ("robot_3", "/world/entities: list stamped ahead of the sim clock ignored"),
-                ("world_sim", "/robot_1/step_ack: non-finite command ignored"),
-                ("world_sim", "/robot_1/step_ack: request with robot_id 7"),
-                ("world_sim", "/robot_1/step_ack: ack of robot 9 ignored")]
-    for name, text in expected:
-        assert 1 <= _warnings(logs[name], text) <= most, (name, text, _warnings(logs[name], text), most)
-    # Requests naming entities the world does not have are warned about (a robot's own requests may
-    # be refused for a taken entity; an unknown id is a bad message).
-    assert 1 <= _warnings(logs["world_sim"], "request naming unknown entities [999] ignored") <= most
+    for name, text in EXPECTED:
+        assert 1 <= _warnings(final[name], text) <= most, (name, text, _warnings(final[name], text), most)
 
 
 def _alone_completion_times(scenario_path, policy_path, trials: int, seed: int = 0) -> list[float]:

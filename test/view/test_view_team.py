@@ -3,9 +3,9 @@ one of its trials.
 
 A Foxglove WebSocket client (``foxglove_client``: the ``websockets`` package speaking Foxglove's protocol)
 checks the advertised channels and schemas, subscribes to the scene and decodes it with protobuf from
-the advertised descriptor; a ROS subscriber in this process records ``/world/tick``. Every robot of a
-scene stands where the tick with the scene's sim-time stamp put it. The bag is then read by mcap's own
-ROS 2 reader and by rosbags, replayed through the view, and rendered into a video.
+the advertised descriptor. Every robot of a scene stands where the tick with the scene's sim-time stamp
+put it, as the bag (which keeps every tick in lockstep) says once the run is over. The bag is read by
+mcap's own ROS 2 reader and by rosbags, replayed through the view, and rendered into a video.
 """
 
 from __future__ import annotations
@@ -47,27 +47,19 @@ def free_port() -> int:
         return probe.getsockname()[1]
 
 
-class TickRecorder:
-    """/world/tick's pose snapshots by stamp, recorded by a node of this process spun in a thread."""
+class GraphProbe:
+    """A node of this process, spun in a thread, that reads the ROS graph of the team's domain."""
 
     def __init__(self, domain: int) -> None:
-        from social_foraging_interfaces.msg import WorldTick
         os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
         self.context = rclpy.Context()
         rclpy.init(context=self.context, domain_id=domain)
-        self.node = rclpy.create_node("view_test_ticks", context=self.context)
+        self.node = rclpy.create_node("view_test_graph", context=self.context)
         self.executor = rclpy.executors.SingleThreadedExecutor(context=self.context)
         self.executor.add_node(self.node)
-        self.poses: dict[int, dict[int, tuple[float, float, float]]] = {}
-        self.node.create_subscription(WorldTick, "/world/tick", self._on_tick, 100)
         self.stopping = False
         self.thread = threading.Thread(target=self._spin, daemon=True)
         self.thread.start()
-
-    def _on_tick(self, tick) -> None:
-        stamp = tick.header.stamp.sec * NS + tick.header.stamp.nanosec
-        p = tick.poses
-        self.poses[stamp] = {int(r): (x, y, yaw) for r, x, y, yaw in zip(p.robot_ids, p.x, p.y, p.yaw)}
 
     def _spin(self) -> None:
         while self.context.ok() and not self.stopping:
@@ -77,23 +69,6 @@ class TickRecorder:
                 if self.context.ok():
                     raise
                 return
-
-    def snapshot(self, stamp: int, deadline: float = 30.0) -> dict:
-        """The snapshot of the tick stamped ``stamp`` (waiting for it to arrive)."""
-        end = time.monotonic() + deadline
-        while stamp not in self.poses:
-            assert time.monotonic() < end, f"no /world/tick stamped {stamp} ({len(self.poses)} ticks: " \
-                f"{sorted(self.poses)[:3]}...; spinning: {self.thread.is_alive()})"
-            time.sleep(0.02)
-        return self.poses[stamp]
-
-    def first_stamp(self, deadline: float = 120.0) -> int:
-        """The stamp of the first tick received: from it on, reliable delivery misses none."""
-        end = time.monotonic() + deadline
-        while not self.poses:
-            assert time.monotonic() < end, "no /world/tick received"
-            time.sleep(0.02)
-        return min(self.poses)
 
     def view_subscriptions(self, deadline: float = 60.0) -> set[str]:
         """The topics the view node subscribes to, as the graph says, once it shows the view's tick subscription."""
@@ -128,7 +103,8 @@ def _stop(child: subprocess.Popen) -> None:
 
 @pytest.fixture(scope="module")
 def team(tmp_path_factory):
-    """A team of three on its own domain, run by run_team.py --view, recording; the client connected."""
+    """A team of three on its own domain, run by run_team.py --view, recording, and what a Foxglove client
+    and the ROS graph showed while it ran (read here: a short run may be over before a later test looks)."""
     root = tmp_path_factory.mktemp("view_team")
     policy = train_small_policy(root / "policy.npz")
     claim = DomainClaim()
@@ -137,22 +113,28 @@ def team(tmp_path_factory):
     argv = [sys.executable, str(RUN_TEAM), "--no-progress", "--domain-id", str(claim.domain), "--scenario",
             str(SMALL_SCENARIO), "--trials", "10", "--policy", str(policy), "--bag", str(bag), "--run-dir",
             str(root / "run"), "--view", str(port)]
-    ticks = TickRecorder(claim.domain)
+    graph = GraphProbe(claim.domain)
     child = subprocess.Popen(argv, env=ros_env(claim.domain), stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
                              text=True, cwd=REPO, start_new_session=True)
     client = None
     try:
         client = FoxgloveClient(port, deadline=120)
-        # Subscribed from the start: a short run may be over before a later test would subscribe.
-        client.wait_for_channels(["/robot_1/role"], deadline=60)
+        channels = client.wait_for_channels(["/scene", "/world/trial", *(f"/robot_{r}/{t}" for r in ROBOTS
+                                                                           for t in ("role", "action"))], deadline=60)
         client.subscribe("/robot_1/role")
-        view_topics = ticks.view_subscriptions()     # while the view node runs
-        yield {"client": client, "ticks": ticks, "child": child, "bag": bag, "root": root, "view_topics": view_topics}
+        client.subscribe("/scene")
+        seen = {"channels": channels, "view_topics": graph.view_subscriptions(),
+                "scenes": client.messages(SCENES, accept=lambda topic, *_: topic == "/scene"),
+                "role": client.messages(1, accept=lambda topic, *_: topic == "/robot_1/role")[0],
+                "times": list(client.times)}
+        client.close()
+        client = None
+        yield {"child": child, "bag": bag, "root": root, **seen}
     finally:
         if client is not None:
             client.close()
         _stop(child)
-        ticks.close()
+        graph.close()
         claim.release()
 
 
@@ -172,9 +154,7 @@ def _same_yaw(a: float, b: float) -> bool:
 
 
 def test_the_live_scene_follows_the_tick_snapshot_tick_by_tick(team):
-    client, ticks = team["client"], team["ticks"]
-    channels = client.wait_for_channels(["/scene", "/world/trial", *(f"/robot_{r}/{t}" for r in ROBOTS
-                                                                      for t in ("role", "action"))])
+    channels = team["channels"]
     scene = channels["/scene"]
     assert (scene["encoding"], scene["schemaName"], scene["schemaEncoding"]) == ("protobuf", "foxglove.SceneUpdate",
                                                                                  "protobuf")
@@ -182,33 +162,30 @@ def test_the_live_scene_follows_the_tick_snapshot_tick_by_tick(team):
     assert (role["encoding"], role["schemaEncoding"]) == ("json", "jsonschema")
     assert "role_q_values" in role["schema"] and "temperature" in role["schema"]
     decode = protobuf_class(scene)
-    client.subscribe("/scene")
-    # Scenes of ticks this process may have joined too late for are left out (discovery takes a while).
-    first = ticks.first_stamp()
-    scenes = client.messages(SCENES, accept=lambda topic, log_time, _payload: topic == "/scene" and log_time > first)
+    team["child"].wait(timeout=180)
+    recorded = _bag_poses(team["bag"])
     stamps = []
-    for _, log_time, payload in scenes:
+    for _, log_time, payload in team["scenes"]:
         update = decode.FromString(payload)
         robot = next(e for e in update.entities if e.id.startswith("robot_"))
         stamp = robot.timestamp.seconds * NS + robot.timestamp.nanos
         assert stamp == log_time
         stamps.append(stamp)
-        snapshot = ticks.snapshot(stamp)
+        snapshot = recorded[stamp]
         shown = _robot_poses(update)
         assert set(shown) == set(snapshot)
         for rid, (x, y, yaw) in snapshot.items():
             assert shown[rid][:2] == (x, y) and _same_yaw(shown[rid][2], yaw), (stamp, rid)
         assert {"field", "home", "parking", "entities", "clock"} <= {e.id for e in update.entities}
     assert stamps == sorted(set(stamps)), "scenes go forward in sim time, one per tick shown"
-    assert client.times and client.times[-1] >= stamps[0]           # the server's clock is the sim clock
+    assert team["times"] and team["times"][-1] >= stamps[0]           # the server's clock is the sim clock
     # The view reads the snapshot, never the per-robot pose topics (which its subscription would turn on).
     subscribed = team["view_topics"]
     assert "/world/tick" in subscribed and not [t for t in subscribed if t.endswith("/pose")], subscribed
 
 
 def test_the_role_records_reach_the_client_with_their_values(team):
-    client = team["client"]    # subscribed to /robot_1/role by the fixture
-    _, log_time, payload = client.messages(1, accept=lambda topic, *_: topic == "/robot_1/role")[0]
+    _, log_time, payload = team["role"]
     record = json.loads(payload)
     assert record["robot_id"] == 1 and record["role"] in ("picker", "sweeper")
     assert set(record["q"]) == {"picker", "sweeper"} and math.isclose(sum(record["probabilities"].values()), 1.0)
@@ -230,12 +207,13 @@ def test_the_run_ends_and_its_bag_holds_the_views_markers_for_any_reader(team):
     assert any(label.startswith("R1 #") for label in labels)
 
 
-def _bag_poses(bag: Path) -> dict[int, dict[int, tuple[float, float]]]:
-    """stamp -> robot -> (x, y) of every /world/tick's pose snapshot, by mcap's ROS 2 reader."""
-    poses: dict[int, dict[int, tuple[float, float]]] = {}
+def _bag_poses(bag: Path) -> dict[int, dict[int, tuple[float, float, float]]]:
+    """stamp -> robot -> (x, y, yaw) of every /world/tick's pose snapshot, by mcap's ROS 2 reader."""
+    poses: dict[int, dict[int, tuple[float, float, float]]] = {}
     for _, tick in _decoded(bag, ["/world/tick"]):
         stamp = tick.header.stamp.sec * NS + tick.header.stamp.nanosec
-        poses[stamp] = {int(r): (x, y) for r, x, y in zip(tick.poses.robot_ids, tick.poses.x, tick.poses.y)}
+        p = tick.poses
+        poses[stamp] = {int(r): (x, y, yaw) for r, x, y, yaw in zip(p.robot_ids, p.x, p.y, p.yaw)}
     return poses
 
 
@@ -253,7 +231,7 @@ def test_a_replayed_bag_serves_the_same_scene(team):
     team["child"].wait(timeout=180)
     bag, port = team["bag"], free_port()
     child = subprocess.Popen([sys.executable, str(REPLAY), str(bag), "--view", str(port), "--rate", "20",
-                              "--start-trial", "1"], env=ros_env(0), stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                              "--start-trial", "9"], env=ros_env(0), stdout=subprocess.PIPE, stderr=subprocess.PIPE,
                              text=True, cwd=REPO, start_new_session=True)
     try:
         client = FoxgloveClient(port, deadline=60)
@@ -263,7 +241,8 @@ def test_a_replayed_bag_serves_the_same_scene(team):
         recorded = _bag_poses(bag)
         for _, log_time, payload in client.messages(SCENES):
             shown = _robot_poses(decode.FromString(payload))
-            assert {rid: p[:2] for rid, p in shown.items()} == recorded[log_time], log_time
+            assert {rid: p[:2] for rid, p in shown.items()} == {rid: p[:2] for rid, p in recorded[log_time].items()}, \
+                log_time
         client.close()
         stdout, stderr = child.communicate(timeout=60)
         assert child.returncode == 0, stderr
