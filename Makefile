@@ -4,6 +4,8 @@ SHELL := /bin/bash
 VENV := .venv
 ACTIVATE := source $(VENV)/bin/activate
 PYTEST_ARGS ?=
+# The suite runs on this many workers, a test file to each at a time (pytest-xdist); 0 runs it in one process.
+TEST_WORKERS ?= 2
 RUN_ARGS ?=
 
 .PHONY: setup run test interfaces lock clean
@@ -17,7 +19,7 @@ run: setup
 	@$(ACTIVATE) && python scripts/run_team.py $(RUN_ARGS)
 
 test: setup
-	@$(ACTIVATE) && python -m pytest $(PYTEST_ARGS)
+	@$(ACTIVATE) && python -m pytest -n $(TEST_WORKERS) --dist loadfile $(PYTEST_ARGS)
 
 # Regenerate requirements.lock from requirements.in in a throw-away venv.
 lock:
