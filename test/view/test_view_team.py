@@ -124,7 +124,8 @@ def team(tmp_path_factory):
         client.subscribe("/robot_1/role")
         client.subscribe("/scene")
         seen = {"channels": channels, "view_topics": graph.view_subscriptions(),
-                "scenes": client.messages(SCENES, accept=lambda topic, *_: topic == "/scene"),
+                # Scenes of the stepping (the view also shows the field before the first tick, at time 0).
+                "scenes": client.messages(SCENES, accept=lambda topic, log_time, _: topic == "/scene" and log_time > 0),
                 "role": client.messages(1, accept=lambda topic, *_: topic == "/robot_1/role")[0],
                 "times": list(client.times)}
         client.close()

@@ -27,7 +27,7 @@ def kernel_source_stamp() -> bytes:
     digest = hashlib.sha256()
     for path in sorted(_KERNEL_FILES):
         with open(path, "rb") as handle:
-            digest.update(path.encode() + b"\0" + handle.read())
+            digest.update(os.path.basename(path).encode() + b"\0" + handle.read())   # a moved checkout keeps its cache
     return digest.digest()
 
 
