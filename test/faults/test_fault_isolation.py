@@ -74,15 +74,14 @@ def test_a_claim_passes_by_a_domain_where_a_foreign_node_is_alive(tmp_path):
     """A ROS node that is not a team run's (a ros2 daemon, a user's tool) lives on a domain: run_team's
     claim, which finds its DDS participant by its discovery port, takes the next one instead and says why."""
     from social_foraging.team.processes import DOMAIN_RANGE, claim_domain, lock_domain, participants_on_domain
-    free = []
+    held = {}      # held until the claim, so that no other run (a test on another worker) takes them meanwhile
     for domain in DOMAIN_RANGE:
         lock = lock_domain(domain)
         if lock is not None:
-            lock.close()
-            free.append(domain)
-        if len(free) == 2:
+            held[domain] = lock
+        if len(held) == 2:
             break
-    busy, quiet = free
+    busy, quiet = held
     foreign = subprocess.Popen([sys.executable, "-c", "import rclpy; from rclpy.node import Node; rclpy.init(); "
                                 "rclpy.spin(Node('foreign_tool'))"], env=ros_env(busy), start_new_session=True)
     try:
@@ -92,11 +91,15 @@ def test_a_claim_passes_by_a_domain_where_a_foreign_node_is_alive(tmp_path):
             time.sleep(0.1)
         assert participants_on_domain(quiet) == 0
         said = []
+        for lock in held.values():
+            lock.close()
         domain, lock = claim_domain(None, candidates=[busy, quiet], say=said.append)
         lock.close()
         assert domain == quiet
         assert said and f"ROS_DOMAIN_ID={busy} is in use on this host (1 DDS participant alive)" in said[0]
     finally:
+        for lock in held.values():
+            lock.close()
         os.killpg(foreign.pid, signal.SIGKILL)
         foreign.wait(timeout=10)
 
