@@ -7,7 +7,7 @@
 A is a git revision of this repository, unpacked with ``git archive`` into a temporary directory; B is this
 checkout's working tree. Each round runs, for every team size, one fresh process per checkout, alternating
 (so the shared machine's drift hits both), pinned to one core, with that checkout's ``src/`` first on
-PYTHONPATH. A process loads the scenario (team_<m>, scenario 2 for m = 5), the policy (trained or taken
+PYTHONPATH (one untimed process per checkout first compiles its kernels). A process loads the scenario (team_<m>, scenario 2 for m = 5), the policy (trained or taken
 from the cache once, before the rounds, by this checkout), runs a few ticks to load the compiled kernels,
 then times ``--ticks`` ticks of the in-process team (``team.in_process.drive_team``) from a fresh world.
 
@@ -132,6 +132,8 @@ def main() -> int:
     runs: dict[tuple[str, int], list[dict]] = {}
     with tempfile.TemporaryDirectory(prefix="bench_in_process_") as scratch:
         roots = {"A": unpack(args.a, Path(scratch)), "B": THIS_CHECKOUT}
+        for root in roots.values():     # an unpacked checkout compiles its kernels once, before any round
+            run_once(root, scenario_for(sizes[0]), policies[sizes[0]], args.seed, 1, 1, core)
         for round_index in range(args.rounds):
             for m in sizes:
                 parts = []

@@ -185,6 +185,11 @@ class RobotAgent:
         self.structure = build_social_structure(scenario)
         self.encoding = state_encoding(scenario)
         self.rank = int(self.structure.rank[self.index])
+        # Only higher-ranked robots' motion is ever read (their right of way, eq. 9's filtering, the abort rule):
+        # the others' poses are not tracked.
+        self.superiors = frozenset(rid for rid in range(1, scenario.n_robots + 1)
+                                   if self.structure.rank[rid - 1] < self.rank)
+        self.radius_of = [0.0] + [scenario.robot_types[r.type].radius for r in scenario.robots]   # by robot id
         social = self.condition.social
         leader = int(self.structure.leader[self.index]) if social else -1
         self.leader_id = leader + 1 if leader >= 0 else 0
@@ -245,9 +250,6 @@ class RobotAgent:
         self._view_cache = (obs.entities, view)
         return view
 
-    def _radius_of(self, robot_id: int) -> float:
-        return self.scenario.robot_types[self.scenario.robots[robot_id - 1].type].radius
-
     def _driving_straight(self, obs: Observation, rid: int) -> tuple | None:
         """The intent estimator's heading of a robot seen driving straight (its displacement over the
         window agrees with its yaw), else None: a robot turning on the spot shows no intent yet."""
@@ -263,8 +265,7 @@ class RobotAgent:
         """Higher-ranked active robots seen approaching something: driving straight, carrying nothing."""
         result = []
         for rid in obs.active_ids:
-            if rid == self.robot_id or rid not in obs.poses or self.structure.rank[rid - 1] >= self.rank \
-                    or rid in view.carrier:
+            if rid not in self.superiors or rid not in obs.poses or rid in view.carriers:
                 continue
             heading = self._driving_straight(obs, rid)
             if heading is not None:
@@ -284,18 +285,17 @@ class RobotAgent:
         for rid, (ox, oy, _) in (obs.poses if obs.proximity is None else obs.proximity).items():
             if rid == self.robot_id:
                 continue
-            other_radius = self._radius_of(rid)
+            other_radius = self.radius_of[rid]
             if math.hypot(ox - x, oy - y) - self.kind.radius - other_radius >= self.gains.avoid_range:
                 continue
-            heading = self.motion.heading(rid, obs.now)
-            moving = heading is not None and heading[4]
-            result.append(Neighbour(ox, oy, other_radius, moving and self.structure.rank[rid - 1] < self.rank))
+            heading = self.motion.heading(rid, obs.now) if rid in self.superiors else None
+            result.append(Neighbour(ox, oy, other_radius, heading is not None and heading[4]))
         return result
 
     def _aligned(self, rid: int, heading: tuple, view: EntityArrays, on_field: np.ndarray) -> int:
         x, y, hx, hy, _ = heading
         return int(kernels.fast().aligned_target(x, y, hx, hy, view.xy, on_field,
-                                                 self._radius_of(rid) + self.scenario.entities.radius))
+                                                 self.radius_of[rid] + self.scenario.entities.radius))
 
     def decision_inputs(self, obs: Observation, view: EntityArrays):
         """State index, masks and filtered target sets of the trainer's DECIDE step: (state index, action mask,
@@ -319,7 +319,7 @@ class RobotAgent:
         s_p1 = len(obs.active_ids) - p2
         state_index = build_abstract_state(self.encoding, singles, clusters, p2, s_p1, mu)
         single_ok = single_raw & ~filtered
-        partner_filtered = np.array([filtered[p] if p >= 0 else False for p in view.partner_index], dtype=np.bool_)
+        partner_filtered = (view.partner_index >= 0) & filtered[view.partner_index]
         cluster_ok = cluster_raw & ~filtered & ~partner_filtered
         mask, roles = available_actions(self.static_mask, int(single_ok.sum()), int(cluster_ok.sum()), p2 > 0)
         return (state_index, mask, roles, single_raw, cluster_raw, single_ok, cluster_ok,
@@ -365,7 +365,7 @@ class RobotAgent:
                 self.intent.forget(rid)
                 self.motion.forget(rid)
         for rid, (x, y, yaw) in obs.poses.items():
-            if rid != self.robot_id:
+            if rid in self.superiors:
                 self.intent.observe(rid, obs.now, x, y, yaw)
         if self.motion is not self.intent and self.robot_id in obs.poses:
             self._track_motion(obs)
@@ -386,7 +386,7 @@ class RobotAgent:
         """Under partial observability: the true poses of the robots within ``motion_zone`` into ``motion``."""
         mx, my, _ = obs.poses[self.robot_id]
         for rid, (x, y, yaw) in obs.proximity.items():
-            if rid == self.robot_id:
+            if rid not in self.superiors:
                 continue
             if math.hypot(x - mx, y - my) < self.motion_zone:
                 self.motion.observe(rid, obs.now, x, y, yaw)
@@ -504,7 +504,7 @@ class RobotAgent:
     def _progress(self, obs: Observation, view: EntityArrays, out: StepOutput) -> None:
         """Advance the running action's phase; complete or abort it when the world says so."""
         action = self.current
-        index = {int(eid): k for k, eid in enumerate(view.ids)}
+        index = view.row_of
         if any(eid not in index for eid in action.targets):
             # Only under partial observability: a target the robot no longer sees (taken out of sight).
             if action.phase == "pushing":
@@ -569,7 +569,7 @@ class RobotAgent:
         action = self.current
         x, y, yaw = obs.poses[self.robot_id]
         others = self._neighbours(obs)
-        index = {int(eid): k for k, eid in enumerate(view.ids)}
+        index = view.row_of
         ks = [index[eid] for eid in action.targets]
         home = self.scenario.field
         if action.phase == "to_target":

@@ -18,6 +18,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from functools import cached_property
 
 import numpy as np
 
@@ -48,9 +49,36 @@ class EntityArrays:
     carrier: np.ndarray
     exact: np.ndarray | None = None
 
+    @cached_property
+    def row_of(self) -> dict[int, int]:
+        """Row of each entity id (built once per view: the running action looks its targets up every tick)."""
+        return {eid: k for k, eid in enumerate(self.ids.tolist())}
+
+    @cached_property
+    def carriers(self) -> frozenset[int]:
+        """Ids in ``carrier`` (0 included when some entity has no carrier)."""
+        return frozenset(self.carrier.tolist())
+
+
+# The last published list converted in this process and its arrays: the agents of one process (the in-process
+# team) receive the same tuple, and each converting it again was an eighth of a 50-robot tick. Views are
+# never written to, so the agents share the arrays.
+_last_published: tuple = ((), None)
+
 
 def entity_arrays(entities: tuple[EntityView, ...]) -> EntityArrays:
-    """The published entity list as arrays (every entity, exactly as published)."""
+    """The published entity list as arrays (every entity, exactly as published); the same tuple object
+    (the same list) is converted once."""
+    global _last_published
+    last = _last_published
+    if last[0] is entities and last[1] is not None:
+        return last[1]
+    arrays = _entity_arrays(entities)
+    _last_published = (entities, arrays)
+    return arrays
+
+
+def _entity_arrays(entities: tuple[EntityView, ...]) -> EntityArrays:
     entities = sorted(entities, key=lambda e: e.entity_id)
     ids = np.array([e.entity_id for e in entities], dtype=np.int64)
     position = {int(e.entity_id): k for k, e in enumerate(entities)}
@@ -96,7 +124,6 @@ class Sensor:
         # (its yaw is never read while it is unseen).
         self.start = np.column_stack([start_positions(scenario), np.zeros(scenario.n_robots)])
         self.trial_index: int | None = None
-        self._truth: tuple | None = None
         self._reset(-1)
 
     def _reset(self, trial_index: int) -> None:
@@ -105,20 +132,13 @@ class Sensor:
         self.memory = model.new_memory(self.n_entities, self.start)
         self.last_seen = np.full(self.columns * self.rows, -math.inf)
 
-    def _published(self, entities: tuple[EntityView, ...]) -> EntityArrays:
-        """The published list as arrays; rebuilt only when a new list arrives (the same tuple object is the
-        same list)."""
-        if self._truth is None or self._truth[0] is not entities:
-            self._truth = (entities, entity_arrays(entities))
-        return self._truth[1]
-
     def sense(self, now: float, trial_index: int, poses: dict[int, tuple[float, float, float]],
               entities: tuple[EntityView, ...]) -> Sensed:
         """Observe the world's published poses and entities at sim time ``now`` (one ``observe`` call, one
         search-grid stamp) and return what the robot sees."""
         if trial_index != self.trial_index:
             self._reset(trial_index)
-        truth = self._published(entities)
+        truth = entity_arrays(entities)
         if self.robot_id not in poses:
             return Sensed(_select(truth, np.zeros(len(truth.ids), dtype=np.bool_), None, None), {}, poses)
         robot_pose = np.full((self.n_robots, 3), np.nan)     # a robot not in the world is seen by nobody
