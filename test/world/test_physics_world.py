@@ -184,3 +184,31 @@ def test_push_end_while_taking_hold_cancels_the_push(scenario):
     world.step(2.0)
     assert world.pushing(S_P1) == 0 and not world.is_busy(S_P1)
     assert world.request_grip(S_P1, [3]) is None          # free to do something else
+
+
+@pytest.mark.parametrize("crowded", [False, True])
+def test_overlap_pass_over_near_pairs_equals_the_pass_over_every_pair(crowded):
+    """A large team's overlap pass takes only the near pairs (and every pair again once a robot moved far):
+    the positions are those of the pass over every pair, to the bit. Rows of robots 0.49 m apart (the P2s
+    overlap by 1 cm) take the near pairs only; a crowd at random takes every pair again."""
+    from social_foraging.scenario_file import load_scenario
+    from social_foraging.world import physics_world
+    team = load_scenario(Path(__file__).resolve().parents[2] / "config" / "scenarios" / "team_50.yaml")
+    world = world_from_scenario(team, 0.05)
+    m = team.n_robots
+    rows = np.array([[0.49 * (k % 10), 2.0 * (k // 10)] for k in range(m)]) + 0.01 * np.arange(m)[:, None] ** 0.5
+    xy = np.random.default_rng(3).uniform(-1.5, 1.5, (m, 2)) if crowded else rows
+    world.reset(np.zeros((0, 2)), np.column_stack([xy, np.zeros(m)]))
+    robots = list(world.robots.values())
+    xs = [r.body.position.x for r in robots]
+    ys = [r.body.position.y for r in robots]
+    radii = [r.spec.radius for r in robots]
+    near = physics_world._near_pairs(xs, ys, radii)
+    assert near and len(near) < m * (m - 1) // 2
+    assert physics_world._separate_pairs(near, list(xs), list(ys), radii, [False] * m,
+                                         physics_world.SEPARATION_MARGIN / 4.0) is not crowded
+    physics_world._separate_pairs(((i, j) for i in range(m) for j in range(i + 1, m)), xs, ys, radii, [False] * m,
+                                  math.inf)
+    assert world._separate_robots(robots) == (xs, ys)
+    assert [tuple(r.body.position) for r in robots] == list(zip(xs, ys))
+    assert xs != [x for x, _ in xy.tolist()]        # the pass moved robots

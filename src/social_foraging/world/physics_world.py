@@ -37,6 +37,10 @@ _CAT_ENTITY = 0b100
 _ROBOT_FILTER = pymunk.ShapeFilter(categories=_CAT_ROBOT, mask=_CAT_WALL | _CAT_ROBOT)
 _ENTITY_FILTER = pymunk.ShapeFilter(categories=_CAT_ENTITY, mask=_CAT_ENTITY)
 _ENTITY_QUERY = pymunk.ShapeFilter(mask=_CAT_ENTITY)
+# Robots closer than this gap (m) are the pairs the overlap pass takes in a team of at least
+# PAIR_FILTER_MIN_ROBOTS (in a smaller one every pair costs less than finding the near ones).
+SEPARATION_MARGIN = 0.1
+PAIR_FILTER_MIN_ROBOTS = 10
 
 
 
@@ -390,7 +394,10 @@ class PhysicsWorld:
 
         Pairs are taken in order and each sees the moves of the pairs before it. The arithmetic is
         pymunk's Vec2d arithmetic written out on plain floats (the same results), because the m^2 pair
-        loop over pymunk objects was most of a large team's world step.
+        loop over pymunk objects was most of a large team's world step. In a large team only the pairs
+        within ``SEPARATION_MARGIN`` of touching are taken (``_near_pairs``): a pair farther apart cannot
+        overlap unless its robots are moved by the margin together; once a robot has been moved by a
+        quarter of it, every pair is taken again from the start. So the outcome is that of the whole loop.
         """
         bodies = [robot.body for robot in robots]
         radii = [robot.spec.radius for robot in robots]
@@ -398,19 +405,15 @@ class PhysicsWorld:
         xs = [p.x for p in positions]
         ys = [p.y for p in positions]
         moved = [False] * len(bodies)
-        for i in range(len(bodies)):
-            for j in range(i + 1, len(bodies)):
-                dx = xs[j] - xs[i]
-                dy = ys[j] - ys[i]
-                gap = math.sqrt(dx ** 2 + dy ** 2)
-                overlap = radii[i] + radii[j] - gap
-                if overlap <= 0.0:
-                    continue
-                ux, uy = (dx / gap, dy / gap) if gap > 1e-9 else (1.0, 0.0)
-                half = overlap / 2.0
-                xs[i], ys[i] = xs[i] - ux * half, ys[i] - uy * half
-                xs[j], ys[j] = xs[j] + ux * half, ys[j] + uy * half
-                moved[i] = moved[j] = True
+        n = len(bodies)
+        every_pair = ((i, j) for i in range(n) for j in range(i + 1, n))
+        if n < PAIR_FILTER_MIN_ROBOTS:
+            _separate_pairs(every_pair, xs, ys, radii, moved, math.inf)
+        elif not _separate_pairs(_near_pairs(xs, ys, radii), xs, ys, radii, moved, SEPARATION_MARGIN / 4.0):
+            xs = [p.x for p in positions]
+            ys = [p.y for p in positions]
+            moved = [False] * n
+            _separate_pairs(every_pair, xs, ys, radii, moved, math.inf)
         for body, x, y, was_moved in zip(bodies, xs, ys, moved):
             if was_moved:
                 body.position = (x, y)
@@ -566,6 +569,40 @@ class PhysicsWorld:
     def pushing(self, robot_id: int) -> int:
         """Id of the single the robot pushes, 0 when none."""
         return self.robots[robot_id].pushing
+
+
+def _near_pairs(xs: list[float], ys: list[float], radii: list[float]) -> list[tuple[int, int]]:
+    """The pairs (i < j, in loop order) whose gap is below ``SEPARATION_MARGIN``."""
+    x, y, r = np.array(xs), np.array(ys), np.array(radii)
+    dx = x[None, :] - x[:, None]
+    dy = y[None, :] - y[:, None]
+    reach = r[:, None] + r[None, :] + SEPARATION_MARGIN
+    first, second = np.nonzero(np.triu(dx * dx + dy * dy < reach * reach, 1))
+    return list(zip(first.tolist(), second.tolist()))
+
+
+def _separate_pairs(pairs, xs: list[float], ys: list[float], radii: list[float], moved: list[bool],
+                    shift_limit: float) -> bool:
+    """Move each overlapping pair of ``pairs`` apart by half the overlap, in order, in place; False (and
+    stop) as soon as a robot has been moved ``shift_limit`` or more in all."""
+    shift = [0.0] * len(xs)
+    for i, j in pairs:
+        dx = xs[j] - xs[i]
+        dy = ys[j] - ys[i]
+        gap = math.sqrt(dx ** 2 + dy ** 2)
+        overlap = radii[i] + radii[j] - gap
+        if overlap <= 0.0:
+            continue
+        ux, uy = (dx / gap, dy / gap) if gap > 1e-9 else (1.0, 0.0)
+        half = overlap / 2.0
+        xs[i], ys[i] = xs[i] - ux * half, ys[i] - uy * half
+        xs[j], ys[j] = xs[j] + ux * half, ys[j] + uy * half
+        moved[i] = moved[j] = True
+        shift[i] += half
+        shift[j] += half
+        if shift[i] >= shift_limit or shift[j] >= shift_limit:
+            return False
+    return True
 
 
 def robot_physics_from_scenario(scenario: Scenario) -> list[RobotPhysics]:
