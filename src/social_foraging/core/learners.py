@@ -231,12 +231,25 @@ class IntentEstimator:
 
     def observe(self, robot_id: int, now: float, x: float, y: float, yaw: float) -> None:
         """Record a pose of ``robot_id`` seen at time ``now``; older poses than the window are dropped."""
-        history = self._history.setdefault(int(robot_id), deque())
-        if history and now < history[-1][0]:
-            history.clear()  # time went backwards (a new trial or a reset): start over
-        history.append((float(now), float(x), float(y), float(yaw)))
-        while len(history) > 2 and history[1][0] <= now - self.window:
-            history.popleft()
+        self.observe_poses(now, {int(robot_id): (x, y, yaw)})
+
+    def observe_poses(self, now: float, poses: dict, among: frozenset | None = None) -> None:
+        """``observe`` every pose of ``poses`` (robot id -> (x, y, yaw)) seen at ``now``, or only those of the
+        robots ``among``: one call per tick for a team's poses."""
+        now = float(now)
+        horizon = now - self.window
+        histories = self._history
+        for robot_id, (x, y, yaw) in poses.items():
+            if among is not None and robot_id not in among:
+                continue
+            history = histories.get(robot_id)
+            if history is None:
+                history = histories[int(robot_id)] = deque()
+            elif history and now < history[-1][0]:
+                history.clear()  # time went backwards (a new trial or a reset): start over
+            history.append((now, float(x), float(y), float(yaw)))
+            while len(history) > 2 and history[1][0] <= horizon:
+                history.popleft()
 
     def forget(self, robot_id: int) -> None:
         """Drop the history of a robot (e.g. at a trial start)."""

@@ -51,6 +51,23 @@ def robot_noise(seed: int, robot_id: int, n_robots: int) -> np.random.Generator:
     return robot_generators(seed, n_robots)[robot_id - 1]
 
 
+# The last pose dict made a table in this process: the agents of one process (the in-process team) see the
+# same dict each tick.
+_last_poses: tuple = (None, None)
+
+
+def pose_table(poses: dict[int, tuple[float, float, float]]) -> tuple[list[int], np.ndarray]:
+    """The robot ids of ``poses`` in its order and their (x, y) as an (n, 2) array; the same dict object (the
+    same tick's poses: an observation's dicts are never changed once made) is converted once."""
+    global _last_poses
+    last = _last_poses
+    if last[0] is poses:
+        return last[1]
+    table = list(poses), np.array([pose[:2] for pose in poses.values()], dtype=float).reshape(-1, 2)
+    _last_poses = (poses, table)
+    return table
+
+
 def parking_ring_radius(scenario: Scenario) -> float:
     """Radius of the ring around home where idle robots park, one slot each, ``PARK_SPACING_DIAMETERS``
     widest diameters apart, inside the field."""
@@ -234,6 +251,9 @@ class RobotAgent:
         # largest part).
         kinds = scenario.robot_types.values()
         fastest = max(max(k.speed, k.carry_speed, k.sweep_speed or 0.0) for k in kinds)
+        # Squared centre distance beyond which no robot can be within avoid range: a bound on the exact test
+        # of _neighbours with room for rounding, so it only saves that test on the robots far away.
+        self.near_squared = (self.gains.avoid_range + self.kind.radius + max(k.radius for k in kinds)) ** 2 * (1.0 + 1e-6)
         self.motion_zone = (self.gains.avoid_range + self.kind.radius + max(k.radius for k in kinds)
                             + 2.0 * self.motion.window * fastest)
 
@@ -277,14 +297,20 @@ class RobotAgent:
 
         Only robots the controller can react to are listed: go_to_goal ignores a robot whose gap is
         ``avoid_range`` or more (the same test, on the same numbers), and estimating every far robot's
-        heading made this the m^2 part of a large team's tick. Under partial observability these are the
+        heading made this the m^2 part of a large team's tick. The test runs only on the robots that
+        ``near_squared`` keeps, all the poses at once. Under partial observability these are the
         true poses (``obs.proximity``: collision avoidance is short-range sensing, not the observation model).
         """
         result = []
         x, y, _ = obs.poses[self.robot_id]
-        for rid, (ox, oy, _) in (obs.poses if obs.proximity is None else obs.proximity).items():
+        poses = obs.poses if obs.proximity is None else obs.proximity
+        ids, xy = pose_table(poses)
+        dx, dy = xy[:, 0] - x, xy[:, 1] - y
+        for k in np.flatnonzero(dx * dx + dy * dy < self.near_squared).tolist():
+            rid = ids[k]
             if rid == self.robot_id:
                 continue
+            ox, oy, _ = poses[rid]
             other_radius = self.radius_of[rid]
             if math.hypot(ox - x, oy - y) - self.kind.radius - other_radius >= self.gains.avoid_range:
                 continue
@@ -364,9 +390,7 @@ class RobotAgent:
             for rid in range(1, self.scenario.n_robots + 1):
                 self.intent.forget(rid)
                 self.motion.forget(rid)
-        for rid, (x, y, yaw) in obs.poses.items():
-            if rid in self.superiors:
-                self.intent.observe(rid, obs.now, x, y, yaw)
+        self.intent.observe_poses(obs.now, obs.poses, self.superiors)
         if self.motion is not self.intent and self.robot_id in obs.poses:
             self._track_motion(obs)
         if self.robot_id not in obs.poses:
