@@ -581,11 +581,26 @@ class RobotAgent:
         on_field = (view.state == SINGLE) | (view.state == CLUSTERED)
         x, y, _ = obs.poses[self.robot_id]
         for rid, heading in self._approaching_superiors(obs, view):
+            if not self._may_head_for(rid, heading, view, ks):
+                continue
             aligned = self._aligned(rid, heading, view, on_field)
             if aligned in ks:
                 tx, ty = view.xy[aligned]
                 if math.hypot(tx - heading[0], ty - heading[1]) < math.hypot(tx - x, ty - y):
                     return True
+        return False
+
+    def _may_head_for(self, rid: int, heading: tuple, view: EntityArrays, ks: list[int]) -> bool:
+        """Whether ``_aligned`` can pick one of the entities ``ks`` for robot ``rid``: one of them lies ahead of it
+        and near its heading line (``core.intent_estimate.alignment``'s test, with room for rounding). Only
+        ``aligned_target``'s pick among all the field's entities says which it heads for; this bound on my
+        targets alone spares that scan for most superiors."""
+        x, y, hx, hy, _ = heading
+        max_cross = self.radius_of[rid] + self.scenario.entities.radius + 1e-9
+        for k in ks:
+            dx, dy = float(view.xy[k, 0]) - x, float(view.xy[k, 1]) - y
+            if dx * hx + dy * hy > -1e-9 and abs(dx * hy - dy * hx) <= max_cross:
+                return True
         return False
 
     def _steer(self, obs: Observation, view: EntityArrays, out: StepOutput) -> None:

@@ -542,8 +542,9 @@ class PhysicsWorld:
     def robot_pose(self, robot_id: int) -> tuple[float, float, float]:
         """(x, y, yaw) of a robot, yaw wrapped to (-pi, pi]."""
         body = self.robots[robot_id].body
-        yaw = math.atan2(math.sin(body.angle), math.cos(body.angle))
-        return float(body.position.x), float(body.position.y), yaw
+        angle = body.angle
+        x, y = body.position        # one read: a read is a Python property and a Vec2d
+        return float(x), float(y), math.atan2(math.sin(angle), math.cos(angle))
 
     def active_robot_ids(self) -> list[int]:
         """Ids of the robots still stepped, ascending."""
@@ -551,8 +552,11 @@ class PhysicsWorld:
 
     def entity_views(self) -> list[EntityView]:
         """Every entity of the trial, ascending id (delivered ones included, at their drop point)."""
-        return [EntityView(e.entity_id, float(e.body.position.x), float(e.body.position.y), e.state, e.cluster_id,
-                           e.carrier_id) for e in sorted(self.entities.values(), key=lambda e: e.entity_id)]
+        views = []
+        for e in sorted(self.entities.values(), key=lambda e: e.entity_id):
+            x, y = e.body.position
+            views.append(EntityView(e.entity_id, float(x), float(y), e.state, e.cluster_id, e.carrier_id))
+        return views
 
     def all_delivered(self) -> bool:
         """True when every entity of the trial is home."""
