@@ -37,6 +37,10 @@ _CAT_ENTITY = 0b100
 _ROBOT_FILTER = pymunk.ShapeFilter(categories=_CAT_ROBOT, mask=_CAT_WALL | _CAT_ROBOT)
 _ENTITY_FILTER = pymunk.ShapeFilter(categories=_CAT_ENTITY, mask=_CAT_ENTITY)
 _ENTITY_QUERY = pymunk.ShapeFilter(mask=_CAT_ENTITY)
+# pymunk's setters called directly in the substep: an attribute assignment on a body first passes through
+# a Python-level __setattr__ (pymunk's typing mixin), one more call per robot and field each substep.
+_set_velocity = pymunk.Body.velocity.fset
+_set_angular_velocity = pymunk.Body.angular_velocity.fset
 # Robots closer than this gap (m) are the pairs the overlap pass takes in a team of at least
 # PAIR_FILTER_MIN_ROBOTS (in a smaller one every pair costs less than finding the near ones).
 SEPARATION_MARGIN = 0.1
@@ -360,14 +364,14 @@ class PhysicsWorld:
         active = [robot for robot in self.robots.values() if robot.active]
         for robot in active:
             if robot.busy_steps:
-                robot.body.velocity = (0.0, 0.0)
-                robot.body.angular_velocity = 0.0
+                _set_velocity(robot.body, (0.0, 0.0))
+                _set_angular_velocity(robot.body, 0.0)
             else:
                 limit = self.speed_limit(robot.spec.robot_id)
                 linear = min(max(robot.linear, -limit), limit)
                 heading = robot.body.angle
-                robot.body.velocity = (linear * math.cos(heading), linear * math.sin(heading))
-                robot.body.angular_velocity = robot.angular
+                _set_velocity(robot.body, (linear * math.cos(heading), linear * math.sin(heading)))
+                _set_angular_velocity(robot.body, robot.angular)
         before = [robot.body.position for robot in active]
         self.space.step(dt)
         self.substeps += 1
@@ -381,7 +385,8 @@ class PhysicsWorld:
                 robot.body.position = (x, y)
             # Distance is the body's actual displacement, so pushes by other robots count too.
             robot.distance += math.sqrt((x - start.x) ** 2 + (y - start.y) ** 2)
-            self._carry_along(robot, x, y)
+            if robot.carried or robot.pushing:
+                self._carry_along(robot, x, y)
             if robot.busy_steps:
                 robot.busy_steps -= 1
                 if robot.busy_steps == 0:
