@@ -51,6 +51,23 @@ def robot_noise(seed: int, robot_id: int, n_robots: int) -> np.random.Generator:
     return robot_generators(seed, n_robots)[robot_id - 1]
 
 
+# The last pose dict made a table in this process: the agents of one process (the in-process team) see the
+# same dict each tick.
+_last_poses: tuple = (None, None)
+
+
+def pose_table(poses: dict[int, tuple[float, float, float]]) -> tuple[list[int], np.ndarray]:
+    """The robot ids of ``poses`` in its order and their (x, y) as an (n, 2) array; the same dict object (the
+    same tick's poses: an observation's dicts are never changed once made) is converted once."""
+    global _last_poses
+    last = _last_poses
+    if last[0] is poses:
+        return last[1]
+    table = list(poses), np.array([pose[:2] for pose in poses.values()], dtype=float).reshape(-1, 2)
+    _last_poses = (poses, table)
+    return table
+
+
 def parking_ring_radius(scenario: Scenario) -> float:
     """Radius of the ring around home where idle robots park, one slot each, ``PARK_SPACING_DIAMETERS``
     widest diameters apart, inside the field."""
@@ -185,6 +202,11 @@ class RobotAgent:
         self.structure = build_social_structure(scenario)
         self.encoding = state_encoding(scenario)
         self.rank = int(self.structure.rank[self.index])
+        # Only higher-ranked robots' motion is ever read (their right of way, eq. 9's filtering, the abort rule):
+        # the others' poses are not tracked.
+        self.superiors = frozenset(rid for rid in range(1, scenario.n_robots + 1)
+                                   if self.structure.rank[rid - 1] < self.rank)
+        self.radius_of = [0.0] + [scenario.robot_types[r.type].radius for r in scenario.robots]   # by robot id
         social = self.condition.social
         leader = int(self.structure.leader[self.index]) if social else -1
         self.leader_id = leader + 1 if leader >= 0 else 0
@@ -229,6 +251,9 @@ class RobotAgent:
         # largest part).
         kinds = scenario.robot_types.values()
         fastest = max(max(k.speed, k.carry_speed, k.sweep_speed or 0.0) for k in kinds)
+        # Squared centre distance beyond which no robot can be within avoid range: a bound on the exact test
+        # of _neighbours with room for rounding, so it only saves that test on the robots far away.
+        self.near_squared = (self.gains.avoid_range + self.kind.radius + max(k.radius for k in kinds)) ** 2 * (1.0 + 1e-6)
         self.motion_zone = (self.gains.avoid_range + self.kind.radius + max(k.radius for k in kinds)
                             + 2.0 * self.motion.window * fastest)
 
@@ -245,9 +270,6 @@ class RobotAgent:
         self._view_cache = (obs.entities, view)
         return view
 
-    def _radius_of(self, robot_id: int) -> float:
-        return self.scenario.robot_types[self.scenario.robots[robot_id - 1].type].radius
-
     def _driving_straight(self, obs: Observation, rid: int) -> tuple | None:
         """The intent estimator's heading of a robot seen driving straight (its displacement over the
         window agrees with its yaw), else None: a robot turning on the spot shows no intent yet."""
@@ -263,8 +285,7 @@ class RobotAgent:
         """Higher-ranked active robots seen approaching something: driving straight, carrying nothing."""
         result = []
         for rid in obs.active_ids:
-            if rid == self.robot_id or rid not in obs.poses or self.structure.rank[rid - 1] >= self.rank \
-                    or rid in view.carrier:
+            if rid not in self.superiors or rid not in obs.poses or rid in view.carriers:
                 continue
             heading = self._driving_straight(obs, rid)
             if heading is not None:
@@ -276,26 +297,31 @@ class RobotAgent:
 
         Only robots the controller can react to are listed: go_to_goal ignores a robot whose gap is
         ``avoid_range`` or more (the same test, on the same numbers), and estimating every far robot's
-        heading made this the m^2 part of a large team's tick. Under partial observability these are the
+        heading made this the m^2 part of a large team's tick. The test runs only on the robots that
+        ``near_squared`` keeps, all the poses at once. Under partial observability these are the
         true poses (``obs.proximity``: collision avoidance is short-range sensing, not the observation model).
         """
         result = []
         x, y, _ = obs.poses[self.robot_id]
-        for rid, (ox, oy, _) in (obs.poses if obs.proximity is None else obs.proximity).items():
+        poses = obs.poses if obs.proximity is None else obs.proximity
+        ids, xy = pose_table(poses)
+        dx, dy = xy[:, 0] - x, xy[:, 1] - y
+        for k in np.flatnonzero(dx * dx + dy * dy < self.near_squared).tolist():
+            rid = ids[k]
             if rid == self.robot_id:
                 continue
-            other_radius = self._radius_of(rid)
+            ox, oy, _ = poses[rid]
+            other_radius = self.radius_of[rid]
             if math.hypot(ox - x, oy - y) - self.kind.radius - other_radius >= self.gains.avoid_range:
                 continue
-            heading = self.motion.heading(rid, obs.now)
-            moving = heading is not None and heading[4]
-            result.append(Neighbour(ox, oy, other_radius, moving and self.structure.rank[rid - 1] < self.rank))
+            heading = self.motion.heading(rid, obs.now) if rid in self.superiors else None
+            result.append(Neighbour(ox, oy, other_radius, heading is not None and heading[4]))
         return result
 
     def _aligned(self, rid: int, heading: tuple, view: EntityArrays, on_field: np.ndarray) -> int:
         x, y, hx, hy, _ = heading
         return int(kernels.fast().aligned_target(x, y, hx, hy, view.xy, on_field,
-                                                 self._radius_of(rid) + self.scenario.entities.radius))
+                                                 self.radius_of[rid] + self.scenario.entities.radius))
 
     def decision_inputs(self, obs: Observation, view: EntityArrays):
         """State index, masks and filtered target sets of the trainer's DECIDE step: (state index, action mask,
@@ -319,7 +345,7 @@ class RobotAgent:
         s_p1 = len(obs.active_ids) - p2
         state_index = build_abstract_state(self.encoding, singles, clusters, p2, s_p1, mu)
         single_ok = single_raw & ~filtered
-        partner_filtered = np.array([filtered[p] if p >= 0 else False for p in view.partner_index], dtype=np.bool_)
+        partner_filtered = (view.partner_index >= 0) & filtered[view.partner_index]
         cluster_ok = cluster_raw & ~filtered & ~partner_filtered
         mask, roles = available_actions(self.static_mask, int(single_ok.sum()), int(cluster_ok.sum()), p2 > 0)
         return (state_index, mask, roles, single_raw, cluster_raw, single_ok, cluster_ok,
@@ -364,9 +390,7 @@ class RobotAgent:
             for rid in range(1, self.scenario.n_robots + 1):
                 self.intent.forget(rid)
                 self.motion.forget(rid)
-        for rid, (x, y, yaw) in obs.poses.items():
-            if rid != self.robot_id:
-                self.intent.observe(rid, obs.now, x, y, yaw)
+        self.intent.observe_poses(obs.now, obs.poses, self.superiors)
         if self.motion is not self.intent and self.robot_id in obs.poses:
             self._track_motion(obs)
         if self.robot_id not in obs.poses:
@@ -386,7 +410,7 @@ class RobotAgent:
         """Under partial observability: the true poses of the robots within ``motion_zone`` into ``motion``."""
         mx, my, _ = obs.poses[self.robot_id]
         for rid, (x, y, yaw) in obs.proximity.items():
-            if rid == self.robot_id:
+            if rid not in self.superiors:
                 continue
             if math.hypot(x - mx, y - my) < self.motion_zone:
                 self.motion.observe(rid, obs.now, x, y, yaw)
@@ -504,7 +528,7 @@ class RobotAgent:
     def _progress(self, obs: Observation, view: EntityArrays, out: StepOutput) -> None:
         """Advance the running action's phase; complete or abort it when the world says so."""
         action = self.current
-        index = {int(eid): k for k, eid in enumerate(view.ids)}
+        index = view.row_of
         if any(eid not in index for eid in action.targets):
             # Only under partial observability: a target the robot no longer sees (taken out of sight).
             if action.phase == "pushing":
@@ -557,6 +581,8 @@ class RobotAgent:
         on_field = (view.state == SINGLE) | (view.state == CLUSTERED)
         x, y, _ = obs.poses[self.robot_id]
         for rid, heading in self._approaching_superiors(obs, view):
+            if not self._may_head_for(rid, heading, view, ks):
+                continue
             aligned = self._aligned(rid, heading, view, on_field)
             if aligned in ks:
                 tx, ty = view.xy[aligned]
@@ -564,12 +590,25 @@ class RobotAgent:
                     return True
         return False
 
+    def _may_head_for(self, rid: int, heading: tuple, view: EntityArrays, ks: list[int]) -> bool:
+        """Whether ``_aligned`` can pick one of the entities ``ks`` for robot ``rid``: one of them lies ahead of it
+        and near its heading line (``core.intent_estimate.alignment``'s test, with room for rounding). Only
+        ``aligned_target``'s pick among all the field's entities says which it heads for; this bound on my
+        targets alone spares that scan for most superiors."""
+        x, y, hx, hy, _ = heading
+        max_cross = self.radius_of[rid] + self.scenario.entities.radius + 1e-9
+        for k in ks:
+            dx, dy = float(view.xy[k, 0]) - x, float(view.xy[k, 1]) - y
+            if dx * hx + dy * hy > -1e-9 and abs(dx * hy - dy * hx) <= max_cross:
+                return True
+        return False
+
     def _steer(self, obs: Observation, view: EntityArrays, out: StepOutput) -> None:
         """Command for the running action's phase (and the gripper requests that start a phase)."""
         action = self.current
         x, y, yaw = obs.poses[self.robot_id]
         others = self._neighbours(obs)
-        index = {int(eid): k for k, eid in enumerate(view.ids)}
+        index = view.row_of
         ks = [index[eid] for eid in action.targets]
         home = self.scenario.field
         if action.phase == "to_target":
