@@ -11,9 +11,21 @@ import pytest
 pytest.importorskip("rclpy")
 
 from rclpy.serialization import serialize_message  # noqa: E402
+from social_foraging_interfaces.msg import Entity, EntityArray  # noqa: E402
 
-from social_foraging.nodes.convert import entities_from_cdr, entity_array_msg  # noqa: E402
+from social_foraging.nodes.convert import entities_from_cdr, time_msg  # noqa: E402
 from social_foraging.world.entity_view import EntityView  # noqa: E402
+
+
+def entity_array_msg(stamp: int, trial_index: int, views: list[EntityView]) -> EntityArray:
+    """The EntityArray rclpy would carry of the views (the reference the bytes are read against)."""
+    msg = EntityArray(trial_index=trial_index)
+    msg.header.stamp, msg.header.frame_id = time_msg(stamp), "map"
+    for view in views:
+        entity = Entity(id=view.entity_id, state=view.state, cluster_id=view.cluster_id, carrier_id=view.carrier_id)
+        entity.position.x, entity.position.y = view.x, view.y
+        msg.entities.append(entity)
+    return msg
 
 
 def _views(count: int, rng: np.random.Generator) -> list[EntityView]:

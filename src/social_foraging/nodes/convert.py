@@ -7,17 +7,17 @@ can ignore it (with a throttled warning) instead of feeding it to the core.
 from __future__ import annotations
 
 import functools
+import itertools
 import math
 import struct
 
 from builtin_interfaces.msg import Time
 from geometry_msgs.msg import PoseStamped, Twist
-from social_foraging_interfaces.msg import Entity, EntityArray, TeamPoses
+from social_foraging_interfaces.msg import Entity
 
-from social_foraging.robot.pose_math import as_received, quaternion_yaw, yaw_quaternion
+from social_foraging.nodes.cdr import BYTE_ORDERS, NS_PER_S, CdrWriter, align
+from social_foraging.robot.pose_math import quaternion_yaw, yaw_quaternion
 from social_foraging.world.entity_view import EntityView
-
-NS_PER_S = 1_000_000_000
 
 
 def time_msg(stamp_ns: int) -> Time:
@@ -54,30 +54,6 @@ def pose_from_msg(msg: PoseStamped) -> tuple[float, float, float] | None:
     return float(p.x), float(p.y), quaternion_yaw(q.x, q.y, q.z, q.w)
 
 
-def team_poses_msg(stamp: int, poses: dict[int, tuple[float, float, float]], robot_ids) -> TeamPoses:
-    """TeamPoses of ``robot_ids`` (in that order) at ``stamp``, each pose as its PoseStamped topic is received."""
-    msg = TeamPoses()
-    msg.header.stamp = time_msg(stamp)
-    msg.header.frame_id = "map"
-    received = [as_received(*poses[rid]) for rid in robot_ids]
-    msg.robot_ids = [int(rid) for rid in robot_ids]
-    msg.x = [p[0] for p in received]
-    msg.y = [p[1] for p in received]
-    msg.yaw = [p[2] for p in received]
-    return msg
-
-
-def team_poses_from_msg(msg: TeamPoses) -> dict[int, tuple[float, float, float]] | None:
-    """{robot id: (x, y, yaw)} of a TeamPoses, or None when the arrays differ in length, an id repeats
-    or a number is not finite."""
-    ids, xs, ys, yaws = msg.robot_ids, msg.x, msg.y, msg.yaw
-    if not len(ids) == len(xs) == len(ys) == len(yaws) or len(set(ids)) != len(ids):
-        return None
-    if not all(map(math.isfinite, xs)) or not all(map(math.isfinite, ys)) or not all(map(math.isfinite, yaws)):
-        return None
-    return {int(rid): (float(x), float(y), float(yaw)) for rid, x, y, yaw in zip(ids, xs, ys, yaws)}
-
-
 def twist_msg(linear: float, angular: float) -> Twist:
     """Twist with forward speed ``linear`` (m/s) and yaw rate ``angular`` (rad/s)."""
     msg = Twist()
@@ -94,38 +70,28 @@ def twist_from_msg(msg: Twist) -> tuple[float, float] | None:
     return float(msg.linear.x), float(msg.angular.z)
 
 
-def entity_array_msg(stamp: int, trial_index: int, views: list[EntityView]) -> EntityArray:
-    """EntityArray of the world's entity views."""
-    msg = EntityArray()
-    msg.header.stamp = time_msg(stamp)
-    msg.header.frame_id = "map"
-    msg.trial_index = int(trial_index)
-    entities = []
-    for view in views:
-        entity = Entity()
-        entity.id = view.entity_id
-        entity.position.x = view.x
-        entity.position.y = view.y
-        entity.state = view.state
-        entity.cluster_id = view.cluster_id
-        entity.carrier_id = view.carrier_id
-        entities.append(entity)
-    msg.entities = entities
-    return msg
-
-
-# CDR of an EntityArray (XCDR1, offsets from the end of the 4-byte encapsulation header): the header's
-# stamp and frame_id, trial_index, the entity count, then the entities. An Entity is id (uint32),
-# position (3 float64, 8-aligned), state (uint8), cluster_id and carrier_id (uint32): 40 bytes when it
-# starts 4 past an 8-byte boundary (as every entity after the first does), 44 with the padding before
-# its position otherwise.
+# CDR of an EntityArray: the header's stamp and frame_id, trial_index, the entity count, then the entities.
+# An Entity is id (uint32), position (3 float64, 8-aligned), state (uint8), cluster_id and carrier_id
+# (uint32): 40 bytes when it starts 4 past an 8-byte boundary (as every entity after the first does), 44
+# with the padding before its position otherwise.
 _ENTITY_AT_4 = "IdddB3xII"
 _ENTITY_AT_0 = "I4xdddB3xII"
-_ENCAPSULATION = {b"\x00\x01": "<", b"\x00\x00": ">"}     # CDR little / big endian
+_ENTITY_REST_LE = struct.Struct("<" + _ENTITY_AT_4)
 
 
-def _align(offset: int, size: int) -> int:
-    return (offset + size - 1) // size * size
+def entity_array_cdr(stamp: int, trial_index: int, views) -> bytes:
+    """The CDR bytes of the EntityArray of the world's entity views (frame ``map``), as rclpy serializes it:
+    the world publishes a list of hundreds almost every tick at 50 robots, and an Entity object each cost
+    it more than the whole list's bytes."""
+    out = CdrWriter()
+    out.header(stamp, "map")
+    out.pack("II", 4, trial_index, len(views))
+    rows = [(v.entity_id, v.x, v.y, 0.0, v.state, v.cluster_id, v.carrier_id) for v in views]
+    if rows and out.offset % 8 == 0:
+        out.extend(struct.pack("<" + _ENTITY_AT_0, *rows[0]))
+        rows = rows[1:]
+    out.extend(b"".join(itertools.starmap(_ENTITY_REST_LE.pack, rows)))
+    return out.bytes()
 
 
 @functools.lru_cache(maxsize=4)
@@ -135,13 +101,13 @@ def entities_from_cdr(data: bytes) -> tuple[int, tuple[EntityView, ...]] | None:
     time); None when the bytes are not a whole EntityArray, or a position is not finite, a state is unknown
     or an id is 0 or repeats. Robots sharing a process each receive the same bytes: the immutable result
     of the last few distinct messages is kept, so the process reads each list once."""
-    order = _ENCAPSULATION.get(bytes(data[:2]))
+    order = BYTE_ORDERS.get(bytes(data[:2]))
     if order is None:
         return None
     body = memoryview(data)[4:]
     try:
         sec, nanosec, frame_length = struct.unpack_from(order + "iII", body, 0)
-        offset = _align(12 + frame_length, 4) + 4                     # past frame_id and trial_index
+        offset = align(12 + frame_length, 4) + 4                     # past frame_id and trial_index
         (count,) = struct.unpack_from(order + "I", body, offset)
         offset += 4
         rows = []

@@ -48,10 +48,10 @@ from social_foraging.core.scenario import ScheduleSpec, scenario_hash
 from social_foraging.core.condition import CONDITIONS
 from social_foraging.errors import EXIT_BAD_INPUT, EXIT_CRASH, InputError
 from social_foraging.nodes import qos
-from social_foraging.nodes.convert import (entities_from_cdr, pose_from_msg, stamp_ns, team_poses_from_msg, time_msg,
-                                           twist_msg)
+from social_foraging.nodes.convert import entities_from_cdr, pose_from_msg, stamp_ns, time_msg, twist_msg
 from social_foraging.nodes.executors import EXECUTORS, check_executor
 from social_foraging.nodes.lean_node import LeanNode
+from social_foraging.nodes.lockstep_cdr import Tick, step_ack_cdr, world_tick_from_cdr
 from social_foraging.nodes.spin import make_executor, spin_until
 from social_foraging.robot.go_to_goal import ControllerGains
 from social_foraging.robot.agent import Observation, RobotAgent, StepOutput, robot_noise
@@ -160,8 +160,9 @@ class RobotNode(LeanNode):
         self.role_pub = self.create_publisher(RoleState, "role", qos.EVENT_LOG)
         self.action_pub = self.create_publisher(ActionState, "action", qos.EVENT_LOG)
         self.ack_pub = self.create_publisher(StepAck, "step_ack", qos.LOCKSTEP)
-        self.create_subscription(WorldTick, "/world/tick", self._on_tick, qos.LOCKSTEP)
-        # Raw: the entity list is read from its bytes, not built as hundreds of Python messages first.
+        # Raw: the tick and the entity list are read from their bytes (once per process for all its robots),
+        # not built as Python messages first; the ack goes out as bytes too (nodes/lockstep_cdr.py).
+        self.create_subscription(WorldTick, "/world/tick", self._on_tick, qos.LOCKSTEP, raw=True)
         self.create_subscription(EntityArray, "/world/entities", self._on_entities, qos.LATEST_STATE, raw=True)
         self._end_with_the_world(run_over or Future(), silence_timeout, source)
         self.pose_source = pose_source
@@ -175,11 +176,11 @@ class RobotNode(LeanNode):
         self.entities_stamp = -1
         # The world always lists every entity of the trial (delivered ones included), ids 1..n.
         self.entity_ids = list(range(1, scenario.entities.count + 1))
-        self.pending_tick: WorldTick | None = None
+        self.pending_tick: Tick | None = None
         self.done_tick = -1
         self.latest_tick_ns = 0
         self.period_ns = round(control_period * 1e9)
-        self.last_ack: StepAck | None = None       # the answer to done_tick, re-sent when the tick is
+        self.last_ack = b""                # the answer to done_tick (a StepAck's bytes), re-sent with the tick
         self.trials_closed: set[int] = set()
         self.trial_index = 0
         self.crash: dict | None = None
@@ -197,18 +198,18 @@ class RobotNode(LeanNode):
         if self._take_poses(f"/robot_{robot_id}/pose", stamp_ns(msg.header.stamp), {robot_id: pose}):
             self._try_compute()
 
-    def _take_snapshot(self, tick: WorldTick, stamp: int) -> bool:
-        """Keep the pose snapshot of a tick stamped ``stamp``; False (warned about, throttled) when unusable.
+    def _take_snapshot(self, tick: Tick) -> bool:
+        """Keep the pose snapshot of a tick; False (warned about, throttled) when unusable.
 
         No ahead-of-time check: the tick is the robot's clock, and its snapshot carries its stamp."""
-        poses = team_poses_from_msg(tick.poses)
-        if (poses is None or not all(1 <= rid <= self.scenario.n_robots for rid in poses)
-                or tick.poses.header.stamp != tick.header.stamp):
+        poses = tick.poses
+        if (poses is None or not all(1 <= rid <= self.scenario.n_robots for rid, _pose in poses)
+                or tick.poses_stamp_ns != tick.stamp_ns):
             self.get_logger().warning("/world/tick: pose snapshot with a non-finite number, unknown or repeated "
                                       "robot id, arrays of unequal length or another stamp than the tick's ignored",
                                       throttle_duration_sec=WARN_PERIOD)
             return False
-        self._store_poses(stamp, poses)
+        self._store_poses(tick.stamp_ns, poses)
         return True
 
     def _take_poses(self, topic: str, stamp: int, poses: dict[int, tuple[float, float, float]]) -> bool:
@@ -220,11 +221,12 @@ class RobotNode(LeanNode):
         if any(rid in self.poses and stamp < self.poses[rid][0] for rid in poses):
             self.get_logger().warning(f"{topic}: stamp older than the last one ignored", throttle_duration_sec=WARN_PERIOD)
             return False
-        self._store_poses(stamp, poses)
+        self._store_poses(stamp, poses.items())
         return True
 
-    def _store_poses(self, stamp: int, poses: dict[int, tuple[float, float, float]]) -> None:
-        for rid, pose in poses.items():
+    def _store_poses(self, stamp: int, poses) -> None:
+        """Keep each (robot id, pose) of ``poses`` as that robot's latest, stamped ``stamp``."""
+        for rid, pose in poses:
             self.poses[rid] = (stamp, pose)
 
     def _on_entities(self, data: bytes) -> None:
@@ -279,61 +281,66 @@ class RobotNode(LeanNode):
             self.get_logger().warning(f"no tick from the world for {self.silence_timeout:g} s; exiting")
             self.run_over.set_result(0)
 
-    def _on_tick(self, msg: WorldTick) -> None:
+    def _on_tick(self, data: bytes) -> None:
         self.last_heard = time.monotonic()
-        if msg.tick < self.done_tick:
+        tick = world_tick_from_cdr(data)
+        if tick is None:
+            self.get_logger().warning("/world/tick: bytes that are not a whole WorldTick ignored",
+                                      throttle_duration_sec=WARN_PERIOD)
             return
-        if msg.tick == self.done_tick:
+        if tick.tick < self.done_tick:
+            return
+        if tick.tick == self.done_tick:
             self.ack_pub.publish(self.last_ack)     # a re-sent tick: the same answer again, compute nothing
             return
-        stamp = stamp_ns(msg.header.stamp)
-        if self.pose_source == "team_poses" and not self._take_snapshot(msg, stamp):
+        if self.pose_source == "team_poses" and not self._take_snapshot(tick):
             return
-        self.latest_tick_ns = max(self.latest_tick_ns, stamp)
-        self.pending_tick = msg
-        self.trial_index = int(msg.trial_index)
+        self.latest_tick_ns = max(self.latest_tick_ns, tick.stamp_ns)
+        self.pending_tick = tick
+        self.trial_index = tick.trial_index
         self._try_compute()
 
     # -- the tick ----------------------------------------------------------------------------
-    def _ready(self, tick: WorldTick) -> bool:
-        stamp = stamp_ns(tick.header.stamp)
+    def _ready(self, tick: Tick) -> bool:
         if self.entities_stamp != tick.entities_stamp_ns:
             return False
-        return all(rid in self.poses and self.poses[rid][0] == stamp for rid in tick.active_robot_ids)
+        return all(rid in self.poses and self.poses[rid][0] == tick.stamp_ns for rid in tick.active_ids)
 
     def _try_compute(self) -> None:
         tick = self.pending_tick
         if tick is None or (self.lockstep and not self._ready(tick)):
             return
         self.pending_tick = None
-        active = tuple(int(r) for r in tick.active_robot_ids if 1 <= r <= self.scenario.n_robots)
-        obs = Observation(stamp_ns(tick.header.stamp) / 1e9, int(tick.trial_index), bool(tick.trial_running), active,
+        active = tuple(r for r in tick.active_ids if 1 <= r <= self.scenario.n_robots)
+        obs = Observation(tick.stamp_ns / 1e9, tick.trial_index, tick.trial_running, active,
                           {rid: self.poses[rid][1] for rid in active if rid in self.poses}, self.entities)
         out = self.agent.step(obs) if self.robot_id in active else StepOutput()
         gripper = self._publish(tick, out)
-        self.done_tick = int(tick.tick)
-        self.last_ack = self._ack(tick, out, gripper)
+        self.done_tick = tick.tick
+        # The tick's command and requests, which are all the world applies in lockstep.
+        self.last_ack = step_ack_cdr(tick.stamp_ns, self.robot_id, tick.tick, float(out.linear), float(out.angular),
+                                     gripper)
         self.ack_pub.publish(self.last_ack)
         if not tick.trial_running and tick.trial_index not in self.trials_closed:
-            self.trials_closed.add(int(tick.trial_index))
+            self.trials_closed.add(tick.trial_index)
             self._write_outputs()
 
-    def _publish(self, tick: WorldTick, out: StepOutput) -> list[GripperCommand]:
-        """Publish the tick's command, requests and records; return the requests (the ack carries them)."""
+    def _publish(self, tick: Tick, out: StepOutput) -> list[tuple[int, tuple[int, ...]]]:
+        """Publish the tick's command, requests and records; return the requests as (command, entity ids)
+        (the ack carries them)."""
         # cmd_vel and gripper are volatile copies of what the ack carries, for the bag and for people: with no
         # subscriber (lockstep, recorder off) they are not built at all, which a large team notices.
         if self.cmd_pub.get_subscription_count() > 0:
             self.cmd_pub.publish(twist_msg(out.linear, out.angular))
-        gripper = []
-        for command, entity_ids in out.gripper:
-            msg = GripperCommand()
-            msg.header.stamp = tick.header.stamp
-            msg.robot_id = self.robot_id
-            msg.command = command
-            msg.entity_ids = [int(e) for e in entity_ids]
-            if self.gripper_pub.get_subscription_count() > 0:
+        gripper = [(int(command), tuple(int(e) for e in entity_ids)) for command, entity_ids in out.gripper]
+        if gripper and self.gripper_pub.get_subscription_count() > 0:
+            for command, entity_ids in gripper:
+                msg = GripperCommand()
+                msg.header.stamp = time_msg(tick.stamp_ns)
+                msg.robot_id = self.robot_id
+                msg.command = command
+                msg.entity_ids = list(entity_ids)
                 self.gripper_pub.publish(msg)
-            gripper.append(msg)
         for record in out.roles:
             msg = RoleState()
             msg.header.stamp = time_msg(round(record.now * 1e9))
@@ -367,16 +374,6 @@ class RobotNode(LeanNode):
             msg.aborted_by_higher_rank = record.aborted_by_higher_rank
             self.action_pub.publish(msg)
         return gripper
-
-    def _ack(self, tick: WorldTick, out: StepOutput, gripper: list[GripperCommand]) -> StepAck:
-        """The answer to a tick: the tick's command and requests, which are all the world applies in lockstep."""
-        msg = StepAck()
-        msg.header.stamp = tick.header.stamp
-        msg.robot_id = self.robot_id
-        msg.tick = tick.tick
-        msg.linear, msg.angular = float(out.linear), float(out.angular)
-        msg.gripper = gripper
-        return msg
 
     # -- outputs -----------------------------------------------------------------------------
     def _write_outputs(self) -> None:

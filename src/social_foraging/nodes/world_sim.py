@@ -43,9 +43,10 @@ from social_foraging.core.refcounts import use_plain_refcounts
 from social_foraging.core.scenario import experiment_placement
 from social_foraging.errors import EXIT_BAD_INPUT, EXIT_CRASH, InputError
 from social_foraging.nodes import qos
-from social_foraging.nodes.convert import entity_array_msg, pose_msg, team_poses_msg, time_msg, twist_from_msg
-from social_foraging.nodes.lean_node import LeanNode
+from social_foraging.nodes.convert import entity_array_cdr, pose_msg, time_msg, twist_from_msg
 from social_foraging.nodes.executors import EXECUTORS, check_executor
+from social_foraging.nodes.lean_node import LeanNode
+from social_foraging.nodes.lockstep_cdr import GripperRequest, step_ack_from_cdr, team_poses_cdr, world_tick_cdr
 from social_foraging.nodes.spin import make_executor, spin_until
 from social_foraging.scenario_file import load_scenario_parameter
 from social_foraging.view.palette import AFFILIATION_COLORS, ENTITY_COLORS, NO_ROLE_COLOR, STOPPED_COLOR
@@ -121,8 +122,9 @@ class WorldSim(LeanNode):
             link = _RobotLink(robot.id, self.create_publisher(PoseStamped, f"{ns}/pose", qos.POSE_STREAM))
             self.links[robot.id] = link
             if self.lockstep:
+                # Raw: the ack is read from its bytes, not converted to a Python StepAck first (m per tick).
                 self.create_subscription(StepAck, f"{ns}/step_ack", lambda m, l=link: self._on_ack(l, m),
-                                         qos.LOCKSTEP)
+                                         qos.LOCKSTEP, raw=True)
             else:
                 self.create_subscription(Twist, f"{ns}/cmd_vel", lambda m, l=link: self._on_cmd_vel(l, m),
                                          qos.COMMAND)
@@ -141,6 +143,7 @@ class WorldSim(LeanNode):
         self.trial_wall_start = self.steady.now()
         self.trial_wall: dict[int, float] = {}
         self.frame: TickFrame = self.sequencer.begin()
+        self.tick_cdr = b""                 # the current tick's bytes, re-sent as they are
         self._publish_frame(self.frame)
         if self.lockstep:
             self.create_timer(0.05, self._watchdog, clock=self.steady)
@@ -172,24 +175,30 @@ class WorldSim(LeanNode):
         link.latest_cmd = command
 
     def _on_gripper(self, link: _RobotLink, msg: GripperCommand) -> None:
-        request = self._gripper_request(link, msg, "gripper")
+        request = self._gripper_request(
+            link, GripperRequest(msg.robot_id, msg.command, tuple(int(e) for e in msg.entity_ids)), "gripper")
         if request is not None:
             link.grip_queue.append(request)
 
-    def _gripper_request(self, link: _RobotLink, msg: GripperCommand, topic: str) -> tuple[int, tuple[int, ...]] | None:
+    def _gripper_request(self, link: _RobotLink, msg: GripperRequest, topic: str) -> tuple[int, tuple[int, ...]] | None:
         """(command, entity ids) of a well-formed request of this robot; None (with a warning) otherwise."""
         if msg.robot_id != link.robot_id or msg.command > GripperCommand.PUSH_END:
             self.get_logger().warning(f"/robot_{link.robot_id}/{topic}: request with robot_id {msg.robot_id} "
                                       f"command {msg.command} ignored", throttle_duration_sec=WARN_PERIOD)
             return None
-        unknown = [int(e) for e in msg.entity_ids if int(e) not in self.world.entities]
+        unknown = [e for e in msg.entity_ids if e not in self.world.entities]
         if unknown:
             self.get_logger().warning(f"/robot_{link.robot_id}/{topic}: request naming unknown entities {unknown} "
                                       "ignored", throttle_duration_sec=WARN_PERIOD)
             return None
-        return int(msg.command), tuple(int(e) for e in msg.entity_ids)
+        return msg.command, msg.entity_ids
 
-    def _on_ack(self, link: _RobotLink, msg: StepAck) -> None:
+    def _on_ack(self, link: _RobotLink, data: bytes) -> None:
+        msg = step_ack_from_cdr(data)
+        if msg is None:
+            self.get_logger().warning(f"/robot_{link.robot_id}/step_ack: malformed ack ignored",
+                                      throttle_duration_sec=WARN_PERIOD)
+            return
         if msg.robot_id != link.robot_id:
             self.get_logger().warning(f"/robot_{link.robot_id}/step_ack: ack of robot {msg.robot_id} ignored",
                                       throttle_duration_sec=WARN_PERIOD)
@@ -205,8 +214,8 @@ class WorldSim(LeanNode):
         # Only the first ack of the current tick counts: a re-sent one repeats it, an old one is stale.
         if msg.tick != self.frame.tick or link.ack_tick == self.frame.tick:
             return
-        link.ack_tick = int(msg.tick)
-        link.ack_cmd = (float(msg.linear), float(msg.angular))
+        link.ack_tick = msg.tick
+        link.ack_cmd = (msg.linear, msg.angular)
         link.ack_requests = requests
         if self._all_answered():
             self._advance()
@@ -316,19 +325,14 @@ class WorldSim(LeanNode):
         # /clock is for tools on sim time and the bag (the tick is the robots' clock): not built for no one.
         if not resend and self.clock_pub.get_subscription_count() > 0:
             self.clock_pub.publish(ClockMsg(clock=time_msg(frame.stamp_ns)))
+        # The entity list and the tick go out as their CDR bytes (nodes/lockstep_cdr.py), not built as
+        # Python messages first: hundreds of Entity objects and m poses per tick.
         if frame.entities_changed or resend:
-            self.entities_pub.publish(entity_array_msg(frame.entities_stamp_ns, frame.trial_index, list(frame.entities)))
-        snapshot = team_poses_msg(frame.stamp_ns, frame.poses, frame.active_ids)
-        tick = WorldTick()
-        tick.header.stamp = time_msg(frame.stamp_ns)
-        tick.header.frame_id = "map"
-        tick.trial_index = frame.trial_index
-        tick.tick = frame.tick
-        tick.entities_stamp_ns = frame.entities_stamp_ns
-        tick.active_robot_ids = list(frame.active_ids)
-        tick.trial_running = frame.trial_running
-        tick.poses = snapshot
-        self.tick_pub.publish(tick)
+            self.entities_pub.publish(entity_array_cdr(frame.entities_stamp_ns, frame.trial_index, frame.entities))
+        if not resend:
+            self.tick_cdr = world_tick_cdr(frame.stamp_ns, frame.trial_index, frame.tick, frame.entities_stamp_ns,
+                                           frame.active_ids, frame.trial_running, frame.poses)
+        self.tick_pub.publish(self.tick_cdr)
         if not resend:
             self.tick_sent_at = self.steady.now()
             self.last_resend_at = self.tick_sent_at
@@ -338,7 +342,7 @@ class WorldSim(LeanNode):
             if self.links[rid].pose_pub.get_subscription_count() > 0:
                 self.links[rid].pose_pub.publish(pose_msg(frame.stamp_ns, *frame.poses[rid]))
         if self.team_poses_pub.get_subscription_count() > 0:
-            self.team_poses_pub.publish(snapshot)
+            self.team_poses_pub.publish(team_poses_cdr(frame.stamp_ns, frame.poses, frame.active_ids))
         if not resend and (self.last_markers_ns is None
                            or frame.stamp_ns - self.last_markers_ns >= self.markers_period * 1e9):
             self.last_markers_ns = frame.stamp_ns

@@ -1,0 +1,151 @@
+"""The lockstep's messages as CDR bytes: ``/world/tick`` (WorldTick with its TeamPoses snapshot) and
+``/robot_N/step_ack`` (StepAck with its GripperCommands), written by their publishers and read by their
+subscribers without rclpy's Python messages. The bytes are those rclpy's serializer makes of the same
+message (``test/ros/test_lockstep_cdr.py``), so ``ros2 topic echo``, the recorder and the bag's readers see
+the standard types.
+
+Readers return None for bytes that are not a whole message of the type; the values' own checks (finite
+numbers, known ids) stay with the node that uses them.
+"""
+
+from __future__ import annotations
+
+import functools
+import math
+from dataclasses import dataclass
+
+from social_foraging.nodes.cdr import CdrError, CdrReader, CdrWriter
+from social_foraging.robot.pose_math import as_received
+
+FRAME = "map"
+Pose = tuple[float, float, float]
+
+
+@dataclass(frozen=True)
+class GripperRequest:
+    """One GripperCommand of an ack: the robot it names, the command and the entities concerned."""
+
+    robot_id: int
+    command: int
+    entity_ids: tuple[int, ...]
+
+
+@dataclass(frozen=True)
+class Ack:
+    """A StepAck's content."""
+
+    stamp_ns: int
+    robot_id: int
+    tick: int
+    linear: float
+    angular: float
+    gripper: tuple[GripperRequest, ...]
+
+
+@dataclass(frozen=True)
+class Tick:
+    """A WorldTick's content; ``poses`` (robot id, (x, y, yaw)) in the snapshot's order, None when the
+    snapshot is unusable: arrays of unequal length, a repeated id or a number not finite."""
+
+    stamp_ns: int
+    trial_index: int
+    tick: int
+    entities_stamp_ns: int
+    active_ids: tuple[int, ...]
+    trial_running: bool
+    poses_stamp_ns: int
+    poses: tuple[tuple[int, Pose], ...] | None
+
+
+def step_ack_cdr(stamp_ns: int, robot_id: int, tick: int, linear: float, angular: float,
+                 gripper: list[tuple[int, tuple[int, ...]]]) -> bytes:
+    """A StepAck stamped ``stamp_ns`` (frame ''), each (command, entity ids) of ``gripper`` a
+    GripperCommand of this robot with the same stamp."""
+    out = CdrWriter()
+    out.header(stamp_ns, "")
+    out.pack("I", 4, robot_id)
+    out.pack("Qdd", 8, tick, linear, angular)
+    out.pack("I", 4, len(gripper))
+    for command, entity_ids in gripper:
+        out.header(stamp_ns, "")
+        out.pack("IB", 4, robot_id, command)
+        out.sequence("I", 4, entity_ids)
+    return out.bytes()
+
+
+def step_ack_from_cdr(data: bytes) -> Ack | None:
+    """The content of a serialized StepAck; None when the bytes are not a whole StepAck."""
+    try:
+        read = CdrReader(data)
+        stamp, _frame = read.header()
+        (robot_id,) = read.unpack("I", 4)
+        tick, linear, angular = read.unpack("Qdd", 8)
+        (count,) = read.unpack("I", 4)
+        if count > read.remaining():          # each request takes more than a byte
+            return None
+        gripper = []
+        for _ in range(count):
+            read.header()
+            request_robot, command = read.unpack("IB", 4)
+            gripper.append(GripperRequest(request_robot, command, read.sequence("I", 4)))
+    except CdrError:
+        return None
+    return Ack(stamp, robot_id, tick, linear, angular, tuple(gripper))
+
+
+def _team_poses(out: CdrWriter, stamp_ns: int, robot_ids, poses: dict[int, Pose]) -> None:
+    """A TeamPoses of ``robot_ids`` (in that order), each pose as its PoseStamped topic is received."""
+    received = [as_received(*poses[rid]) for rid in robot_ids]
+    out.header(stamp_ns, FRAME)
+    out.sequence("I", 4, robot_ids)
+    for k in range(3):
+        out.sequence("d", 8, [pose[k] for pose in received])
+
+
+def team_poses_cdr(stamp_ns: int, poses: dict[int, Pose], robot_ids) -> bytes:
+    """``/world/team_poses``: the snapshot of ``robot_ids`` at ``stamp_ns``, as the tick carries it."""
+    out = CdrWriter()
+    _team_poses(out, stamp_ns, robot_ids, poses)
+    return out.bytes()
+
+
+def world_tick_cdr(stamp_ns: int, trial_index: int, tick: int, entities_stamp_ns: int, active_ids,
+                   trial_running: bool, poses: dict[int, Pose]) -> bytes:
+    """``/world/tick``: the tick, in frame ``map``, with the snapshot of the active robots' poses."""
+    out = CdrWriter()
+    out.header(stamp_ns, FRAME)
+    out.pack("I", 4, trial_index)
+    out.pack("Qq", 8, tick, entities_stamp_ns)
+    out.sequence("I", 4, active_ids)
+    out.pack("?", 1, trial_running)
+    _team_poses(out, stamp_ns, active_ids, poses)
+    return out.bytes()
+
+
+@functools.lru_cache(maxsize=4)
+def world_tick_from_cdr(data: bytes) -> Tick | None:
+    """The content of a serialized WorldTick; None when the bytes are not a whole WorldTick. Robots sharing
+    a process each receive the same bytes: the result (immutable) of the last few is kept, so the process
+    reads each tick once."""
+    try:
+        read = CdrReader(data)
+        stamp, _frame = read.header()
+        (trial_index,) = read.unpack("I", 4)
+        tick, entities_stamp = read.unpack("Qq", 8)
+        active = read.sequence("I", 4)
+        (running,) = read.unpack("B", 1)
+        poses_stamp, _frame = read.header()
+        ids, xs, ys, yaws = (read.sequence(code, size) for code, size in (("I", 4), ("d", 8), ("d", 8), ("d", 8)))
+    except CdrError:
+        return None
+    return Tick(stamp, trial_index, tick, entities_stamp, active, running != 0, poses_stamp,
+                _snapshot(ids, xs, ys, yaws))
+
+
+def _snapshot(ids, xs, ys, yaws) -> tuple[tuple[int, Pose], ...] | None:
+    """(id, pose) pairs of a TeamPoses' arrays; None for unequal lengths, a repeated id or a non-finite number."""
+    if not len(ids) == len(xs) == len(ys) == len(yaws) or len(set(ids)) != len(ids):
+        return None
+    if not all(map(math.isfinite, xs)) or not all(map(math.isfinite, ys)) or not all(map(math.isfinite, yaws)):
+        return None
+    return tuple(zip(ids, zip(xs, ys, yaws)))
