@@ -34,11 +34,11 @@ RATE = 200   # py-spy samples per second
 PARTS = {    # process kind -> (part, function on the stack), first match wins
     "robot": [("publish", "Publisher.publish"), ("agent", "RobotAgent.step"), ("entity list", "_on_entities"),
               ("pose snapshot", "_take_snapshot"), ("build messages", "RobotNode._publish"),
-              ("build messages", "RobotNode._ack"), ("rest of the tick", "RobotNode._on_tick")],
+              ("build messages", "step_ack_cdr"), ("rest of the tick", "RobotNode._on_tick")],
     "world_sim": [("publish", "Publisher.publish"), ("physics", "WorldSequencer.advance"),
                   ("markers", "WorldSim._markers"), ("build frame", "WorldSim._publish_frame"),
                   ("acks", "WorldSim._on_ack")],
-    "recorder": [("wait set", "_wait_for_ready_callbacks"), ("take", "_SerializedTake.__call__"),
+    "recorder": [("wait set", "TakingSpinner._wait"), ("take", "_SerializedTake.__call__"),
                  ("write", "Recorder._write")],
 }
 OTHER = "executor (take, to Python, wake-up)"

@@ -7,13 +7,13 @@ Run::
 
 Like ``ros2 bag record -a`` it discovers topics while it runs (hidden topics excluded), and
 subscribes to each with serialized (raw) callbacks and the QoS that matches all its publishers;
-its executor takes each message with its publisher's gid (``social_foraging.nodes.raw_take``).
+it is spun by a loop that takes each message with its publisher's gid (``social_foraging.nodes.raw_take``).
 
 Parameters: ``bag_path`` (default ``bags/recording_<UTC time>.mcap``; an existing file is never
 overwritten), ``topics`` (default: all), ``scenario_path`` (stored in the bag for the analysis's
 field map), ``discovery_period_s`` (0.2), ``chunk_size`` (bytes, 768 KiB), ``max_chunk_age_s``
 (1.0), ``qos_depth`` (subscription queue per topic, 1000), ``compression`` (none | zstd | lz4),
-``gather_period_s`` (0.02: wall s the executor lets messages gather before each wait, so that one
+``gather_period_s`` (0.02: wall s the spinner lets messages gather before each wait, so that one
 wake-up takes many; the queues hold ``qos_depth`` messages per topic, far more than that at the team's
 rates).
 
@@ -76,7 +76,7 @@ from social_foraging.bag.writer import (
 )
 from social_foraging.errors import InputError, run_cli
 from social_foraging.nodes.lean_node import LeanNode
-from social_foraging.nodes.raw_take import GidTakingExecutor
+from social_foraging.nodes.raw_take import TakingSpinner
 
 _SEQUENCE_MODULUS = 1 << 32
 DEFAULT_GATHER_PERIOD_S = 0.02
@@ -237,10 +237,8 @@ def main() -> int:
     recorder = None
     try:
         recorder = Recorder()
-        executor = GidTakingExecutor(gather_s=recorder.gather_period_s)
-        executor.add_node(recorder)
         try:
-            executor.spin()
+            TakingSpinner(recorder, gather_s=recorder.gather_period_s).spin()
         except (KeyboardInterrupt, ExternalShutdownException):
             pass
     finally:

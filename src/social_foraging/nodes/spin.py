@@ -4,7 +4,7 @@ The EventsExecutor (``rclpy.experimental``, in Jazzy's rclpy 7.1) dispatches fro
 rebuild a wait set in Python on every wake-up, so a robot costs markedly less CPU per tick
 (``python scripts/bench/bench_team.py --compare-executors``). It is experimental upstream; it is the
 default because the whole suite passes with it (the recorder's no-message-lost test included: the
-recorder itself keeps the SingleThreadedExecutor), and ``executor: single_threaded`` /
+recorder is spun by its own loop, ``nodes/raw_take.py``), and ``executor: single_threaded`` /
 ``run_team.py --executor single_threaded`` stays an option; lockstep gives the same trials with either
 (``test/ros/test_executors.py``).
 """

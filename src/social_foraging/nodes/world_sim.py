@@ -143,6 +143,8 @@ class WorldSim(LeanNode):
         self.trial_wall_start = self.steady.now()
         self.trial_wall: dict[int, float] = {}
         self.frame: TickFrame = self.sequencer.begin()
+        # The active robots yet to answer the current tick: counted down per ack, not checked m times per tick.
+        self.waiting = set(self.frame.active_ids)
         self.tick_cdr = b""                 # the current tick's bytes, re-sent as they are
         self._publish_frame(self.frame)
         if self.lockstep:
@@ -217,6 +219,7 @@ class WorldSim(LeanNode):
         link.ack_tick = msg.tick
         link.ack_cmd = (msg.linear, msg.angular)
         link.ack_requests = requests
+        self.waiting.discard(link.robot_id)
         if self._all_answered():
             self._advance()
 
@@ -224,7 +227,7 @@ class WorldSim(LeanNode):
         return link.ack_tick == self.frame.tick
 
     def _all_answered(self) -> bool:
-        return (all(self._answered(self.links[rid]) for rid in self.frame.active_ids)
+        return (not self.waiting
                 and (self.frame.tick > 0 or self._recorder_ready()))
 
     def _recorder_ready(self) -> bool:
@@ -293,6 +296,7 @@ class WorldSim(LeanNode):
             self._finish(0 if completed else 1)
             return
         self.frame = frame
+        self.waiting = set(frame.active_ids)
         self._publish_frame(frame)
 
     def _finish(self, code: int) -> None:
