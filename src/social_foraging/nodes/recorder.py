@@ -36,6 +36,7 @@ loses at most the chunk being filled (chunks close at ``chunk_size`` bytes or af
 from __future__ import annotations
 
 import importlib
+import signal
 import sys
 import time
 from pathlib import Path
@@ -233,6 +234,10 @@ def _import_message_type(type_name: str):
 
 def main() -> int:
     """Entry point: record until SIGINT/SIGTERM or ROS shutdown, then close the file."""
+    # rclpy's handler shuts the context down on SIGINT, which ends the spinner at its next wait; Python's own
+    # would also raise KeyboardInterrupt wherever the main thread is, which inside a write could leave a message
+    # counted in the bag's statistics but not in its chunk.
+    signal.signal(signal.SIGINT, lambda _sig, _frame: None)
     rclpy.init(args=sys.argv, signal_handler_options=SignalHandlerOptions.ALL)
     recorder = None
     try:
