@@ -7,13 +7,13 @@ Run::
 
 Like ``ros2 bag record -a`` it discovers topics while it runs (hidden topics excluded), and
 subscribes to each with serialized (raw) callbacks and the QoS that matches all its publishers;
-its executor takes each message with its publisher's gid (``social_foraging.nodes.raw_take``).
+it is spun by a loop that takes each message with its publisher's gid (``social_foraging.nodes.raw_take``).
 
 Parameters: ``bag_path`` (default ``bags/recording_<UTC time>.mcap``; an existing file is never
 overwritten), ``topics`` (default: all), ``scenario_path`` (stored in the bag for the analysis's
 field map), ``discovery_period_s`` (0.2), ``chunk_size`` (bytes, 768 KiB), ``max_chunk_age_s``
 (1.0), ``qos_depth`` (subscription queue per topic, 1000), ``compression`` (none | zstd | lz4),
-``gather_period_s`` (0.02: wall s the executor lets messages gather before each wait, so that one
+``gather_period_s`` (0.02: wall s the spinner lets messages gather before each wait, so that one
 wake-up takes many; the queues hold ``qos_depth`` messages per topic, far more than that at the team's
 rates).
 
@@ -36,6 +36,7 @@ loses at most the chunk being filled (chunks close at ``chunk_size`` bytes or af
 from __future__ import annotations
 
 import importlib
+import signal
 import sys
 import time
 from pathlib import Path
@@ -76,7 +77,7 @@ from social_foraging.bag.writer import (
 )
 from social_foraging.errors import InputError, run_cli
 from social_foraging.nodes.lean_node import LeanNode
-from social_foraging.nodes.raw_take import GidTakingExecutor
+from social_foraging.nodes.raw_take import TakingSpinner
 
 _SEQUENCE_MODULUS = 1 << 32
 DEFAULT_GATHER_PERIOD_S = 0.02
@@ -233,14 +234,16 @@ def _import_message_type(type_name: str):
 
 def main() -> int:
     """Entry point: record until SIGINT/SIGTERM or ROS shutdown, then close the file."""
+    # rclpy's handler shuts the context down on SIGINT, which ends the spinner at its next wait; Python's own
+    # would also raise KeyboardInterrupt wherever the main thread is, which inside a write could leave a message
+    # counted in the bag's statistics but not in its chunk.
+    signal.signal(signal.SIGINT, lambda _sig, _frame: None)
     rclpy.init(args=sys.argv, signal_handler_options=SignalHandlerOptions.ALL)
     recorder = None
     try:
         recorder = Recorder()
-        executor = GidTakingExecutor(gather_s=recorder.gather_period_s)
-        executor.add_node(recorder)
         try:
-            executor.spin()
+            TakingSpinner(recorder, gather_s=recorder.gather_period_s).spin()
         except (KeyboardInterrupt, ExternalShutdownException):
             pass
     finally:
