@@ -312,8 +312,11 @@ class RobotNode(LeanNode):
             return
         self.pending_tick = None
         active = tuple(r for r in tick.active_ids if 1 <= r <= self.scenario.n_robots)
-        obs = Observation(tick.stamp_ns / 1e9, tick.trial_index, tick.trial_running, active,
-                          {rid: self.poses[rid][1] for rid in active if rid in self.poses}, self.entities)
+        if self.lockstep and self.pose_source == "team_poses":
+            poses = snapshot_poses(tick, active)      # every pose is this tick's (``_ready``)
+        else:
+            poses = {rid: self.poses[rid][1] for rid in active if rid in self.poses}
+        obs = Observation(tick.stamp_ns / 1e9, tick.trial_index, tick.trial_running, active, poses, self.entities)
         out = self.agent.step(obs) if self.robot_id in active else StepOutput()
         gripper = self._publish(tick, out)
         self.done_tick = tick.tick
@@ -398,6 +401,24 @@ class RobotNode(LeanNode):
     def shutdown_outputs(self) -> None:
         """Write the tallies and tables once more at shutdown."""
         self._write_outputs()
+
+
+# The robots of a process receive one decoded tick (``world_tick_from_cdr`` keeps it): in lockstep on its snapshot they
+# share one pose dict, so what an agent derives from the dict (its pose table) is made once per tick, not per robot.
+_shared_poses: tuple = (None, (), {})
+
+
+def snapshot_poses(tick: Tick, active: tuple[int, ...]) -> dict[int, tuple[float, float, float]]:
+    """The poses of ``active`` in ``tick``'s snapshot, in ``active``'s order; the same dict for the same tick
+    (never changed once made)."""
+    global _shared_poses
+    last_tick, last_active, poses = _shared_poses
+    if last_tick is tick and last_active == active:
+        return poses
+    snapshot = dict(tick.poses)
+    poses = {rid: snapshot[rid] for rid in active if rid in snapshot}
+    _shared_poses = (tick, active, poses)
+    return poses
 
 
 def _write_json(path: str, data: dict) -> None:
