@@ -123,6 +123,17 @@ class CdrReader:
         sec, nanosec = self.unpack("iI", 4)
         return sec * NS_PER_S + nanosec, self.string()
 
+    def records(self, fmt: str, count: int) -> list[tuple]:
+        """``count`` structures of ``fmt`` (struct codes, padding written out, no byte order) back to back from
+        here: an array of structures whose layout repeats, as CdrWriter.extend writes one."""
+        layout = struct.Struct(self._order + fmt)
+        end = self.offset + layout.size * count
+        if end > len(self._body):
+            raise CdrError("a sequence longer than the message")
+        values = list(layout.iter_unpack(self._body[self.offset:end]))
+        self.offset = end
+        return values
+
     def remaining(self) -> int:
         """Bytes after the last field read."""
         return len(self._body) - self.offset

@@ -15,7 +15,7 @@ from builtin_interfaces.msg import Time
 from geometry_msgs.msg import PoseStamped, Twist
 from social_foraging_interfaces.msg import Entity
 
-from social_foraging.nodes.cdr import BYTE_ORDERS, NS_PER_S, CdrWriter, align
+from social_foraging.nodes.cdr import NS_PER_S, CdrError, CdrReader, CdrWriter
 from social_foraging.robot.pose_math import quaternion_yaw, yaw_quaternion
 from social_foraging.world.entity_view import EntityView
 
@@ -101,28 +101,16 @@ def entities_from_cdr(data: bytes) -> tuple[int, tuple[EntityView, ...]] | None:
     time); None when the bytes are not a whole EntityArray, or a position is not finite, a state is unknown
     or an id is 0 or repeats. Robots sharing a process each receive the same bytes: the immutable result
     of the last few distinct messages is kept, so the process reads each list once."""
-    order = BYTE_ORDERS.get(bytes(data[:2]))
-    if order is None:
-        return None
-    body = memoryview(data)[4:]
     try:
-        sec, nanosec, frame_length = struct.unpack_from(order + "iII", body, 0)
-        offset = align(12 + frame_length, 4) + 4                     # past frame_id and trial_index
-        (count,) = struct.unpack_from(order + "I", body, offset)
-        offset += 4
-        rows = []
-        if count and offset % 8 == 0:
-            rows.append(struct.unpack_from(order + _ENTITY_AT_0, body, offset))
-            offset += struct.calcsize(order + _ENTITY_AT_0)
-        rest = struct.Struct(order + _ENTITY_AT_4)
-        end = offset + rest.size * (count - len(rows))
-        if end > len(body):
-            return None
-        rows.extend(rest.iter_unpack(body[offset:end]))
-    except struct.error:
+        read = CdrReader(data)
+        stamp, _frame = read.header()
+        _trial_index, count = read.unpack("II", 4)
+        first = [read.unpack(_ENTITY_AT_0, 4)] if count and read.offset % 8 == 0 else []
+        rows = first + read.records(_ENTITY_AT_4, count - len(first))
+    except CdrError:
         return None
     views = _entity_views(rows)
-    return (sec * NS_PER_S + nanosec, tuple(views)) if views is not None else None
+    return (stamp, tuple(views)) if views is not None else None
 
 
 def _entity_views(rows) -> list[EntityView] | None:

@@ -223,9 +223,6 @@ class WorldSim(LeanNode):
         if self._all_answered():
             self._advance()
 
-    def _answered(self, link: _RobotLink) -> bool:
-        return link.ack_tick == self.frame.tick
-
     def _all_answered(self) -> bool:
         return (not self.waiting
                 and (self.frame.tick > 0 or self._recorder_ready()))
@@ -247,15 +244,14 @@ class WorldSim(LeanNode):
         if self.frame.tick == 0 and self._all_answered():
             self._advance()   # the robots had answered; the recorder has just caught up
             return
-        if waited > limit and self.frame.tick == 0 and self.recorder_topics and all(
-                self._answered(self.links[rid]) for rid in self.frame.active_ids):
+        if waited > limit and self.frame.tick == 0 and self.recorder_topics and not self.waiting:
             self.get_logger().error(f"the recorder did not subscribe to {', '.join(self.recorder_topics)} "
                                     f"within {limit:g} s; the team starts without waiting for it")
             self.recorder_topics = []
             self._advance()
             return
         if waited > limit:
-            silent = [rid for rid in self.frame.active_ids if not self._answered(self.links[rid])]
+            silent = [rid for rid in self.frame.active_ids if rid in self.waiting]
             for rid in silent:
                 reason = f"no answer to tick {self.frame.tick} within {limit:g} s"
                 self.sequencer.stop_robot(rid, reason)
