@@ -12,6 +12,8 @@ from typing import IO, Iterator
 
 from social_foraging.errors import InputError
 
+TEMPORARY_SUFFIX = ".tmp"      # a write in progress is ``.NAME.XXXX.tmp`` beside its target
+
 
 class Discard(Exception):
     """Raised inside an ``atomic_file`` block: the write is dropped and ``path`` stays as it was."""
@@ -28,7 +30,7 @@ def atomic_file(path: str | Path, overwrite: bool = True, field: str = "") -> It
     """
     path = Path(path)
     try:
-        descriptor, temporary = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
+        descriptor, temporary = tempfile.mkstemp(prefix=f".{path.name}.", suffix=TEMPORARY_SUFFIX, dir=path.parent)
     except OSError as exc:
         raise InputError(str(path), field, exc.strerror or str(exc)) from None
     try:
@@ -70,7 +72,7 @@ def remove_unfinished(directory: str | Path) -> list[str]:
     Returns the names removed.
     """
     removed = []
-    for candidate in sorted(Path(directory).glob(".*.tmp")):
+    for candidate in sorted(Path(directory).glob(f".*{TEMPORARY_SUFFIX}")):
         if candidate.is_file():
             candidate.unlink(missing_ok=True)
             removed.append(candidate.name)

@@ -1,4 +1,5 @@
-"""Fixtures of the fault tests; the helper module beside them is importable by name."""
+"""Fixtures of the fault tests; the helper module beside them, and the team tests' helpers (test/ros), are
+importable by name."""
 
 from __future__ import annotations
 
@@ -8,6 +9,7 @@ import sys
 import pytest
 
 sys.path.insert(0, str(pathlib.Path(__file__).resolve().parent))
+sys.path.insert(1, str(pathlib.Path(__file__).resolve().parents[1] / "ros"))
 
 from fault_support import release_domains, train_policy, write_scenario  # noqa: E402
 

@@ -27,6 +27,7 @@ pytest.importorskip("rclpy")
 pytest.importorskip("social_foraging_interfaces.msg")
 
 from fault_support import Probe, TeamRun, free_domain  # noqa: E402
+from team_support import local_completion_times  # noqa: E402
 
 pytestmark = [pytest.mark.ros, pytest.mark.slow]
 INJECT_PERIOD = 0.05        # s between bursts: each kind ~20 times a second
@@ -167,7 +168,7 @@ def test_injected_bad_messages_are_ignored_with_throttled_warnings_and_the_trial
     trials = summary["trials"]
     assert len(trials) >= 2 and all(t["completed"] for t in trials)
     # The foreign commands changed nothing: the same trials as the team stepped in one process.
-    assert [t["completion_time"] for t in trials] == _alone_completion_times(scenario, policy, len(trials))
+    assert [t["completion_time"] for t in trials] == local_completion_times(policy, len(trials), scenario_file=scenario)
     assert summary["faults"] == [] and all(t["active_robot_ids"] == [1, 2, 3] for t in trials)
     final = logs()
     for name, log in final.items():
@@ -176,15 +177,3 @@ def test_injected_bad_messages_are_ignored_with_throttled_warnings_and_the_trial
     most = math.ceil(duration / WARN_PERIOD) + 1
     for name, text in EXPECTED:
         assert 1 <= _warnings(final[name], text) <= most, (name, text, _warnings(final[name], text), most)
-
-
-def _alone_completion_times(scenario_path, policy_path, trials: int, seed: int = 0) -> list[float]:
-    """The experiment stepped in-process with no ROS: what the lockstep run must reproduce exactly."""
-    from social_foraging.core.policy_table import load_policy
-    from social_foraging.core.scenario import experiment_placement
-    from social_foraging.team.in_process import agents_acting_on, run_local_team
-    from social_foraging.scenario_file import load_scenario
-    scenario = load_scenario(scenario_path)
-    agents = agents_acting_on(scenario, load_policy(policy_path), seed)
-    return [r.completion_time for r in run_local_team(scenario, experiment_placement(scenario, seed), agents,
-                                                      trials).records]

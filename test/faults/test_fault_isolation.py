@@ -22,21 +22,10 @@ pytest.importorskip("rclpy")
 pytest.importorskip("social_foraging_interfaces.msg")
 
 from fault_support import REPO, Probe, TeamRun, free_domain, ros_env  # noqa: E402
+from team_support import local_completion_times  # noqa: E402
 
 pytestmark = [pytest.mark.ros, pytest.mark.slow]
 OWN_NODES = [("world_sim", "/"), ("robot", "/robot_1"), ("robot", "/robot_2"), ("robot", "/robot_3")]
-
-
-def _alone_completion_times(scenario_path, policy_path, trials: int, seed: int) -> list[float]:
-    """The experiment stepped in-process with no ROS: what a lockstep run must reproduce exactly."""
-    from social_foraging.core.policy_table import load_policy
-    from social_foraging.team.in_process import agents_acting_on, run_local_team
-    from social_foraging.core.scenario import experiment_placement
-    from social_foraging.scenario_file import load_scenario
-    scenario = load_scenario(scenario_path)
-    agents = agents_acting_on(scenario, load_policy(policy_path), seed)
-    return [r.completion_time for r in run_local_team(scenario, experiment_placement(scenario, seed), agents,
-                                                      trials).records]
 
 
 def test_concurrent_domain_claims_never_collide(tmp_path):
@@ -151,4 +140,4 @@ def test_two_runs_at_once_do_not_see_each_other(fault_team, tmp_path):
         assert not extra, most
     for seed, run in zip((0, 1), runs):
         got = [t["completion_time"] for t in json.loads((run.run_dir / "world.json").read_text())["trials"]]
-        assert len(got) >= 2 and got == _alone_completion_times(scenario, policy, len(got), seed), seed
+        assert len(got) >= 2 and got == local_completion_times(policy, len(got), seed, scenario), seed
