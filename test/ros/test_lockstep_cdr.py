@@ -11,6 +11,8 @@ import time
 
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 rclpy = pytest.importorskip("rclpy")
 
@@ -65,6 +67,28 @@ def test_an_ack_is_written_as_rclpy_serializes_it_and_read_back(ack):
     expected = Ack(stamp, robot_id, tick, linear, angular,
                    tuple(GripperRequest(robot_id, command, ids) for command, ids in gripper))
     assert step_ack_from_cdr(serialize_message(msg)) == expected
+
+
+@settings(max_examples=200, deadline=None)
+@given(stamp=st.integers(0, 2**31 * 10**9 - 1), robot_id=st.integers(0, 2**32 - 1), tick=st.integers(0, 2**64 - 1),
+       linear=st.floats(allow_nan=False), angular=st.floats(allow_nan=False))
+def test_an_ack_without_requests_in_one_struct_is_what_rclpy_serializes(stamp, robot_id, tick, linear, angular):
+    """The ack of nearly every tick is packed and read in one struct: the same message, and what the field-by-field
+    reader makes of rclpy's bytes."""
+    msg = _ack_msg(stamp, robot_id, tick, linear, angular, [])
+    data = step_ack_cdr(stamp, robot_id, tick, linear, angular, [])
+    assert_same_cdr(data, msg)
+    assert step_ack_from_cdr(data) == step_ack_from_cdr(serialize_message(msg)) == Ack(stamp, robot_id, tick, linear,
+                                                                                         angular, ())
+
+
+def test_an_ack_of_the_plain_length_with_a_frame_is_read_field_by_field():
+    """An ack whose frame is not empty but whose bytes have the one-struct length is read as what it is."""
+    msg = _ack_msg(7, 2, 3, 0.5, 0.25, [])
+    msg.header.frame_id = "abc"               # its NUL ends where the empty frame's padding does
+    data = serialize_message(msg)
+    assert len(data) == len(step_ack_cdr(7, 2, 3, 0.5, 0.25, []))
+    assert step_ack_from_cdr(data) == Ack(7, 2, 3, 0.5, 0.25, ())
 
 
 def test_an_ack_keeps_what_the_world_checks():

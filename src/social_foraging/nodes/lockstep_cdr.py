@@ -12,12 +12,14 @@ from __future__ import annotations
 
 import functools
 import math
+import struct
 from dataclasses import dataclass
 
-from social_foraging.nodes.cdr import CdrError, CdrReader, CdrWriter
+from social_foraging.nodes.cdr import ENCAPSULATION_LE, NS_PER_S, CdrError, CdrReader, CdrWriter
 from social_foraging.robot.pose_math import as_received
 
 FRAME = "map"
+_MAX_STAMP_NS = 2**31 * NS_PER_S      # a stamp whose seconds fit the header's int32
 Pose = tuple[float, float, float]
 
 
@@ -57,10 +59,20 @@ class Tick:
     poses: tuple[tuple[int, Pose], ...] | None
 
 
+# A StepAck with frame '' and no GripperCommand, the ack of nearly every tick, in one struct: the stamp
+# (sec, nanosec), the frame's length 1 and its NUL, padding, robot_id, padding to 8, tick, linear, angular and
+# the empty gripper sequence's length. ``step_ack_cdr`` writes, and ``step_ack_from_cdr`` reads, the same bytes
+# field by field for every other ack (a test compares the two).
+_PLAIN_ACK = struct.Struct("<4siIIx3xI4xQddI")
+
+
 def step_ack_cdr(stamp_ns: int, robot_id: int, tick: int, linear: float, angular: float,
                  gripper: list[tuple[int, tuple[int, ...]]]) -> bytes:
     """A StepAck stamped ``stamp_ns`` (frame ''), each (command, entity ids) of ``gripper`` a
     GripperCommand of this robot with the same stamp."""
+    if not gripper and 0 <= stamp_ns < _MAX_STAMP_NS:
+        return _PLAIN_ACK.pack(ENCAPSULATION_LE, stamp_ns // NS_PER_S, stamp_ns % NS_PER_S, 1, robot_id, tick,
+                               linear, angular, 0)
     out = CdrWriter()
     out.header(stamp_ns, "")
     out.pack("I", 4, robot_id)
@@ -75,6 +87,10 @@ def step_ack_cdr(stamp_ns: int, robot_id: int, tick: int, linear: float, angular
 
 def step_ack_from_cdr(data: bytes) -> Ack | None:
     """The content of a serialized StepAck; None when the bytes are not a whole StepAck."""
+    if len(data) == _PLAIN_ACK.size and data[:4] == ENCAPSULATION_LE:
+        _encapsulation, sec, nanosec, frame_length, robot_id, tick, linear, angular, count = _PLAIN_ACK.unpack(data)
+        if frame_length == 1 and data[16] == 0 and count == 0:
+            return Ack(sec * NS_PER_S + nanosec, robot_id, tick, linear, angular, ())
     try:
         read = CdrReader(data)
         stamp, _frame = read.header()

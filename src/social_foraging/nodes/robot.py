@@ -27,7 +27,7 @@ import math
 import sys
 import time
 import traceback
-from dataclasses import asdict, replace
+from dataclasses import asdict, dataclass, replace
 
 import numpy as np
 import rclpy
@@ -154,6 +154,7 @@ class RobotNode(LeanNode):
             raise InputError(source, "rank", f"robot {self.robot_id} has task-force rank {self.agent.rank} in "
                                              f"{scenario_file}, got {rank}")
         self.robot_type = spec.type
+        self.n_robots = scenario.n_robots
 
         self.cmd_pub = self.create_publisher(Twist, "cmd_vel", qos.COMMAND)
         self.gripper_pub = self.create_publisher(GripperCommand, "gripper", qos.COMMAND)
@@ -199,17 +200,18 @@ class RobotNode(LeanNode):
             self._try_compute()
 
     def _take_snapshot(self, tick: Tick) -> bool:
-        """Keep the pose snapshot of a tick; False (warned about, throttled) when unusable.
+        """Take the pose snapshot of a tick; False (warned about, throttled) when unusable.
 
-        No ahead-of-time check: the tick is the robot's clock, and its snapshot carries its stamp."""
-        poses = tick.poses
-        if (poses is None or not all(1 <= rid <= self.scenario.n_robots for rid, _pose in poses)
-                or tick.poses_stamp_ns != tick.stamp_ns):
+        No ahead-of-time check: the tick is the robot's clock, and its snapshot carries its stamp. In
+        lockstep the tick's own snapshot is all a robot reads (``TickFacts``); free-running, each pose is
+        kept as that robot's latest."""
+        if not tick_facts(tick, self.n_robots).usable:
             self.get_logger().warning("/world/tick: pose snapshot with a non-finite number, unknown or repeated "
                                       "robot id, arrays of unequal length or another stamp than the tick's ignored",
                                       throttle_duration_sec=WARN_PERIOD)
             return False
-        self._store_poses(tick.stamp_ns, poses)
+        if not self.lockstep:
+            self._store_poses(tick.stamp_ns, tick.poses)
         return True
 
     def _take_poses(self, topic: str, stamp: int, poses: dict[int, tuple[float, float, float]]) -> bool:
@@ -302,8 +304,11 @@ class RobotNode(LeanNode):
 
     # -- the tick ----------------------------------------------------------------------------
     def _ready(self, tick: Tick) -> bool:
+        """Lockstep: the tick's entity list and every active robot's pose stamped with the tick are here."""
         if self.entities_stamp != tick.entities_stamp_ns:
             return False
+        if self.pose_source == "team_poses":
+            return tick_facts(tick, self.n_robots).complete
         return all(rid in self.poses and self.poses[rid][0] == tick.stamp_ns for rid in tick.active_ids)
 
     def _try_compute(self) -> None:
@@ -311,9 +316,10 @@ class RobotNode(LeanNode):
         if tick is None or (self.lockstep and not self._ready(tick)):
             return
         self.pending_tick = None
-        active = tuple(r for r in tick.active_ids if 1 <= r <= self.scenario.n_robots)
+        facts = tick_facts(tick, self.n_robots)
+        active = facts.active
         if self.lockstep and self.pose_source == "team_poses":
-            poses = snapshot_poses(tick, active)      # every pose is this tick's (``_ready``)
+            poses = facts.poses      # every pose is this tick's (``_ready``)
         else:
             poses = {rid: self.poses[rid][1] for rid in active if rid in self.poses}
         obs = Observation(tick.stamp_ns / 1e9, tick.trial_index, tick.trial_running, active, poses, self.entities)
@@ -403,22 +409,41 @@ class RobotNode(LeanNode):
         self._write_outputs()
 
 
-# The robots of a process receive one decoded tick (``world_tick_from_cdr`` keeps it): in lockstep on its snapshot they
-# share one pose dict, so what an agent derives from the dict (its pose table) is made once per tick, not per robot.
-_shared_poses: tuple = (None, (), {})
+@dataclass(frozen=True)
+class TickFacts:
+    """What every robot of a process derives alike from a tick (``tick_facts``).
+
+    ``usable``: the snapshot names only robots 1..m and carries the tick's stamp; ``complete``: it also has a
+    pose for every active id; ``active``: the active ids of robots 1..m; ``poses``: their snapshot poses, in
+    ``active``'s order (never changed once made)."""
+
+    usable: bool
+    complete: bool
+    active: tuple[int, ...]
+    poses: dict[int, tuple[float, float, float]]
 
 
-def snapshot_poses(tick: Tick, active: tuple[int, ...]) -> dict[int, tuple[float, float, float]]:
-    """The poses of ``active`` in ``tick``'s snapshot, in ``active``'s order; the same dict for the same tick
-    (never changed once made)."""
-    global _shared_poses
-    last_tick, last_active, poses = _shared_poses
-    if last_tick is tick and last_active == active:
-        return poses
-    snapshot = dict(tick.poses)
-    poses = {rid: snapshot[rid] for rid in active if rid in snapshot}
-    _shared_poses = (tick, active, poses)
-    return poses
+# The robots of a process receive one decoded tick (``world_tick_from_cdr`` keeps it), so what they derive from it
+# alike is made once per tick, not once per robot: at 50 robots to a process of 13 these checks and copies of the
+# 50-pose snapshot cost each robot more than its ack's publish. Sharing the pose dict also lets an agent's pose table
+# be made once per tick.
+_last_facts: tuple = (None, 0, None)
+
+
+def tick_facts(tick: Tick, n_robots: int) -> TickFacts:
+    """The ``TickFacts`` of ``tick`` in a team of ``n_robots``; the same object for the same tick."""
+    global _last_facts
+    last_tick, last_n, facts = _last_facts
+    if last_tick is tick and last_n == n_robots:
+        return facts
+    active = tuple(r for r in tick.active_ids if 1 <= r <= n_robots)
+    usable = (tick.poses is not None and tick.poses_stamp_ns == tick.stamp_ns
+              and all(1 <= rid <= n_robots for rid, _pose in tick.poses))
+    snapshot = dict(tick.poses) if usable else {}
+    facts = TickFacts(usable, usable and all(rid in snapshot for rid in tick.active_ids), active,
+                      {rid: snapshot[rid] for rid in active if rid in snapshot})
+    _last_facts = (tick, n_robots, facts)
+    return facts
 
 
 def _write_json(path: str, data: dict) -> None:
