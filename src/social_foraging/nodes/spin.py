@@ -11,6 +11,8 @@ recorder is spun by its own loop, ``nodes/raw_take.py``), and ``executor: single
 
 from __future__ import annotations
 
+import gc
+
 from rclpy.executors import Executor, SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.task import Future
@@ -40,6 +42,10 @@ def spin_until(executor: Executor, nodes: Node | list[Node], done: Future | None
     """
     for node in nodes if isinstance(nodes, list) else [nodes]:
         executor.add_node(node)
+    # What the nodes made while starting (scenario, tables, rclpy's entities) lives as long as the process:
+    # frozen, the collector's full passes no longer walk it. Those took 35 ms each in a process of 13 robots,
+    # a stall of the whole lockstep every time.
+    gc.freeze()
     try:
         while executor.context.ok() and not (done is not None and done.done()):
             executor.spin_once(timeout_sec=SPIN_TIMEOUT)
