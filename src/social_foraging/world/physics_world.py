@@ -41,6 +41,14 @@ _ENTITY_QUERY = pymunk.ShapeFilter(mask=_CAT_ENTITY)
 # a Python-level __setattr__ (pymunk's typing mixin), one more call per robot and field each substep.
 _set_velocity = pymunk.Body.velocity.fset
 _set_angular_velocity = pymunk.Body.angular_velocity.fset
+_body_position = pymunk._chipmunk.lib.cpBodyGetPosition
+
+
+def _xy(body: pymunk.Body) -> tuple[float, float]:
+    """A body's position as pymunk's ``Body.position`` reads it (the same doubles), without building a Vec2d:
+    about 0.2 us instead of 0.6, and the substeps read every robot twice (pymunk 7.3, pinned)."""
+    position = _body_position(body._body)
+    return position.x, position.y
 # Robots closer than this gap (m) are the pairs the overlap pass takes in a team of at least
 # PAIR_FILTER_MIN_ROBOTS (in a smaller one every pair costs less than finding the near ones).
 SEPARATION_MARGIN = 0.1
@@ -372,7 +380,7 @@ class PhysicsWorld:
                 heading = robot.body.angle
                 _set_velocity(robot.body, (linear * math.cos(heading), linear * math.sin(heading)))
                 _set_angular_velocity(robot.body, robot.angular)
-        before = [robot.body.position for robot in active]
+        before = [_xy(robot.body) for robot in active]
         self.space.step(dt)
         self.substeps += 1
         xs, ys = self._separate_robots(active)
@@ -384,7 +392,7 @@ class PhysicsWorld:
                 x, y = min(max(x, -half_w), half_w), min(max(y, -half_h), half_h)
                 robot.body.position = (x, y)
             # Distance is the body's actual displacement, so pushes by other robots count too.
-            robot.distance += math.sqrt((x - start.x) ** 2 + (y - start.y) ** 2)
+            robot.distance += math.sqrt((x - start[0]) ** 2 + (y - start[1]) ** 2)
             if robot.carried or robot.pushing:
                 self._carry_along(robot, x, y)
             if robot.busy_steps:
@@ -406,17 +414,17 @@ class PhysicsWorld:
         """
         bodies = [robot.body for robot in robots]
         radii = [robot.spec.radius for robot in robots]
-        positions = [body.position for body in bodies]
-        xs = [p.x for p in positions]
-        ys = [p.y for p in positions]
+        positions = [_xy(body) for body in bodies]
+        xs = [p[0] for p in positions]
+        ys = [p[1] for p in positions]
         moved = [False] * len(bodies)
         n = len(bodies)
         every_pair = ((i, j) for i in range(n) for j in range(i + 1, n))
         if n < PAIR_FILTER_MIN_ROBOTS:
             _separate_pairs(every_pair, xs, ys, radii, moved, math.inf)
         elif not _separate_pairs(_near_pairs(xs, ys, radii), xs, ys, radii, moved, SEPARATION_MARGIN / 4.0):
-            xs = [p.x for p in positions]
-            ys = [p.y for p in positions]
+            xs = [p[0] for p in positions]
+            ys = [p[1] for p in positions]
             moved = [False] * n
             _separate_pairs(every_pair, xs, ys, radii, moved, math.inf)
         for body, x, y, was_moved in zip(bodies, xs, ys, moved):
@@ -548,7 +556,7 @@ class PhysicsWorld:
         """(x, y, yaw) of a robot, yaw wrapped to (-pi, pi]."""
         body = self.robots[robot_id].body
         angle = body.angle
-        x, y = body.position        # one read: a read is a Python property and a Vec2d
+        x, y = _xy(body)
         return float(x), float(y), math.atan2(math.sin(angle), math.cos(angle))
 
     def active_robot_ids(self) -> list[int]:
@@ -559,7 +567,7 @@ class PhysicsWorld:
         """Every entity of the trial, ascending id (delivered ones included, at their drop point)."""
         views = []
         for e in sorted(self.entities.values(), key=lambda e: e.entity_id):
-            x, y = e.body.position
+            x, y = _xy(e.body)
             views.append(EntityView(e.entity_id, float(x), float(y), e.state, e.cluster_id, e.carrier_id))
         return views
 
