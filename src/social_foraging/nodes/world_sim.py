@@ -27,7 +27,7 @@ import traceback
 from dataclasses import asdict, dataclass, field
 
 import rclpy
-from geometry_msgs.msg import Point, PoseStamped, Twist
+from geometry_msgs.msg import PoseStamped, Twist
 from rcl_interfaces.msg import ParameterDescriptor
 from rclpy.clock import Clock, ClockType
 from rclpy.duration import Duration
@@ -35,7 +35,6 @@ from rclpy.executors import ExternalShutdownException
 from rclpy.task import Future
 from rosgraph_msgs.msg import Clock as ClockMsg
 from social_foraging_interfaces.msg import EntityArray, GripperCommand, StepAck, TeamPoses, TrialEvent, WorldTick
-from std_msgs.msg import ColorRGBA
 from visualization_msgs.msg import Marker, MarkerArray
 
 from social_foraging.atomic_write import write_text_atomic
@@ -46,6 +45,7 @@ from social_foraging.nodes import qos
 from social_foraging.nodes.convert import entity_array_cdr, pose_msg, time_msg, twist_from_msg
 from social_foraging.nodes.executors import EXECUTORS, check_executor
 from social_foraging.nodes.lean_node import LeanNode
+from social_foraging.nodes.marker_cdr import MarkerSpec, marker_array_cdr
 from social_foraging.nodes.lockstep_cdr import GripperRequest, step_ack_from_cdr, team_poses_cdr, world_tick_cdr
 from social_foraging.nodes.spin import make_executor, spin_until
 from social_foraging.scenario_file import load_scenario_parameter
@@ -137,7 +137,7 @@ class WorldSim(LeanNode):
         self.exit_code = 0
         self.crash: dict | None = None
         self.last_markers_ns = None
-        self._marker_cache: tuple[list[Marker], dict[int, Marker], Marker] | None = None
+        self._marker_cache: tuple[list[MarkerSpec], dict[int, MarkerSpec], MarkerSpec] | None = None
         self.wall_start = None
         self.stepping_started_at = 0.0
         self.trial_wall_start = self.steady.now()
@@ -374,62 +374,41 @@ class WorldSim(LeanNode):
                                    f"({self.trial_wall[event.trial_index]:.1f} s wall)")
             self._write_summary()
 
-    def _markers(self, frame: TickFrame) -> MarkerArray:
+    def _markers(self, frame: TickFrame) -> bytes:
         """Field outline, home disc, robots colored by affiliation (grey once stopped), entities by state, in
-        the view's palette. Roles, labels and targets are the view's (``/view/markers``): the world does not
-        know them. The Marker objects are made once and only restamped and moved: building a Marker costs
-        about a hundred microseconds in rclpy, and publish serializes the array as it is at the call."""
+        the view's palette, as a MarkerArray's bytes. Roles, labels and targets are the view's (``/view/markers``):
+        the world does not know them. The specs are made once and only moved and recolored."""
         if self._marker_cache is None:
             self._marker_cache = self._make_markers()
         static, bodies, dots = self._marker_cache
-        stamp = time_msg(frame.stamp_ns)
-        for m in (*static, *bodies.values(), dots):
-            m.header.stamp = stamp
         for rid, body in bodies.items():
             x, y, _ = self.world.robot_pose(rid)
-            body.pose.position.x, body.pose.position.y = x, y
+            body.position = (x, y, 0.1)
             color = AFFILIATION_COLORS.get(self.affiliation[rid], NO_ROLE_COLOR) if rid in frame.active_ids \
                 else STOPPED_COLOR
-            body.color.r, body.color.g, body.color.b = color[:3]
-        points, colors = [], []
+            body.color = (*color[:3], 1.0)
+        dots.points, dots.colors = [], []
         for view in self.world.entity_views():
             if view.state in ENTITY_COLORS:
-                points.append(Point(x=view.x, y=view.y, z=0.3 if view.state == CARRIED else 0.1))
-                r, g, b, a = ENTITY_COLORS[view.state]
-                colors.append(ColorRGBA(r=r, g=g, b=b, a=a))
-        dots.points, dots.colors = points, colors
-        return MarkerArray(markers=[*static, *bodies.values(), dots])
+                dots.points.append((view.x, view.y, 0.3 if view.state == CARRIED else 0.1))
+                dots.colors.append(ENTITY_COLORS[view.state])
+        return marker_array_cdr(frame.stamp_ns, "map", [*static, *bodies.values(), dots])
 
-    def _make_markers(self) -> tuple[list[Marker], dict[int, Marker], Marker]:
+    def _make_markers(self) -> tuple[list[MarkerSpec], dict[int, MarkerSpec], MarkerSpec]:
         """The markers of ``_markers``: the static ones (outline, home), one per robot, the entities' list."""
-
-        def marker(ns: str, mid: int, kind: int) -> Marker:
-            m = Marker()
-            m.header.frame_id = "map"
-            m.ns, m.id, m.type, m.action = ns, mid, kind, Marker.ADD
-            m.pose.orientation.w = 1.0
-            m.color.a = 1.0
-            return m
-
         f = self.scenario.field
-        outline = marker("field", 0, Marker.LINE_STRIP)
-        outline.scale.x = 0.05
-        outline.color.r = outline.color.g = outline.color.b = 0.8
-        for x, y in ((-1, -1), (1, -1), (1, 1), (-1, 1), (-1, -1)):
-            outline.points.append(Point(x=x * f.width / 2.0, y=y * f.height / 2.0))
-        home = marker("home", 0, Marker.CYLINDER)
-        home.scale.x = home.scale.y = 2.0 * f.home_radius
-        home.scale.z = 0.01
-        home.color.r, home.color.g, home.color.b, home.color.a = 0.9, 0.9, 0.6, 0.5
+        outline = MarkerSpec("field", 0, Marker.LINE_STRIP, scale=(0.05, 0.0, 0.0), color=(0.8, 0.8, 0.8, 1.0),
+                             points=[(x * f.width / 2.0, y * f.height / 2.0, 0.0)
+                                     for x, y in ((-1, -1), (1, -1), (1, 1), (-1, 1), (-1, -1))])
+        home = MarkerSpec("home", 0, Marker.CYLINDER, scale=(2.0 * f.home_radius, 2.0 * f.home_radius, 0.01),
+                          color=(0.9, 0.9, 0.6, 0.5))
         bodies = {}
         for rid in self.links:
-            body = marker("robots", rid, Marker.CYLINDER)
-            body.pose.position.z = 0.1
-            body.scale.x = body.scale.y = 2.0 * self.world.robots[rid].spec.radius
-            body.scale.z = 0.2
-            bodies[rid] = body
-        dots = marker("entities", 0, Marker.SPHERE_LIST)
-        dots.scale.x = dots.scale.y = dots.scale.z = 2.0 * self.scenario.entities.radius
+            diameter = 2.0 * self.world.robots[rid].spec.radius
+            bodies[rid] = MarkerSpec("robots", rid, Marker.CYLINDER, position=(0.0, 0.0, 0.1),
+                                     scale=(diameter, diameter, 0.2))
+        diameter = 2.0 * self.scenario.entities.radius
+        dots = MarkerSpec("entities", 0, Marker.SPHERE_LIST, scale=(diameter, diameter, diameter))
         return [outline, home], bodies, dots
 
     def record_crash(self, exc: BaseException) -> None:
