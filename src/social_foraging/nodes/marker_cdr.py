@@ -3,8 +3,9 @@
 The world moves the same markers every ``markers_period``: 50 robots and 200 entity points took 0.83 ms to
 update as rclpy messages and as long again to serialize, every fourth tick on a machine the lockstep keeps
 busy. Written from plain numbers in one pass, the array takes 0.62 ms in all, a third of it reading the
-entities; the bytes are those rclpy's serializer makes of the same message (``test/ros/test_marker_cdr.py``). Only what the world uses is written: a marker's
-texture, UV coordinates, text and mesh fields are empty, its lifetime 0 and ``frame_locked`` false.
+entities; the bytes are those rclpy's serializer makes of the same message (``test/ros/test_marker_cdr.py``).
+Only what the world uses is written: a marker's texture, UV coordinates, text and mesh fields are empty, its
+lifetime 0 and ``frame_locked`` false.
 """
 
 from __future__ import annotations
