@@ -77,11 +77,6 @@ def parking_ring_radius(scenario: Scenario) -> float:
                max(spec.home_radius + 1.0, min(spec.width, spec.height) / 2.0 - widest))
 
 
-def _along_yaw(heading: tuple, yaw: float) -> bool:
-    """Whether a heading's direction of motion agrees with the robot's yaw (it drives straight, not turning)."""
-    return not abs(wrap_angle(math.atan2(heading[3], heading[2]) - yaw)) > STRAIGHT_TOLERANCE
-
-
 @dataclass(frozen=True)
 class Observation:
     """What a robot receives at one tick (the world's lists), or what it sees of them (``RobotAgent.sense``:
@@ -279,23 +274,23 @@ class RobotAgent:
         """The intent estimator's heading of a robot seen driving straight (its displacement over the
         window agrees with its yaw), else None: a robot turning on the spot shows no intent yet."""
         heading = self.intent.heading(rid, obs.now)
-        if heading is None or not heading[4] or not _along_yaw(heading, obs.poses[rid][2]):
+        if heading is None or not heading[4]:
+            return None
+        yaw = obs.poses[rid][2]
+        if abs(wrap_angle(math.atan2(heading[3], heading[2]) - yaw)) > STRAIGHT_TOLERANCE:
             return None
         return heading
 
     def _approaching_superiors(self, obs: Observation, view: EntityArrays) -> list[tuple[int, tuple]]:
         """Higher-ranked active robots seen approaching something: driving straight, carrying nothing."""
         result = []
-        for rid in self._free_superiors(obs, view):
+        for rid in obs.active_ids:
+            if rid not in self.superiors or rid not in obs.poses or rid in view.carriers:
+                continue
             heading = self._driving_straight(obs, rid)
             if heading is not None:
                 result.append((rid, heading))
         return result
-
-    def _free_superiors(self, obs: Observation, view: EntityArrays):
-        """The active higher-ranked robots with a pose that carry nothing, in ``obs.active_ids``' order."""
-        superiors, poses, carriers = self.superiors, obs.poses, view.carriers
-        return (rid for rid in obs.active_ids if rid in superiors and rid in poses and rid not in carriers)
 
     def _neighbours(self, obs: Observation) -> list[Neighbour]:
         """Other robots for the controller; a moving higher-ranked robot has right of way.
@@ -583,18 +578,11 @@ class RobotAgent:
         ("a higher ranking robot in its proximity approaching the same object", Sec. III.C): a
         heading estimate that sweeps past my target from afar does not make me give up.
         """
-        on_field = None
+        on_field = (view.state == SINGLE) | (view.state == CLUSTERED)
         x, y, _ = obs.poses[self.robot_id]
-        now = obs.now
-        # ``_approaching_superiors``' tests on each superior, the cheap bound on my targets before the yaw's: every
-        # test must hold, so their order changes nothing but the time (this scan runs every tick on the way).
-        for rid in self._free_superiors(obs, view):
-            heading = self.intent.heading(rid, now)
-            if (heading is None or not heading[4] or not self._may_head_for(rid, heading, view, ks)
-                    or not _along_yaw(heading, obs.poses[rid][2])):
+        for rid, heading in self._approaching_superiors(obs, view):
+            if not self._may_head_for(rid, heading, view, ks):
                 continue
-            if on_field is None:
-                on_field = (view.state == SINGLE) | (view.state == CLUSTERED)
             aligned = self._aligned(rid, heading, view, on_field)
             if aligned in ks:
                 tx, ty = view.xy[aligned]
