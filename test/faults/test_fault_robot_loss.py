@@ -40,10 +40,13 @@ def test_robot_killed_while_carrying_is_stopped_and_the_team_finishes(fault_team
 
     def on_entities(msg):
         # Kill the victim the moment the world reports it carrying something (in the first trial the
-        # probe sees whole: discovery may take longer than trial 0 does).
+        # probe sees whole: discovery may take longer than trial 0 does). A list of a trial the world has
+        # already finished is history (the topic is transient local, so a late probe is sent the last few
+        # lists first), not what the world is doing now: it says nothing of the trial the kill lands in.
         carried = [e.id for e in msg.entities if e.state == Entity.STATE_CARRIED and e.carrier_id == VICTIM]
         info = team.processes()
-        if not killed and carried and msg.trial_index < TRIALS - 1 and info is not None:
+        finished = len((team.world_summary() or {"trials": []})["trials"])
+        if not killed and carried and finished <= msg.trial_index < TRIALS - 1 and info is not None:
             os.kill(info["pids"][f"robot_{VICTIM}"], signal.SIGKILL)
             killed.update(stamp=msg.header.stamp.sec + msg.header.stamp.nanosec * 1e-9, carried=carried,
                           trial=msg.trial_index,
