@@ -10,10 +10,19 @@ interpreter is doing. ``STOP_LIMIT`` s later, if the command still lives, the wa
 SIGABRT, on which ``faulthandler`` writes every thread's Python stack to stderr (so a hang names its
 place), and SIGKILL half a second after that. When the command exits, the pipe closes and the
 watchdog exits with it.
+
+A node's own end needs a bound too, with its exit status kept: Fast DDS 2.14 can deadlock while a
+participant is destroyed as peers' endpoints go away (the main thread loops in
+``DomainParticipant::set_listener`` inside rclpy's ``destroy_node``, holding the GIL, while a discovery
+thread stays blocked on a mutex in the participant's listener), and the process then never ends, SIGINT
+and SIGTERM included.
+``bounded_teardown()`` arms a POSIX timer whose expiry runs ``_exit(code)`` on a thread of its own,
+started by the C library: no Python runs on it, so the GIL does not matter.
 """
 
 from __future__ import annotations
 
+import ctypes
 import faulthandler
 import os
 import select
@@ -21,9 +30,11 @@ import signal
 import subprocess
 import sys
 import time
+from contextlib import contextmanager
 
 STOP_LIMIT = 4.5        # s from the stop signal to the forced end: Ctrl-C ends a command within 5 s
 STOP_SIGNALS = (signal.SIGINT, signal.SIGTERM)
+TEARDOWN_LIMIT = 5.0    # s a node's DDS teardown may take before the process exits with its code regardless
 
 
 def watch_for_stop(limit: float = STOP_LIMIT) -> None:
@@ -45,6 +56,66 @@ def _default_stop(signum, _frame):
     if signum == signal.SIGINT:
         raise KeyboardInterrupt
     raise SystemExit(128 + signum)
+
+
+@contextmanager
+def bounded_teardown(code: int, limit: float = TEARDOWN_LIMIT):
+    """Exit the process with ``code`` if the block has not finished ``limit`` s after it began.
+
+    For the DDS teardown at a node's end (``destroy_node``, ``rclpy.try_shutdown``), after everything the
+    node writes is written: the exit skips the rest of the teardown, as a SIGKILL would, but keeps the
+    status the node chose. Python's buffered stdout and stderr are flushed first; half a second before the
+    exit, ``faulthandler`` writes every thread's Python stack to stderr, so a log names the hang. Where the
+    C library has no ``timer_create`` (not Linux), ``faulthandler`` ends the process itself, with status 1.
+    """
+    for stream in (sys.stdout, sys.stderr):
+        if stream is not None:
+            stream.flush()
+    timer = _exit_timer(code, limit)
+    faulthandler.dump_traceback_later(max(limit - 0.5, 0.1), exit=timer is None, file=sys.__stderr__)
+    try:
+        yield
+    finally:
+        faulthandler.cancel_dump_traceback_later()
+        if timer is not None:
+            _LIBC.timer_delete(timer)
+
+
+class _SigEvent(ctypes.Structure):
+    """glibc's ``struct sigevent`` (64 bytes) for SIGEV_THREAD: ``function(value)`` on a new C thread."""
+
+    _fields_ = [("value", ctypes.c_void_p), ("signo", ctypes.c_int), ("notify", ctypes.c_int),
+                ("function", ctypes.c_void_p), ("attributes", ctypes.c_void_p), ("pad", ctypes.c_int * 8)]
+
+
+class _TimerSpec(ctypes.Structure):
+    """``struct itimerspec``: interval, then first expiry (each ``tv_sec``, ``tv_nsec``)."""
+
+    _fields_ = [("interval_s", ctypes.c_long), ("interval_ns", ctypes.c_long),
+                ("value_s", ctypes.c_long), ("value_ns", ctypes.c_long)]
+
+
+_LIBC = ctypes.CDLL(None, use_errno=True) if sys.platform.startswith("linux") else None
+_SIGEV_THREAD = 2
+_CLOCK_MONOTONIC = 1
+
+
+def _exit_timer(code: int, limit: float) -> ctypes.c_void_p | None:
+    """A one-shot monotonic timer that calls the C library's ``_exit(code)`` after ``limit`` s (None: none
+    could be made). ``_exit`` takes the sigval's int, which the ABI passes in the first argument register."""
+    if _LIBC is None or not hasattr(_LIBC, "timer_create"):
+        return None
+    event = _SigEvent(value=code & 0xFF, notify=_SIGEV_THREAD,
+                      function=ctypes.cast(_LIBC._exit, ctypes.c_void_p).value)
+    timer = ctypes.c_void_p()
+    if _LIBC.timer_create(_CLOCK_MONOTONIC, ctypes.byref(event), ctypes.byref(timer)) != 0:
+        return None
+    seconds, fraction = divmod(max(limit, 0.001), 1.0)
+    spec = _TimerSpec(value_s=int(seconds), value_ns=int(fraction * 1e9))
+    if _LIBC.timer_settime(timer, 0, ctypes.byref(spec), None) != 0:
+        _LIBC.timer_delete(timer)
+        return None
+    return timer
 
 
 def _watch(parent: int, limit: float) -> int:

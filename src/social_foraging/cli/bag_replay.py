@@ -8,6 +8,7 @@ import time
 from pathlib import Path
 
 from social_foraging.errors import InputError
+from social_foraging.shutdown import bounded_teardown
 from social_foraging.view.port import DEFAULT_PORT as DEFAULT_VIEW_PORT
 
 DESCRIPTION = """Republish a recorded bag with its original timing, /clock included.
@@ -146,10 +147,11 @@ def _publish(plan, args: argparse.Namespace) -> None:
         pass
     finally:
         # The DDS participant goes here, not at interpreter exit (where nothing could report a hang);
-        # a teardown that blocks after Ctrl-C is ended by the stop watchdog, stacks on stderr.
-        node.destroy_node()
-        rclpy.try_shutdown()
-        rclpy.get_default_context().destroy()
+        # a teardown that blocks ends the command with status 0 (its messages are out), stacks on stderr.
+        with bounded_teardown(0):
+            node.destroy_node()
+            rclpy.try_shutdown()
+            rclpy.get_default_context().destroy()
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -78,6 +78,7 @@ from social_foraging.bag.writer import (
 from social_foraging.errors import InputError, run_cli
 from social_foraging.nodes.lean_node import LeanNode
 from social_foraging.nodes.raw_take import TakingSpinner
+from social_foraging.shutdown import bounded_teardown
 
 _SEQUENCE_MODULUS = 1 << 32
 DEFAULT_GATHER_PERIOD_S = 0.02
@@ -249,9 +250,11 @@ def main() -> int:
     finally:
         if recorder is not None:
             recorder.close()
-            recorder.destroy_node()
-        if rclpy.ok():
-            rclpy.shutdown()
+        with bounded_teardown(0):
+            if recorder is not None:
+                recorder.destroy_node()
+            if rclpy.ok():
+                rclpy.shutdown()
     return 0
 
 

@@ -56,6 +56,7 @@ from social_foraging.nodes.spin import make_executor, spin_until
 from social_foraging.robot.go_to_goal import ControllerGains
 from social_foraging.robot.agent import Observation, RobotAgent, StepOutput, robot_noise
 from social_foraging.scenario_file import load_scenario_parameter
+from social_foraging.shutdown import bounded_teardown
 
 POSE_SOURCES = ("team_poses", "pose_topics")
 WARN_PERIOD = 2.0   # s between repeats of the same warning
@@ -501,8 +502,10 @@ def main(args: list[str] | None = None) -> None:
     finally:
         for node in nodes:
             node.shutdown_outputs()
-            node.destroy_node()
-        rclpy.try_shutdown()
+        with bounded_teardown(code):
+            for node in nodes:
+                node.destroy_node()
+            rclpy.try_shutdown()
     sys.exit(code)
 
 

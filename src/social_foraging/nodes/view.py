@@ -42,6 +42,7 @@ from social_foraging.nodes.lean_node import LeanNode
 from social_foraging.nodes.markers import scene_markers
 from social_foraging.nodes.spin import make_executor, spin_until
 from social_foraging.scenario_file import load_scenario_parameter
+from social_foraging.shutdown import bounded_teardown
 from social_foraging.view.scene import (SceneLayout, TeamState, apply_action, apply_entities, apply_role, apply_tick,
                                         apply_trial, build_scene)
 from social_foraging.view.port import DEFAULT_PORT, check_port
@@ -146,8 +147,10 @@ def main(args: list[str] | None = None) -> int:
     finally:
         if node is not None:
             node.close()
-            node.destroy_node()
-        rclpy.try_shutdown()
+        with bounded_teardown(code):
+            if node is not None:
+                node.destroy_node()
+            rclpy.try_shutdown()
     return code
 
 

@@ -49,6 +49,7 @@ from social_foraging.nodes.marker_cdr import MarkerSpec, marker_array_cdr
 from social_foraging.nodes.lockstep_cdr import GripperRequest, step_ack_from_cdr, team_poses_cdr, world_tick_cdr
 from social_foraging.nodes.spin import make_executor, spin_until
 from social_foraging.scenario_file import load_scenario_parameter
+from social_foraging.shutdown import bounded_teardown
 from social_foraging.view.palette import AFFILIATION_COLORS, ENTITY_COLORS, NO_ROLE_COLOR, STOPPED_COLOR
 from social_foraging.world.entity_view import CARRIED
 from social_foraging.world.sequencer import TickFrame, TrialEventFrame, WorldSequencer
@@ -463,9 +464,10 @@ def main(args: list[str] | None = None) -> None:
             if node is not None:
                 node.record_crash(exc)
     finally:
-        if node is not None:
-            node.destroy_node()
-        rclpy.try_shutdown()
+        with bounded_teardown(code):
+            if node is not None:
+                node.destroy_node()
+            rclpy.try_shutdown()
     sys.exit(code)
 
 
