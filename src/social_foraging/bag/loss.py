@@ -65,7 +65,8 @@ class LossLedger:
     def on_message(self, topic: str, publisher: bytes, sequence: int) -> None:
         """Count one message of ``publisher`` (its gid); ``sequence`` 0 (none given) counts it
         without a gap check."""
-        self.add_topic(topic)
+        if topic not in self._gaps:
+            self.add_topic(topic)
         missed = self._gaps[topic].observe(publisher, sequence) if sequence > 0 else 0
         for counts in (self._since_record[topic], self._total[topic]):
             counts.received += 1

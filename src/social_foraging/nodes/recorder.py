@@ -143,7 +143,9 @@ class Recorder(LeanNode):
         self._unrecordable: set[str] = set()
         self._trials: TrialTracker | None = None
         self._loss = LossLedger()
-        self._clock = self.get_clock()
+        # Read through the clock's handle: Clock.now() builds a Time object per message, a tenth of the
+        # recorder's CPU in a 20-robot team (docs/benchmarks.md). The clock lives as long as the node.
+        self._clock_handle = self.get_clock().handle
         # Wall-clock timers: discovery and chunk ageing must run before any /clock arrives.
         steady = Clock(clock_type=ClockType.STEADY_TIME)
         period = float(self.get_parameter("discovery_period_s").value)
@@ -202,7 +204,7 @@ class Recorder(LeanNode):
         sequence = int(info.get("publication_sequence_number") or 0)
         self._writer.write(
             topic, data,
-            log_time_ns=self._clock.now().nanoseconds,
+            log_time_ns=self._clock_handle.get_now().nanoseconds,
             publish_time_ns=int(info.get("source_timestamp") or 0),
             sequence=sequence % _SEQUENCE_MODULUS,
         )
