@@ -1,4 +1,5 @@
-"""analyze_bag.py on the bag run_team.py recorded gives the completion times run_team.py printed."""
+"""The bag run_team.py records: analyze_bag.py gives the completion times run_team.py printed, and the
+commands it keeps drive a fresh world through every recorded pose."""
 
 from __future__ import annotations
 
@@ -60,3 +61,46 @@ def test_completion_times_match_what_run_team_printed(tmp_path):
         assert trial["completed"] == (row.group(2) == "yes")
         assert trial["conflicts_avoided"] == int(row.group(4))
         assert trial["aborted_actions"] == int(row.group(5))
+
+    _assert_commands_replay_the_poses(bag, REPO / "config/scenarios/scenario_1.yaml", trials=2)
+
+
+def _assert_commands_replay_the_poses(bag, scenario_path, trials: int) -> None:
+    """The bag's /world/commands, applied tick by tick to a fresh world of the same scenario and seed, give
+    every pose of its /world/tick exactly (as the tick carries them: after the quaternion round trip of a
+    PoseStamped): the bag holds every command the world applied, and only those."""
+    from mcap.reader import make_reader
+    from mcap_ros2.decoder import DecoderFactory
+    from social_foraging.core.scenario import experiment_placement
+    from social_foraging.robot.pose_math import as_received
+    from social_foraging.scenario_file import load_scenario
+    from social_foraging.world.sequencer import WorldSequencer
+    ticks, commands = {}, []
+    with open(bag, "rb") as handle:
+        reader = make_reader(handle, decoder_factories=[DecoderFactory()])
+        for _, channel, _, msg in reader.iter_decoded_messages(topics=["/world/tick", "/world/commands"]):
+            if channel.topic == "/world/tick":
+                poses = msg.poses
+                ticks.setdefault(msg.tick, dict(zip(poses.robot_ids, zip(poses.x, poses.y, poses.yaw))))
+            else:
+                commands.append(msg)
+    scenario = load_scenario(scenario_path)
+    sequencer = WorldSequencer(scenario, experiment_placement(scenario, 0), trials)
+    def carried(frame):
+        return {rid: as_received(*pose) for rid, pose in frame.poses.items()}
+
+    frame = sequencer.begin()
+    assert carried(frame) == ticks.get(0, carried(frame))     # tick 0 went out before the recorder subscribed, maybe
+    # The world steps once the recorder subscribes: one message per tick from the first, the last one's
+    # included (applying it ends the run), and every tick after the first is in the bag.
+    assert [msg.tick for msg in commands] == list(range(len(commands)))
+    assert sorted(set(ticks) | {0}) == list(range(len(commands)))
+    for msg in commands:
+        requests = {rid: [] for rid in msg.robot_ids}
+        for request in msg.gripper:
+            requests[request.robot_id].append((request.command, tuple(request.entity_ids)))
+        frame = sequencer.advance(dict(zip(msg.robot_ids, zip(msg.linear, msg.angular))), requests)
+        if msg is commands[-1]:
+            assert frame is None and sequencer.finished
+        else:
+            assert carried(frame) == ticks[msg.tick + 1], msg.tick

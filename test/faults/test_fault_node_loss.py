@@ -20,7 +20,8 @@ import pytest
 pytest.importorskip("rclpy")
 pytest.importorskip("social_foraging_interfaces.msg")
 
-from fault_support import REPO, TeamRun, finalized_bag_messages, free_domain, process_group_members  # noqa: E402
+from fault_support import (REPO, Probe, TeamRun, finalized_bag_messages, free_domain,  # noqa: E402
+                           process_group_members)
 
 pytestmark = [pytest.mark.ros, pytest.mark.slow]
 
@@ -33,16 +34,26 @@ def _kill_when(team: TeamRun, name: str, trials_done: int) -> None:
 
 
 def test_world_killed_ends_the_run_with_one_problem_line_and_a_valid_bag(fault_team, tmp_path):
+    from social_foraging_interfaces.msg import StepAck
+    from social_foraging.nodes import qos
     scenario, policy = fault_team
     run_dir, bag = tmp_path / "run", tmp_path / "team.mcap"
+    domain = free_domain()
+    # The robots' answers go to the world alone (the bag keeps the commands the world applied): a probe hears them.
+    probe = Probe(domain)
+    answered: dict[int, set[int]] = {rid: set() for rid in (1, 2, 3)}
+    for rid in answered:
+        probe.node.create_subscription(StepAck, f"/robot_{rid}/step_ack",
+                                       lambda msg, rid=rid: answered[rid].add(msg.tick), qos.LOCKSTEP)
     team = TeamRun(["--scenario", str(scenario), "--policy", str(policy), "--trials", "50", "--bag", str(bag)],
-                   run_dir, free_domain())
+                   run_dir, domain)
     try:
         _kill_when(team, "world_sim", 1)
         code = team.wait(timeout=30)
         group = team.processes()["process_group"]
     finally:
         team.close()
+        probe.close()
     out = team.stdout
     assert code == 1, out + team.stderr
     problems = [line for line in out.splitlines() if line.startswith("problem:")]
@@ -54,9 +65,12 @@ def test_world_killed_ends_the_run_with_one_problem_line_and_a_valid_bag(fault_t
     # none once the clock has stopped (the slack: /clock is volatile and the recorder may join a few ticks
     # late). A re-sent tick is answered again, so the answers are counted by the tick they answer.
     clocks = len(topics["/clock"])
-    for rid in (1, 2, 3):
-        answered = {ack.tick for ack in topics[f"/robot_{rid}/step_ack"]}
-        assert 0 < len(answered) <= clocks + 5, rid
+    for rid, ticks in answered.items():
+        assert 0 < len(ticks) <= clocks + 5, rid
+    # The bag has the commands the world applied, one message per stepped tick, each for every robot.
+    commands = topics["/world/commands"]
+    assert commands and all(list(msg.robot_ids) == [1, 2, 3] for msg in commands)
+    assert [msg.tick for msg in commands] == sorted({msg.tick for msg in commands})
 
 
 def test_recorder_killed_the_team_finishes_and_the_bag_reads_to_its_last_chunk(fault_team, tmp_path):

@@ -20,7 +20,7 @@ from message_samples import message_class, message_names, sample
 HERE = pathlib.Path(__file__).resolve().parent
 DOMAIN_ID = 61
 EXPECTED = {"Entity", "EntityArray", "RoleState", "ActionState", "TrialEvent", "GripperCommand", "StepAck",
-            "WorldTick"}
+            "WorldTick", "TeamCommands"}
 
 
 def test_every_issue_message_is_defined():

@@ -81,6 +81,7 @@ def test_topics_and_types(team):
         "/world/markers": "visualization_msgs/msg/MarkerArray",
         "/world/tick": "social_foraging_interfaces/msg/WorldTick",
         "/world/team_poses": "social_foraging_interfaces/msg/TeamPoses",
+        "/world/commands": "social_foraging_interfaces/msg/TeamCommands",
     }
     for rid in ROBOTS:
         expected.update({

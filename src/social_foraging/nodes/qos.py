@@ -19,7 +19,8 @@ CLOCK = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=100, reliability=Relia
 POSE_STREAM = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=20, reliability=ReliabilityPolicy.RELIABLE,
                          durability=DurabilityPolicy.VOLATILE)
 
-# /robot_N/cmd_vel and /robot_N/gripper: the world counts them per tick, none may be lost.
+# /robot_N/cmd_vel and /robot_N/gripper: the world counts them per tick, none may be lost; /world/commands,
+# the commands the world applied, for the recorder, which keeps every one.
 COMMAND = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=50, reliability=ReliabilityPolicy.RELIABLE,
                      durability=DurabilityPolicy.VOLATILE)
 

@@ -34,7 +34,8 @@ from rclpy.duration import Duration
 from rclpy.executors import ExternalShutdownException
 from rclpy.task import Future
 from rosgraph_msgs.msg import Clock as ClockMsg
-from social_foraging_interfaces.msg import EntityArray, GripperCommand, StepAck, TeamPoses, TrialEvent, WorldTick
+from social_foraging_interfaces.msg import (EntityArray, GripperCommand, StepAck, TeamCommands, TeamPoses, TrialEvent,
+                                            WorldTick)
 from visualization_msgs.msg import Marker, MarkerArray
 
 from social_foraging.atomic_write import write_text_atomic
@@ -117,6 +118,7 @@ class WorldSim(LeanNode):
         self.trial_pub = self.create_publisher(TrialEvent, "/world/trial", qos.EVENT_LOG)
         self.markers_pub = self.create_publisher(MarkerArray, "/world/markers", qos.VISUALIZATION)
         self.tick_pub = self.create_publisher(WorldTick, "/world/tick", qos.LOCKSTEP)
+        self.commands_pub = self.create_publisher(TeamCommands, "/world/commands", qos.COMMAND)
         self.links: dict[int, _RobotLink] = {}
         for robot in self.scenario.robots:
             ns = f"/robot_{robot.id}"
@@ -284,6 +286,8 @@ class WorldSim(LeanNode):
             else:
                 commands[rid] = link.latest_cmd
                 requests[rid], link.grip_queue = link.grip_queue, []
+        if self.commands_pub.get_subscription_count() > 0:      # the recorder's, and tools'
+            self.commands_pub.publish(self._commands_msg(commands, requests))
         frame = self.sequencer.advance(commands, requests)
         for rejected in self.sequencer.rejection_log:
             self.get_logger().debug(f"robot_{rejected.robot_id}: request rejected: {rejected.detail}")
@@ -295,6 +299,26 @@ class WorldSim(LeanNode):
         self.frame = frame
         self.waiting = set(frame.active_ids)
         self._publish_frame(frame)
+
+    def _commands_msg(self, commands: dict, requests: dict) -> TeamCommands:
+        """The commands and requests the world applies at the current tick, for every active robot."""
+        msg = TeamCommands()
+        msg.header.stamp = time_msg(self.frame.stamp_ns)
+        msg.header.frame_id = "map"
+        msg.tick = self.frame.tick
+        ids = [rid for rid in self.frame.active_ids if rid in commands]
+        msg.robot_ids = ids
+        msg.linear = [float(commands[rid][0]) for rid in ids]
+        msg.angular = [float(commands[rid][1]) for rid in ids]
+        for rid in ids:
+            for command, entity_ids in requests[rid]:
+                request = GripperCommand()
+                request.header.stamp = msg.header.stamp
+                request.robot_id = rid
+                request.command = command
+                request.entity_ids = list(entity_ids)
+                msg.gripper.append(request)
+        return msg
 
     def _finish(self, code: int) -> None:
         self.finished = True

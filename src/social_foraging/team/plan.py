@@ -61,14 +61,15 @@ def validate(options: TeamOptions) -> Scenario:
 
 def recorded_topics(scenario: Scenario, view: bool = False) -> list[str]:
     """What the bag keeps: the world's ticks (each with every active robot's pose: one message per tick
-    instead of m pose topics, which the world then need not publish), every robot's step_ack (the command
-    and gripper requests the world applied; cmd_vel and gripper repeat them, and are then not published),
-    the entities, trial events, markers, roles and actions; with the view, its markers too (the scene,
-    roles and targets included, for a bag opened in Foxglove or RViz)."""
-    topics = ["/clock", "/world/tick", "/world/entities", "/world/trial", "/world/markers"] + (
+    instead of m pose topics, which the world then need not publish), the commands the world applied
+    (``/world/commands``: one message per tick instead of m step_acks, which then go to the world alone;
+    cmd_vel and gripper repeat them, and are not published), the entities, trial events, markers, roles and
+    actions; with the view, its markers too (the scene, roles and targets included, for a bag opened in
+    Foxglove or RViz)."""
+    topics = ["/clock", "/world/tick", "/world/commands", "/world/entities", "/world/trial", "/world/markers"] + (
         ["/view/markers"] if view else [])
     for robot in scenario.robots:
-        topics += [f"/robot_{robot.id}/{name}" for name in ("step_ack", "role", "action")]
+        topics += [f"/robot_{robot.id}/{name}" for name in ("role", "action")]
     return topics
 
 
