@@ -213,21 +213,67 @@ def available_actions(static_mask: np.ndarray, n_singles: int, n_clusters: int,
                               bool(sweeping_useful), action_mask, roles)
     return action_mask, roles
 
+class SharedPoses:
+    """The pose histories of the agents that see the same poses at the same ticks (a team's agents in one
+    process under full observability), recorded once per tick for all of them, with each robot's heading
+    worked out once per tick.
+
+    Each agent's own history of a robot would hold the same entries: every agent records every tick it
+    acts on and forgets every robot when a trial starts. ``record`` does both for all, once per
+    (trial, time); ``IntentEstimator(shared=...)`` reads from here. At 50 robots to a process, the
+    agents' own histories were the largest part of the in-process team's tick (``docs/benchmarks.md``).
+    """
+
+    def __init__(self, window: float = 1.0, min_motion: float = 0.05) -> None:
+        self.estimator = IntentEstimator(window, min_motion)
+        self._recorded: tuple[int, float] | None = None      # (trial index, time) of the last record
+        self._headings: dict[int, tuple | None] = {}         # this tick's headings, by robot id
+        # What the sharing agents derive alike from this tick's poses and headings, by key (an agent's rule
+        # on another robot's heading); emptied at each record.
+        self.derived: dict = {}
+
+    def record(self, trial_index: int, now: float, poses: dict) -> None:
+        """Every pose of ``poses`` seen at ``now`` in trial ``trial_index``; a repeat of a (trial, time)
+        already recorded does nothing, and a new trial starts every history afresh."""
+        key = (int(trial_index), float(now))
+        if key == self._recorded:
+            return
+        if self._recorded is None or key[0] != self._recorded[0]:
+            self.estimator.forget_all()
+        self._recorded = key
+        self._headings.clear()
+        self.derived.clear()
+        self.estimator.observe_poses(now, poses)
+
+    def heading(self, robot_id: int, now: float) -> tuple[float, float, float, float, bool] | None:
+        """``IntentEstimator.heading``, worked out once per robot per tick."""
+        if self._recorded is None or now != self._recorded[1]:
+            return self.estimator.heading(robot_id, now)
+        if robot_id not in self._headings:
+            self._headings[robot_id] = self.estimator.heading(robot_id, now)
+        return self._headings[robot_id]
+
+
 class IntentEstimator:
     """Pose histories of other robots and their likely targets.
 
     ``window``: seconds of history used for the heading; ``min_motion``: displacement (m) below
     which the robot is treated as still and its yaw gives the heading; ``max_cross``: cross-track
-    tolerance (m), normally robot radius + entity radius.
+    tolerance (m), normally robot radius + entity radius. ``shared``: the histories of a ``SharedPoses``,
+    which records them (then this estimator's ``observe`` and ``forget`` are not to be called).
     """
 
-    def __init__(self, window: float = 1.0, min_motion: float = 0.05, max_cross: float = 0.35) -> None:
+    def __init__(self, window: float = 1.0, min_motion: float = 0.05, max_cross: float = 0.35,
+                 shared: SharedPoses | None = None) -> None:
         if window <= 0.0 or min_motion <= 0.0 or max_cross <= 0.0:
             raise ValueError("window, min_motion and max_cross must be > 0")
+        if shared is not None and (shared.estimator.window, shared.estimator.min_motion) != (window, min_motion):
+            raise ValueError("a shared history must have this estimator's window and min_motion")
         self.window = float(window)
         self.min_motion = float(min_motion)
         self.max_cross = float(max_cross)
-        self._history: dict[int, deque] = {}
+        self.shared = shared
+        self._history: dict[int, deque] = {} if shared is None else shared.estimator._history
 
     def observe(self, robot_id: int, now: float, x: float, y: float, yaw: float) -> None:
         """Record a pose of ``robot_id`` seen at time ``now``; older poses than the window are dropped."""
@@ -255,8 +301,17 @@ class IntentEstimator:
         """Drop the history of a robot (e.g. at a trial start)."""
         self._history.pop(int(robot_id), None)
 
+    def forget_all(self) -> None:
+        """Drop every history (in place: a shared estimator reads the same dict)."""
+        self._history.clear()
+
     def heading(self, robot_id: int, now: float) -> tuple[float, float, float, float, bool] | None:
         """(x, y, hx, hy, moving) from the history, or None without a recent pose."""
+        if self.shared is not None:
+            return self.shared.heading(robot_id, now)
+        return self._heading(robot_id, now)
+
+    def _heading(self, robot_id: int, now: float) -> tuple[float, float, float, float, bool] | None:
         history = self._history.get(int(robot_id))
         if not history or history[-1][0] < now - self.window:
             return None

@@ -46,6 +46,7 @@ from social_foraging.core.q_table import PATH_Q
 from social_foraging.core.refcounts import use_plain_refcounts
 from social_foraging.core.scenario import ScheduleSpec, scenario_hash
 from social_foraging.core.condition import CONDITIONS
+from social_foraging.core.learners import SharedPoses
 from social_foraging.errors import EXIT_BAD_INPUT, EXIT_CRASH, InputError
 from social_foraging.nodes import qos
 from social_foraging.nodes.convert import entities_from_cdr, pose_from_msg, stamp_ns, time_msg, twist_msg
@@ -72,9 +73,12 @@ def _declare(node: LeanNode, name: str, default, description: str):
 class RobotNode(LeanNode):
     """A robot of the team: observations in, commands and decision records out."""
 
-    def __init__(self, namespace: str | None = None, run_over: Future | None = None) -> None:
+    def __init__(self, namespace: str | None = None, run_over: Future | None = None,
+                 shared_poses: SharedPoses | None = None) -> None:
         """``namespace``: ``/robot_<id>`` when several robots share a process (else the ``__ns`` remap);
-        ``run_over``: completed when the world's run is over (its announcement, or its silence)."""
+        ``run_over``: completed when the world's run is over (its announcement, or its silence);
+        ``shared_poses``: the pose histories of the process's robots, used in lockstep on the tick's snapshot,
+        where every robot of the process computes each tick from the same poses."""
         super().__init__("robot", namespace=namespace)
         source = f"{self.get_namespace()}/robot parameters"
         self.robot_id = _declare(self, "robot_id", 0, "robot id in the scenario (1..m)")
@@ -148,9 +152,11 @@ class RobotNode(LeanNode):
                 self.get_logger().warning(warning)
             table = policy.robot(self.robot_id)
             trial_offset = policy.next_trial_index
+        same_poses = self.lockstep and pose_source == "team_poses"
         self.agent = RobotAgent(self.scenario, self.robot_id, np.random.default_rng([int(self.seed), self.robot_id]),
                                 self.condition, bool(self.learn), ControllerGains(control_period=control_period),
-                                trial_offset, table, robot_noise(int(self.seed), self.robot_id, scenario.n_robots))
+                                trial_offset, table, robot_noise(int(self.seed), self.robot_id, scenario.n_robots),
+                                shared_poses if same_poses else None)
         if rank != self.agent.rank:
             raise InputError(source, "rank", f"robot {self.robot_id} has task-force rank {self.agent.rank} in "
                                              f"{scenario_file}, got {rank}")
@@ -480,12 +486,14 @@ def main(args: list[str] | None = None) -> None:
     nodes: list[RobotNode] = []
     code = 0
     run_over = Future()           # the world's run is over: every robot of the process exits 0
+    shared_poses = SharedPoses()
     try:
         ids = group_ids(argv)
         if ids is None:
             nodes.append(RobotNode(run_over=run_over))
         else:
-            nodes.extend(RobotNode(namespace=f"/robot_{rid}", run_over=run_over) for rid in ids)
+            nodes.extend(RobotNode(namespace=f"/robot_{rid}", run_over=run_over, shared_poses=shared_poses)
+                         for rid in ids)
         spin_until(make_executor(nodes[0].executor_kind), nodes, run_over)
     except InputError as exc:
         print(f"error: {exc}", file=sys.stderr)

@@ -27,7 +27,8 @@ import numpy as np
 from social_foraging.core import actions as act
 from social_foraging.core import kernels
 from social_foraging.core.abstract_state import build_abstract_state, state_encoding
-from social_foraging.core.learners import IntentEstimator, PathLearner, QTable, RoleLearner, available_actions
+from social_foraging.core.learners import (IntentEstimator, PathLearner, QTable, RoleLearner, SharedPoses,
+                                           available_actions)
 from social_foraging.core.observation import robot_generators
 from social_foraging.core.scenario import ROLE_NAMES, Scenario
 from social_foraging.core.social_structure import build_social_structure
@@ -182,12 +183,14 @@ class RobotAgent:
     def __init__(self, scenario: Scenario, robot_id: int, rng: np.random.Generator,
                  condition: Condition | None = None, learn: bool = True, gains: ControllerGains | None = None,
                  trial_offset: int = 0, table: QTable | None = None,
-                 noise_rng: np.random.Generator | None = None) -> None:
+                 noise_rng: np.random.Generator | None = None, shared_poses: SharedPoses | None = None) -> None:
         """``trial_offset``: trials already learned (a loaded policy's count), for the schedules.
 
         ``table``: this robot's learned table from a policy (an empty one when None); a learning
         agent updates it in place. ``noise_rng``: the robot's own noise generator under the scenario's
         observation model (``robot_noise``), needed only when the scenario has an ``observation:`` block.
+        ``shared_poses``: the pose histories of agents given the same observations every tick (one team's
+        agents in one process); used under full observability only, where it gives the same results.
         """
         self.scenario = scenario
         self.robot_id = int(robot_id)
@@ -220,7 +223,8 @@ class RobotAgent:
         self.path_learner = PathLearner(self.table, learning.alpha, learning.gamma, learning.temporal_weight,
                                         optimistic=self.condition.optimistic_update,
                                         temporal=self.condition.temporal_tiebreak)
-        self.intent = IntentEstimator(max_cross=self.kind.radius + scenario.entities.radius)
+        self.intent = IntentEstimator(max_cross=self.kind.radius + scenario.entities.radius,
+                                      shared=shared_poses if scenario.observation.full else None)
         self.reach = self.kind.radius + scenario.entities.radius + GRIP_MARGIN
         self._init_sensing(scenario, noise_rng)
         self.trial_index = -1
@@ -272,13 +276,17 @@ class RobotAgent:
 
     def _driving_straight(self, obs: Observation, rid: int) -> tuple | None:
         """The intent estimator's heading of a robot seen driving straight (its displacement over the
-        window agrees with its yaw), else None: a robot turning on the spot shows no intent yet."""
+        window agrees with its yaw), else None: a robot turning on the spot shows no intent yet. Agents that
+        share their pose histories see the same poses, so the first to ask answers for all this tick."""
+        shared = self.intent.shared
+        if shared is not None and ("straight", rid) in shared.derived:
+            return shared.derived["straight", rid]
         heading = self.intent.heading(rid, obs.now)
-        if heading is None or not heading[4]:
-            return None
-        yaw = obs.poses[rid][2]
-        if abs(wrap_angle(math.atan2(heading[3], heading[2]) - yaw)) > STRAIGHT_TOLERANCE:
-            return None
+        if heading is not None and (not heading[4] or abs(wrap_angle(math.atan2(heading[3], heading[2])
+                                                                     - obs.poses[rid][2])) > STRAIGHT_TOLERANCE):
+            heading = None
+        if shared is not None:
+            shared.derived["straight", rid] = heading
         return heading
 
     def _approaching_superiors(self, obs: Observation, view: EntityArrays) -> list[tuple[int, tuple]]:
@@ -387,10 +395,14 @@ class RobotAgent:
             self.tallies[self.trial_index] = self.tally
             self.episode_index = 0
             self.last_reward = 0.0
-            for rid in range(1, self.scenario.n_robots + 1):
-                self.intent.forget(rid)
-                self.motion.forget(rid)
-        self.intent.observe_poses(obs.now, obs.poses, self.superiors)
+            if self.intent.shared is None:     # a shared history starts afresh with the trial by itself
+                for rid in range(1, self.scenario.n_robots + 1):
+                    self.intent.forget(rid)
+                    self.motion.forget(rid)
+        if self.intent.shared is not None:
+            self.intent.shared.record(obs.trial_index, obs.now, obs.poses)
+        else:
+            self.intent.observe_poses(obs.now, obs.poses, self.superiors)
         if self.motion is not self.intent and self.robot_id in obs.poses:
             self._track_motion(obs)
         if self.robot_id not in obs.poses:

@@ -10,6 +10,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from social_foraging.core.learners import SharedPoses
 from social_foraging.core.policy_table import PolicyTables
 from social_foraging.core.scenario import Scenario
 from social_foraging.robot.pose_math import as_received
@@ -37,10 +38,11 @@ def agents_acting_on(scenario: Scenario, tables: PolicyTables, seed: int) -> dic
     continuing the trial count where training ended; under partial observability each senses with its own
     noise generator of ``seed`` (``robot_noise``), as a robot node does."""
     agents = {}
+    shared = SharedPoses()       # every agent is given the same observation each tick (drive_team)
     for robot in scenario.robots:
         agents[robot.id] = RobotAgent(scenario, robot.id, np.random.default_rng([seed, robot.id]), learn=False,
                                       trial_offset=tables.next_trial_index, table=tables.robot(robot.id),
-                                      noise_rng=robot_noise(seed, robot.id, scenario.n_robots))
+                                      noise_rng=robot_noise(seed, robot.id, scenario.n_robots), shared_poses=shared)
     return agents
 
 
