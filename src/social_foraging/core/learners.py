@@ -213,6 +213,7 @@ def available_actions(static_mask: np.ndarray, n_singles: int, n_clusters: int,
                               bool(sweeping_useful), action_mask, roles)
     return action_mask, roles
 
+
 class SharedPoses:
     """The pose histories of the agents that see the same poses at the same ticks (a team's agents in one
     process under full observability), recorded once per tick for all of them, with each robot's heading
