@@ -44,9 +44,9 @@ from social_foraging.core.abstract_state import state_encoding
 from social_foraging.core.policy_table import PolicyTables, check_trained_on, load_policy, save_policy
 from social_foraging.core.q_table import PATH_Q
 from social_foraging.core.refcounts import use_plain_refcounts
-from social_foraging.core.scenario import ScheduleSpec, scenario_hash
+from social_foraging.core.scenario import Scenario, ScheduleSpec, scenario_hash
 from social_foraging.core.condition import CONDITIONS
-from social_foraging.core.learners import SharedPoses
+from social_foraging.core.learners import QTable, SharedPoses
 from social_foraging.errors import EXIT_BAD_INPUT, EXIT_CRASH, InputError
 from social_foraging.nodes import qos
 from social_foraging.nodes.convert import entities_from_cdr, pose_from_msg, stamp_ns, time_msg, twist_msg
@@ -141,17 +141,7 @@ class RobotNode(LeanNode):
         if team_hash and team_hash != self.scenario_hash:
             raise InputError(source, "scenario_hash", f"{scenario_file} has scenario hash {self.scenario_hash[:12]}, "
                                                       f"the team runs {team_hash[:12]} (the file changed)")
-        table, trial_offset = None, 0
-        if self.policy_file:
-            # Only this robot's arrays are read from the team's file.
-            policy = load_policy(self.policy_file, scenario_name=scenario.name, encoding=state_encoding(scenario),
-                                 robot_ids=[self.robot_id])
-            warning = check_trained_on(policy, self.scenario_hash, self.policy_file, bool(force_policy),
-                                       "force_policy")
-            if warning:
-                self.get_logger().warning(warning)
-            table = policy.robot(self.robot_id)
-            trial_offset = policy.next_trial_index
+        table, trial_offset = self._load_table(scenario, bool(force_policy))
         same_poses = self.lockstep and pose_source == "team_poses"
         self.agent = RobotAgent(self.scenario, self.robot_id, np.random.default_rng([int(self.seed), self.robot_id]),
                                 self.condition, bool(self.learn), ControllerGains(control_period=control_period),
@@ -195,6 +185,18 @@ class RobotNode(LeanNode):
         self.get_logger().info(f"robot {self.robot_id} ({spec.type}, rank {self.agent.rank}, {condition_name}, "
                                f"{'learning' if self.learn else 'fixed tables'}"
                                f"{', policy ' + self.policy_file if self.policy_file else ''}) ready")
+
+    def _load_table(self, scenario: Scenario, force_policy: bool) -> tuple[QTable | None, int]:
+        """This robot's table from ``policy_file`` and the trials it was trained for ((None, 0): fresh tables)."""
+        if not self.policy_file:
+            return None, 0
+        # Only this robot's arrays are read from the team's file.
+        policy = load_policy(self.policy_file, scenario_name=scenario.name, encoding=state_encoding(scenario),
+                             robot_ids=[self.robot_id])
+        warning = check_trained_on(policy, self.scenario_hash, self.policy_file, force_policy, "force_policy")
+        if warning:
+            self.get_logger().warning(warning)
+        return policy.robot(self.robot_id), policy.next_trial_index
 
     # -- input -------------------------------------------------------------------------------
     def _on_pose(self, robot_id: int, msg: PoseStamped) -> None:
