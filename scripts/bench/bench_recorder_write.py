@@ -26,9 +26,8 @@ import sys
 import tempfile
 from pathlib import Path
 
+from bench_in_process import THIS_CHECKOUT, unpack   # this folder is first on sys.path for a script
 from social_foraging.errors import InputError, run_cli
-
-THIS_CHECKOUT = Path(__file__).resolve().parents[2]
 
 # Runs in a fresh process with a checkout's src/ first on PYTHONPATH; only APIs both checkouts share.
 WORKER = r"""
@@ -65,15 +64,6 @@ with tempfile.TemporaryDirectory() as scratch:
     rclpy.try_shutdown()
 print(json.dumps({"messages": len(infos), "us_per_message": cpu / len(infos) * 1e6}))
 """
-
-
-def unpack(revision: str, into: Path) -> Path:
-    """``git archive`` of ``revision``'s src/ into ``into``; returns the checkout-like root."""
-    archive = subprocess.run(["git", "-C", str(THIS_CHECKOUT), "archive", revision, "src"], capture_output=True)
-    if archive.returncode != 0:
-        raise InputError("--a", revision, archive.stderr.decode(errors="replace").strip() or "not a revision")
-    subprocess.run(["tar", "-x", "-C", str(into)], input=archive.stdout, check=True)
-    return into
 
 
 def run_once(root: Path, bag: Path) -> float:
