@@ -286,48 +286,44 @@ class WorldSim(LeanNode):
             else:
                 commands[rid] = link.latest_cmd
                 requests[rid], link.grip_queue = link.grip_queue, []
-        # For the recorder and tools; built after the next tick is out (robots compute meanwhile), of the tick answered.
-        applied = self._commands_msg(commands, requests) if self.commands_pub.get_subscription_count() > 0 else None
+        applied_at = self.frame              # the tick these commands answer
         frame = self.sequencer.advance(commands, requests)
         for rejected in self.sequencer.rejection_log:
             self.get_logger().debug(f"robot_{rejected.robot_id}: request rejected: {rejected.detail}")
         self.sequencer.rejection_log.clear()
         if frame is None:
-            if applied is not None:
-                self.commands_pub.publish(applied())
+            self._publish_commands(applied_at, commands, requests)
             completed = all(r.completed for r in self.sequencer.records) and len(self.sequencer.records) == self.trials
             self._finish(0 if completed else 1)
             return
         self.frame = frame
         self.waiting = set(frame.active_ids)
         self._publish_frame(frame)
-        if applied is not None:
-            self.commands_pub.publish(applied())
+        # After the next tick is out: the robots compute meanwhile.
+        self._publish_commands(applied_at, commands, requests)
 
-    def _commands_msg(self, commands: dict, requests: dict):
-        """A builder of the TeamCommands of what the world applies at the current tick, for every active robot
-        (called once the next tick is out: the dicts and the tick's frame are kept as they are now)."""
-        frame = self.frame
-
-        def build() -> TeamCommands:
-            msg = TeamCommands()
-            msg.header.stamp = time_msg(frame.stamp_ns)
-            msg.header.frame_id = "map"
-            msg.tick = frame.tick
-            ids = [rid for rid in frame.active_ids if rid in commands]
-            msg.robot_ids = ids
-            msg.linear = [float(commands[rid][0]) for rid in ids]
-            msg.angular = [float(commands[rid][1]) for rid in ids]
-            for rid in ids:
-                for command, entity_ids in requests[rid]:
-                    request = GripperCommand()
-                    request.header.stamp = msg.header.stamp
-                    request.robot_id = rid
-                    request.command = command
-                    request.entity_ids = list(entity_ids)
-                    msg.gripper.append(request)
-            return msg
-        return build
+    def _publish_commands(self, frame: TickFrame, commands: dict, requests: dict) -> None:
+        """/world/commands (for the recorder and tools, only when subscribed): the commands and requests the
+        world applied at ``frame``'s tick, for every active robot."""
+        if self.commands_pub.get_subscription_count() == 0:
+            return
+        msg = TeamCommands()
+        msg.header.stamp = time_msg(frame.stamp_ns)
+        msg.header.frame_id = "map"
+        msg.tick = frame.tick
+        ids = [rid for rid in frame.active_ids if rid in commands]
+        msg.robot_ids = ids
+        msg.linear = [float(commands[rid][0]) for rid in ids]
+        msg.angular = [float(commands[rid][1]) for rid in ids]
+        for rid in ids:
+            for command, entity_ids in requests[rid]:
+                request = GripperCommand()
+                request.header.stamp = msg.header.stamp
+                request.robot_id = rid
+                request.command = command
+                request.entity_ids = list(entity_ids)
+                msg.gripper.append(request)
+        self.commands_pub.publish(msg)
 
     def _finish(self, code: int) -> None:
         self.finished = True
