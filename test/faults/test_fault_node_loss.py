@@ -26,10 +26,10 @@ from fault_support import (REPO, Probe, TeamRun, finalized_bag_messages, free_do
 pytestmark = [pytest.mark.ros, pytest.mark.slow]
 
 
-def _kill_when(team: TeamRun, name: str, trials_done: int) -> None:
-    """SIGKILL child ``name`` of run_team once world_sim has finished ``trials_done`` trials."""
+def _kill_when(team: TeamRun, name: str, trials_done: int, also=lambda: True) -> None:
+    """SIGKILL child ``name`` of run_team once world_sim has finished ``trials_done`` trials and ``also()`` holds."""
     team.wait_until(lambda: (team.world_summary() or {"trials": []})["trials"].__len__() >= trials_done
-                    and team.processes() is not None, 90, f"{trials_done} trials")
+                    and team.processes() is not None and also(), 90, f"{trials_done} trials")
     os.kill(team.processes()["pids"][name], signal.SIGKILL)
 
 
@@ -48,7 +48,8 @@ def test_world_killed_ends_the_run_with_one_problem_line_and_a_valid_bag(fault_t
     team = TeamRun(["--scenario", str(scenario), "--policy", str(policy), "--trials", "50", "--bag", str(bag)],
                    run_dir, domain)
     try:
-        _kill_when(team, "world_sim", 1)
+        # The probe discovers each robot's publisher in its own time: the world dies only once it heard them all.
+        _kill_when(team, "world_sim", 1, also=lambda: all(answered.values()))
         code = team.wait(timeout=30)
         group = team.processes()["process_group"]
     finally:
