@@ -74,11 +74,12 @@ class RobotNode(LeanNode):
     """A robot of the team: observations in, commands and decision records out."""
 
     def __init__(self, namespace: str | None = None, run_over: Future | None = None,
-                 shared_poses: SharedPoses | None = None) -> None:
+                 shared_poses: SharedPoses | None = None, ack_batch: AckBatch | None = None) -> None:
         """``namespace``: ``/robot_<id>`` when several robots share a process (else the ``__ns`` remap);
         ``run_over``: completed when the world's run is over (its announcement, or its silence);
         ``shared_poses``: the pose histories of the process's robots, used in lockstep on the tick's snapshot,
-        where every robot of the process computes each tick from the same poses."""
+        where every robot of the process computes each tick from the same poses;
+        ``ack_batch``: the process's robots' acks, published together in lockstep (else each at once)."""
         super().__init__("robot", namespace=namespace)
         source = f"{self.get_namespace()}/robot parameters"
         self.robot_id = _declare(self, "robot_id", 0, "robot id in the scenario (1..m)")
@@ -100,6 +101,7 @@ class RobotNode(LeanNode):
         condition_name = _declare(self, "condition", "social", "social or non_social")
         self.seed = _declare(self, "seed", 0, "experiment seed; the robot's generator is seeded (seed, robot_id)")
         self.lockstep = _declare(self, "lockstep", True, "wait for every pose of a tick before computing it")
+        self.ack_batch = ack_batch if self.lockstep else None
         pose_source = _declare(self, "pose_source", "team_poses",
                                "team_poses (the snapshot /world/tick carries) or pose_topics (/robot_<j>/pose)")
         control_period = _declare(self, "control_period", 0.25, "sim s per tick (as world_sim's)")
@@ -302,7 +304,11 @@ class RobotNode(LeanNode):
         if tick.tick < self.done_tick:
             return
         if tick.tick == self.done_tick:
-            self.ack_pub.publish(self.last_ack)     # a re-sent tick: the same answer again, compute nothing
+            # A re-sent tick: the same answer again, compute nothing; a batch still held (one of the process's
+            # robots missed the tick) goes out first.
+            if self.ack_batch is not None:
+                self.ack_batch.flush()
+            self.ack_pub.publish(self.last_ack)
             return
         if self.pose_source == "team_poses" and not self._take_snapshot(tick):
             return
@@ -338,7 +344,10 @@ class RobotNode(LeanNode):
         # The tick's command and requests, which are all the world applies in lockstep.
         self.last_ack = step_ack_cdr(tick.stamp_ns, self.robot_id, tick.tick, float(out.linear), float(out.angular),
                                      gripper)
-        self.ack_pub.publish(self.last_ack)
+        if self.ack_batch is None:
+            self.ack_pub.publish(self.last_ack)
+        else:
+            self.ack_batch.add(tick.tick, self.ack_pub, self.last_ack)
         if not tick.trial_running and tick.trial_index not in self.trials_closed:
             self.trials_closed.add(tick.trial_index)
             self._write_outputs()
@@ -418,6 +427,36 @@ class RobotNode(LeanNode):
         self._write_outputs()
 
 
+class AckBatch:
+    """The acks of one process's robots to one tick, published together once all of them have answered it.
+
+    The world steps only when every robot has answered, so holding a process's early acks until its last
+    one costs the lockstep nothing, while each ack published at once woke the world amid the process's
+    remaining robots, two processes taking turns on a core per ack. A batch still held when another tick
+    arrives, or when a tick is re-sent (a robot of the process missed it), is published then."""
+
+    def __init__(self, size: int) -> None:
+        """``size``: the robots of the process."""
+        self.size = size
+        self.tick = -1
+        self.held: list[tuple] = []      # (publisher, ack bytes) in the order the robots answered
+
+    def add(self, tick: int, publisher, ack: bytes) -> None:
+        """Hold ``ack`` (to ``tick``), publishing the batch once it has every robot's."""
+        if tick != self.tick:
+            self.flush()
+            self.tick = tick
+        self.held.append((publisher, ack))
+        if len(self.held) >= self.size:
+            self.flush()
+
+    def flush(self) -> None:
+        """Publish every held ack."""
+        held, self.held = self.held, []
+        for publisher, ack in held:
+            publisher.publish(ack)
+
+
 @dataclass(frozen=True)
 class TickFacts:
     """What every robot of a process derives alike from a tick (``tick_facts``).
@@ -494,8 +533,9 @@ def main(args: list[str] | None = None) -> None:
         if ids is None:
             nodes.append(RobotNode(run_over=run_over))
         else:
-            nodes.extend(RobotNode(namespace=f"/robot_{rid}", run_over=run_over, shared_poses=shared_poses)
-                         for rid in ids)
+            ack_batch = AckBatch(len(ids))
+            nodes.extend(RobotNode(namespace=f"/robot_{rid}", run_over=run_over, shared_poses=shared_poses,
+                                   ack_batch=ack_batch) for rid in ids)
         spin_until(make_executor(nodes[0].executor_kind), nodes, run_over)
     except InputError as exc:
         print(f"error: {exc}", file=sys.stderr)
