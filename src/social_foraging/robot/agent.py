@@ -69,6 +69,19 @@ def pose_table(poses: dict[int, tuple[float, float, float]]) -> tuple[list[int],
     return table
 
 
+def _midpoint(xy: np.ndarray, ks: list[int]) -> tuple[float, float, float]:
+    """The mean position of the entities at rows ``ks`` of ``xy`` and the largest distance from it to one of them.
+
+    numpy's own arithmetic (a left-to-right sum, then C's hypot) on Python floats: for the one or two targets of an
+    action, the array calls cost several times the sums."""
+    points = [xy[k].tolist() for k in ks]
+    tx, ty = points[0]
+    for px, py in points[1:]:
+        tx, ty = tx + px, ty + py
+    tx, ty = tx / len(points), ty / len(points)
+    return tx, ty, max(float(np.hypot(px - tx, py - ty)) for px, py in points)
+
+
 def parking_ring_radius(scenario: Scenario) -> float:
     """Radius of the ring around home where idle robots park, one slot each, ``PARK_SPACING_DIAMETERS``
     widest diameters apart, inside the field."""
@@ -336,7 +349,7 @@ class RobotAgent:
         role mask, single_raw, cluster_raw, single_ok, cluster_ok, any filtered, (g, c, n_p2, n_s_p1, mu))."""
         single_raw = view.state == SINGLE
         cluster_raw = (view.state == CLUSTERED) & (np.arange(len(view.ids)) < view.partner_index)
-        on_field = single_raw | (view.state == CLUSTERED)
+        on_field = view.on_field
         filtered = np.zeros(len(view.ids), dtype=np.bool_)
         mu = False
         for rid, heading in self._approaching_superiors(obs, view):
@@ -590,12 +603,11 @@ class RobotAgent:
         ("a higher ranking robot in its proximity approaching the same object", Sec. III.C): a
         heading estimate that sweeps past my target from afar does not make me give up.
         """
-        on_field = (view.state == SINGLE) | (view.state == CLUSTERED)
         x, y, _ = obs.poses[self.robot_id]
         for rid, heading in self._approaching_superiors(obs, view):
             if not self._may_head_for(rid, heading, view, ks):
                 continue
-            aligned = self._aligned(rid, heading, view, on_field)
+            aligned = self._aligned(rid, heading, view, view.on_field)
             if aligned in ks:
                 tx, ty = view.xy[aligned]
                 if math.hypot(tx - heading[0], ty - heading[1]) < math.hypot(tx - x, ty - y):
@@ -625,8 +637,7 @@ class RobotAgent:
         home = self.scenario.field
         if action.phase == "to_target":
             # A cluster is approached at its midpoint so that both entities end up within reach.
-            tx, ty = view.xy[ks].mean(axis=0)
-            half_span = float(np.max(np.hypot(view.xy[ks, 0] - tx, view.xy[ks, 1] - ty)))
+            tx, ty, half_span = _midpoint(view.xy, ks)
             stop = self.reach - half_span - 0.05
             if math.hypot(tx - x, ty - y) <= stop + 1e-6:
                 if not self._at_hand(view, ks):

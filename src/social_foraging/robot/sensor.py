@@ -26,7 +26,7 @@ from social_foraging.core import kernels
 from social_foraging.core import observation as model
 from social_foraging.core.scenario import Scenario
 from social_foraging.core.trainer import start_positions
-from social_foraging.world.entity_view import CLUSTERED, EntityView
+from social_foraging.world.entity_view import CLUSTERED, SINGLE, EntityView
 
 # m: a physical robot's search grid is sized for its entity range less this, so that a robot within this
 # distance of a cell's centre sees all of the cell (the controller stops short of a point; the abstract
@@ -53,6 +53,11 @@ class EntityArrays:
     def row_of(self) -> dict[int, int]:
         """Row of each entity id (built once per view: the running action looks its targets up every tick)."""
         return {eid: k for k, eid in enumerate(self.ids.tolist())}
+
+    @cached_property
+    def on_field(self) -> np.ndarray:
+        """Which entities lie on the field, single or clustered (made once per view: the abort rule asks every tick)."""
+        return (self.state == SINGLE) | (self.state == CLUSTERED)
 
     @cached_property
     def carriers(self) -> frozenset[int]:
