@@ -38,11 +38,15 @@ _CAT_ENTITY = 0b100
 _ROBOT_FILTER = pymunk.ShapeFilter(categories=_CAT_ROBOT, mask=_CAT_WALL | _CAT_ROBOT)
 _ENTITY_FILTER = pymunk.ShapeFilter(categories=_CAT_ENTITY, mask=_CAT_ENTITY)
 _ENTITY_QUERY = pymunk.ShapeFilter(mask=_CAT_ENTITY)
-# pymunk's setters called directly in the substep: an attribute assignment on a body first passes through
-# a Python-level __setattr__ (pymunk's typing mixin), one more call per robot and field each substep.
-_set_velocity = pymunk.Body.velocity.fset
-_set_angular_velocity = pymunk.Body.angular_velocity.fset
-_body_position = pymunk._chipmunk.lib.cpBodyGetPosition
+# The chipmunk calls that pymunk's Body properties make, called directly in the substep (pymunk 7.3, pinned): an
+# attribute assignment on a body first passes through a Python-level __setattr__ (pymunk's typing mixin) and then
+# the property, two Python calls per robot and field each substep for the same C call on the same doubles.
+_lib = pymunk._chipmunk.lib
+_body_position = _lib.cpBodyGetPosition
+_body_angle = _lib.cpBodyGetAngle
+_set_body_velocity = _lib.cpBodySetVelocity
+_set_body_angular_velocity = _lib.cpBodySetAngularVelocity
+_set_body_position = _lib.cpBodySetPosition
 
 
 def _xy(body: pymunk.Body) -> tuple[float, float]:
@@ -372,15 +376,17 @@ class PhysicsWorld:
         dt = self.physics_dt
         active = [robot for robot in self.robots.values() if robot.active]
         for robot in active:
+            body = robot.body._body
             if robot.busy_steps:
-                _set_velocity(robot.body, (0.0, 0.0))
-                _set_angular_velocity(robot.body, 0.0)
+                _set_body_velocity(body, (0.0, 0.0))
+                _set_body_angular_velocity(body, 0.0)
             else:
-                limit = self.speed_limit(robot.spec.robot_id)
+                spec = robot.spec      # speed_limit's rule, inline
+                limit = spec.carry_speed if robot.carried else spec.sweep_speed if robot.pushing else spec.speed
                 linear = min(max(robot.linear, -limit), limit)
-                heading = robot.body.angle
-                _set_velocity(robot.body, (linear * math.cos(heading), linear * math.sin(heading)))
-                _set_angular_velocity(robot.body, robot.angular)
+                heading = _body_angle(body)
+                _set_body_velocity(body, (linear * math.cos(heading), linear * math.sin(heading)))
+                _set_body_angular_velocity(body, robot.angular)
         before = [_xy(robot.body) for robot in active]
         self.space.step(dt)
         self.substeps += 1
@@ -391,7 +397,7 @@ class PhysicsWorld:
             half_h = self.field.height / 2.0 - robot.spec.radius
             if abs(x) > half_w or abs(y) > half_h:
                 x, y = min(max(x, -half_w), half_w), min(max(y, -half_h), half_h)
-                robot.body.position = (x, y)
+                _set_body_position(robot.body._body, (x, y))
             # Distance is the body's actual displacement, so pushes by other robots count too.
             robot.distance += math.sqrt((x - start[0]) ** 2 + (y - start[1]) ** 2)
             if robot.carried or robot.pushing:
@@ -430,22 +436,22 @@ class PhysicsWorld:
             _separate_pairs(every_pair, xs, ys, radii, moved, math.inf)
         for body, x, y, was_moved in zip(bodies, xs, ys, moved):
             if was_moved:
-                body.position = (x, y)
+                _set_body_position(body._body, (x, y))
         return xs, ys
 
     def _carry_along(self, robot: _Robot, x: float, y: float) -> None:
         """Move what the robot carries or pushes with it; (x, y) is the robot's position."""
         for entity_id in robot.carried:
-            self.entities[entity_id].body.position = (x, y)
+            _set_body_position(self.entities[entity_id].body._body, (x, y))
         if robot.pushing:
             entity = self.entities[robot.pushing]
             ahead = robot.spec.radius + self.field.entity_radius
-            angle = robot.body.angle
+            angle = _body_angle(robot.body._body)
             ex = x + ahead * math.cos(angle)
             ey = y + ahead * math.sin(angle)
             half_w = self.field.width / 2.0 - self.field.entity_radius
             half_h = self.field.height / 2.0 - self.field.entity_radius
-            entity.body.position = (min(max(ex, -half_w), half_w), min(max(ey, -half_h), half_h))
+            _set_body_position(entity.body._body, (min(max(ex, -half_w), half_w), min(max(ey, -half_h), half_h)))
             self.space.reindex_shapes_for_body(entity.body)
             if robot.pending is None:
                 partner = self._touching_single(entity)
