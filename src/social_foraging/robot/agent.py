@@ -21,6 +21,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
+from functools import cached_property
 
 import numpy as np
 
@@ -69,6 +70,25 @@ def pose_table(poses: dict[int, tuple[float, float, float]]) -> tuple[list[int],
     return table
 
 
+_last_distances: tuple = (None, None)
+
+
+def pose_distances(poses: dict[int, tuple[float, float, float]]) -> tuple[list[int], dict[int, int], np.ndarray]:
+    """``pose_table``'s ids, the row of each id, and the squared distances between every two robots (row i, column
+    j: dx * dx + dy * dy with dx = x_j - x_i, as each robot would work out from its own pose); the same dict
+    object is worked out once, for every agent of the process."""
+    global _last_distances
+    last = _last_distances
+    if last[0] is poses:
+        return last[1]
+    ids, xy = pose_table(poses)
+    dx = xy[None, :, 0] - xy[:, None, 0]
+    dy = xy[None, :, 1] - xy[:, None, 1]
+    table = ids, {rid: k for k, rid in enumerate(ids)}, dx * dx + dy * dy
+    _last_distances = (poses, table)
+    return table
+
+
 def _midpoint(xy: np.ndarray, ks: list[int]) -> tuple[float, float, float]:
     """The mean position of the entities at rows ``ks`` of ``xy`` and the largest distance from it to one of them.
 
@@ -105,6 +125,11 @@ class Observation:
     entities: tuple[EntityView, ...]
     seen: EntityArrays | None = None                 # None: every entity of ``entities``, exactly
     proximity: dict[int, tuple[float, float, float]] | None = None    # None: ``poses``
+
+    @cached_property
+    def active(self) -> frozenset[int]:
+        """``active_ids`` as a set."""
+        return frozenset(self.active_ids)
 
 
 @dataclass(frozen=True)
@@ -222,6 +247,7 @@ class RobotAgent:
         # the others' poses are not tracked.
         self.superiors = frozenset(rid for rid in range(1, scenario.n_robots + 1)
                                    if self.structure.rank[rid - 1] < self.rank)
+        self.superior_ids = tuple(sorted(self.superiors))
         self.radius_of = [0.0] + [scenario.robot_types[r.type].radius for r in scenario.robots]   # by robot id
         social = self.condition.social
         leader = int(self.structure.leader[self.index]) if social else -1
@@ -304,9 +330,12 @@ class RobotAgent:
 
     def _approaching_superiors(self, obs: Observation, view: EntityArrays) -> list[tuple[int, tuple]]:
         """Higher-ranked active robots seen approaching something: driving straight, carrying nothing."""
+        # Over my superiors, not every active robot: its users ask whether any superior does, and which entities
+        # some superior heads for, so the order does not matter.
         result = []
-        for rid in obs.active_ids:
-            if rid not in self.superiors or rid not in obs.poses or rid in view.carriers:
+        active = obs.active
+        for rid in self.superior_ids:
+            if rid not in active or rid not in obs.poses or rid in view.carriers:
                 continue
             heading = self._driving_straight(obs, rid)
             if heading is not None:
@@ -325,9 +354,14 @@ class RobotAgent:
         result = []
         x, y, _ = obs.poses[self.robot_id]
         poses = obs.poses if obs.proximity is None else obs.proximity
-        ids, xy = pose_table(poses)
-        dx, dy = xy[:, 0] - x, xy[:, 1] - y
-        for k in np.flatnonzero(dx * dx + dy * dy < self.near_squared).tolist():
+        ids, row_of, squared = pose_distances(poses)
+        if self.robot_id in row_of and poses[self.robot_id][:2] == (x, y):
+            gaps = squared[row_of[self.robot_id]]      # the same numbers as from my pose
+        else:
+            xy = pose_table(poses)[1]
+            dx, dy = xy[:, 0] - x, xy[:, 1] - y
+            gaps = dx * dx + dy * dy
+        for k in np.flatnonzero(gaps < self.near_squared).tolist():
             rid = ids[k]
             if rid == self.robot_id:
                 continue
