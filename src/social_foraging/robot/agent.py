@@ -248,6 +248,7 @@ class RobotAgent:
         self.superiors = frozenset(rid for rid in range(1, scenario.n_robots + 1)
                                    if self.structure.rank[rid - 1] < self.rank)
         self.superior_ids = tuple(sorted(self.superiors))
+        self._active_p2: tuple[tuple[int, ...] | None, int] = (None, 0)   # (active ids, how many are P2)
         self.radius_of = [0.0] + [scenario.robot_types[r.type].radius for r in scenario.robots]   # by robot id
         social = self.condition.social
         leader = int(self.structure.leader[self.index]) if social else -1
@@ -394,15 +395,20 @@ class RobotAgent:
                     filtered[e] = True
                     if view.state[e] == CLUSTERED and view.partner_index[e] >= 0:
                         filtered[view.partner_index[e]] = True
-        singles = int(single_raw.sum())
-        clusters = int((view.state == CLUSTERED).sum()) // 2
-        p2 = sum(1 for rid in obs.active_ids if self.scenario.robots[rid - 1].type == "P2")
+        # count_nonzero: the same counts as sum() on the masks, without its reduction machinery.
+        singles = int(np.count_nonzero(single_raw))
+        clusters = int(np.count_nonzero(view.state == CLUSTERED)) // 2
+        if self._active_p2[0] != obs.active_ids:     # the active robots change only when one stops
+            robots = self.scenario.robots
+            self._active_p2 = (obs.active_ids, sum(1 for rid in obs.active_ids if robots[rid - 1].type == "P2"))
+        p2 = self._active_p2[1]
         s_p1 = len(obs.active_ids) - p2
         state_index = build_abstract_state(self.encoding, singles, clusters, p2, s_p1, mu)
         single_ok = single_raw & ~filtered
         partner_filtered = (view.partner_index >= 0) & filtered[view.partner_index]
         cluster_ok = cluster_raw & ~filtered & ~partner_filtered
-        mask, roles = available_actions(self.static_mask, int(single_ok.sum()), int(cluster_ok.sum()), p2 > 0)
+        mask, roles = available_actions(self.static_mask, int(np.count_nonzero(single_ok)),
+                                           int(np.count_nonzero(cluster_ok)), p2 > 0)
         return (state_index, mask, roles, single_raw, cluster_raw, single_ok, cluster_ok,
                 bool(filtered.any()), (singles, clusters, p2, s_p1, mu))
 
