@@ -44,3 +44,29 @@ def test_process_groups_and_the_robots_option():
     for bad in ("3,x", "0", "2,2"):
         with pytest.raises(InputError, match="--robots"):
             group_ids(["x", "--robots", bad, "--ros-args"])
+
+
+class _Outbox:
+    """A publisher's stand-in that keeps what it was given (AckBatch only calls publish)."""
+
+    def __init__(self, sent: list) -> None:
+        self.sent = sent
+
+    def publish(self, data: bytes) -> None:
+        self.sent.append(data)
+
+
+def test_a_process_publishes_its_robots_acks_together_once_all_have_answered():
+    from social_foraging.nodes.robot import AckBatch
+    sent: list[bytes] = []
+    batch = AckBatch(3)
+    batch.add(7, _Outbox(sent), b"r1")
+    batch.add(7, _Outbox(sent), b"r2")
+    assert sent == []                                   # held until the process's last robot answers
+    batch.add(7, _Outbox(sent), b"r3")
+    assert sent == [b"r1", b"r2", b"r3"]
+    batch.add(8, _Outbox(sent), b"r1")
+    batch.add(9, _Outbox(sent), b"r2")                  # a robot missed tick 8: its batch goes out with tick 9
+    assert sent[3:] == [b"r1"]
+    batch.flush()                                       # a re-sent tick flushes what is held
+    assert sent[3:] == [b"r1", b"r2"]
