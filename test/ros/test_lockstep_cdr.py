@@ -18,14 +18,15 @@ rclpy = pytest.importorskip("rclpy")
 
 import rclpy.executors  # noqa: E402
 from rclpy.serialization import deserialize_message, serialize_message  # noqa: E402
-from social_foraging_interfaces.msg import GripperCommand, StepAck, TeamPoses, WorldTick  # noqa: E402
+from social_foraging_interfaces.msg import GripperCommand, StepAck, TeamCommands, TeamPoses, WorldTick  # noqa: E402
 from test_convert_entities import entity_array_msg  # noqa: E402
 
 from ros_domains import DomainClaim  # noqa: E402
 from social_foraging.nodes import qos  # noqa: E402
 from social_foraging.nodes.convert import entities_from_cdr, entity_array_cdr, time_msg  # noqa: E402
 from social_foraging.nodes.lockstep_cdr import (Ack, GripperRequest, step_ack_cdr, step_ack_from_cdr,  # noqa: E402
-                                                team_poses_cdr, world_tick_cdr, world_tick_from_cdr)
+                                                team_commands_cdr, team_poses_cdr, world_tick_cdr,
+                                                world_tick_from_cdr)
 from social_foraging.robot.pose_math import as_received  # noqa: E402
 from social_foraging.world.entity_view import EntityView  # noqa: E402
 
@@ -166,6 +167,30 @@ def test_cut_or_foreign_bytes_are_refused():
     assert step_ack_from_cdr(bytes(huge)) is None
 
 
+# (stamp, tick, robot ids, {id: (linear, angular)}, {id: [(command, entity ids)]})
+COMMANDS = [(0, 0, [], {}, {}),
+            (12_250_000_000, 49, [2, 5], {2: (0.3, -0.1), 5: (0.0, 0.0)}, {2: [], 5: []}),
+            (987_654_321_000, 2**40, [1, 3, 50], {1: (-1e-300, 3.14), 3: (0.5, 0.0), 50: (0.1, 0.2)},
+             {1: [(GripperCommand.GRIP, (1,))], 3: [], 50: [(GripperCommand.RELEASE, ()),
+                                                         (GripperCommand.PUSH_START, (199, 200, 3))]})]
+
+
+def _commands_msg(stamp: int, tick: int, ids, commands, requests) -> TeamCommands:
+    msg = TeamCommands(tick=tick, robot_ids=list(ids), linear=[commands[r][0] for r in ids],
+                       angular=[commands[r][1] for r in ids])
+    msg.header.stamp, msg.header.frame_id = time_msg(stamp), "map"
+    msg.gripper = [GripperCommand(header=GripperCommand().header, robot_id=r, command=c, entity_ids=list(e))
+                   for r in ids for c, e in requests[r]]
+    for request in msg.gripper:
+        request.header.stamp = time_msg(stamp)
+    return msg
+
+
+@pytest.mark.parametrize("commands", COMMANDS)
+def test_the_applied_commands_are_written_as_rclpy_serializes_them(commands):
+    assert_same_cdr(team_commands_cdr(*commands), _commands_msg(*commands))
+
+
 @pytest.mark.parametrize("count", [0, 1, 2, 200])
 def test_the_entity_list_is_written_as_rclpy_serializes_it(count):
     rng = np.random.default_rng(count)
@@ -222,7 +247,8 @@ def test_the_bytes_are_those_rclpy_publishes():
     views = tuple(EntityView(k + 1, float(k), -float(k), k % 4, 0, k % 3) for k in range(200))
     ours = [world_tick_cdr(19_250_000_000, 1, 77, 5, ids, True, poses), world_tick_cdr(0, 0, 3, 0, (), False, {}),
             step_ack_cdr(*ACKS[2]), step_ack_cdr(*ACKS[0]), team_poses_cdr(19_250_000_000, poses, ids),
-            entity_array_cdr(8, 2, views)]
-    samples = [tick, empty, _ack_msg(*ACKS[2]), _ack_msg(*ACKS[0]), tick.poses, entity_array_msg(8, 2, views)]
+            entity_array_cdr(8, 2, views), team_commands_cdr(*COMMANDS[2]), team_commands_cdr(*COMMANDS[0])]
+    samples = [tick, empty, _ack_msg(*ACKS[2]), _ack_msg(*ACKS[0]), tick.poses, entity_array_msg(8, 2, views),
+               _commands_msg(*COMMANDS[2]), _commands_msg(*COMMANDS[0])]
     for mine, wire in zip(ours, _published_raw(samples)):
         assert len(mine) == len(wire) and same_but_padding(mine, wire)

@@ -1,6 +1,6 @@
-"""The lockstep's messages as CDR bytes: ``/world/tick`` (WorldTick with its TeamPoses snapshot) and
-``/robot_N/step_ack`` (StepAck with its GripperCommands), written by their publishers and read by their
-subscribers without rclpy's Python messages. The bytes are those rclpy's serializer makes of the same
+"""The lockstep's messages as CDR bytes: ``/world/tick`` (WorldTick with its TeamPoses snapshot),
+``/robot_N/step_ack`` (StepAck with its GripperCommands) and ``/world/commands`` (TeamCommands), written by
+their publishers and read by their subscribers without rclpy's Python messages. The bytes are those rclpy's serializer makes of the same
 message (``test/ros/test_lockstep_cdr.py``), so ``ros2 topic echo``, the recorder and the bag's readers see
 the standard types.
 
@@ -107,6 +107,25 @@ def step_ack_from_cdr(data: bytes) -> Ack | None:
     except CdrError:
         return None
     return Ack(stamp, robot_id, tick, linear, angular, tuple(gripper))
+
+
+def team_commands_cdr(stamp_ns: int, tick: int, robot_ids: list[int], commands: dict[int, tuple[float, float]],
+                      requests: dict[int, list[tuple[int, tuple[int, ...]]]]) -> bytes:
+    """``/world/commands``: the commands and gripper requests the world applied at the tick stamped ``stamp_ns``
+    (frame ``map``), for ``robot_ids`` in that order; each request a GripperCommand of its robot with the same stamp."""
+    out = CdrWriter()
+    out.header(stamp_ns, FRAME)
+    out.pack("Q", 8, tick)
+    out.sequence("I", 4, robot_ids)
+    out.sequence("d", 8, [float(commands[rid][0]) for rid in robot_ids])
+    out.sequence("d", 8, [float(commands[rid][1]) for rid in robot_ids])
+    applied = [(rid, command, entity_ids) for rid in robot_ids for command, entity_ids in requests[rid]]
+    out.pack("I", 4, len(applied))
+    for rid, command, entity_ids in applied:
+        out.header(stamp_ns, "")
+        out.pack("IB", 4, rid, command)
+        out.sequence("I", 4, entity_ids)
+    return out.bytes()
 
 
 def _team_poses(out: CdrWriter, stamp_ns: int, robot_ids, poses: dict[int, Pose]) -> None:

@@ -47,7 +47,8 @@ from social_foraging.nodes.convert import entity_array_cdr, pose_msg, time_msg, 
 from social_foraging.nodes.executors import EXECUTORS, check_executor
 from social_foraging.nodes.lean_node import LeanNode
 from social_foraging.nodes.marker_cdr import MarkerSpec, marker_array_cdr
-from social_foraging.nodes.lockstep_cdr import GripperRequest, step_ack_from_cdr, team_poses_cdr, world_tick_cdr
+from social_foraging.nodes.lockstep_cdr import (GripperRequest, step_ack_from_cdr, team_commands_cdr, team_poses_cdr,
+                                                world_tick_cdr)
 from social_foraging.nodes.spin import make_executor, spin_until
 from social_foraging.scenario_file import load_scenario_parameter
 from social_foraging.shutdown import bounded_teardown
@@ -307,23 +308,8 @@ class WorldSim(LeanNode):
         world applied at ``frame``'s tick, for every active robot."""
         if self.commands_pub.get_subscription_count() == 0:
             return
-        msg = TeamCommands()
-        msg.header.stamp = time_msg(frame.stamp_ns)
-        msg.header.frame_id = "map"
-        msg.tick = frame.tick
         ids = [rid for rid in frame.active_ids if rid in commands]
-        msg.robot_ids = ids
-        msg.linear = [float(commands[rid][0]) for rid in ids]
-        msg.angular = [float(commands[rid][1]) for rid in ids]
-        for rid in ids:
-            for command, entity_ids in requests[rid]:
-                request = GripperCommand()
-                request.header.stamp = msg.header.stamp
-                request.robot_id = rid
-                request.command = command
-                request.entity_ids = list(entity_ids)
-                msg.gripper.append(request)
-        self.commands_pub.publish(msg)
+        self.commands_pub.publish(team_commands_cdr(frame.stamp_ns, frame.tick, ids, commands, requests))
 
     def _finish(self, code: int) -> None:
         self.finished = True
