@@ -5,8 +5,10 @@
 
 For each size, robot nodes that do nothing but answer the tick: a WorldTick (with a pose snapshot of the
 team) in, a StepAck out, with the robot node's QoS, LeanNode and EventsExecutor, one process per robot or
-K robot nodes per process (as run_team groups them). A driver plays the world: it publishes the next tick
-once every robot acked the last one. No physics and no learning, so ticks/s here bounds what run_team
+K robot nodes per process (as run_team groups them). They read and write the messages as the robot nodes do:
+the tick taken as bytes and read once per process (``world_tick_from_cdr``), the acks written as bytes and
+published together once every robot of the process has answered (``AckBatch``). A
+driver plays the world: it publishes the next tick, as bytes, once every robot acked the last one. No physics and no learning, so ticks/s here bounds what run_team
 can reach with that grouping on this machine; the real-time factor is that rate times the default
 control period (0.25 s).
 """
@@ -26,22 +28,21 @@ CONTROL_PERIOD = 0.25      # sim s per tick, run_team's default
 DISCOVERY_TIMEOUT = 60.0   # wall s for every echo to match the driver
 
 
-def _echo_node(robot_id: int):
-    """A robot node that only answers ticks."""
+def _echo_node(robot_id: int, batch):
+    """A robot node that only answers ticks; its answers go out with its process's (``batch``, an AckBatch), as
+    a robot process's do."""
     from social_foraging_interfaces.msg import StepAck, WorldTick
     from social_foraging.nodes import qos
     from social_foraging.nodes.lean_node import LeanNode
+    from social_foraging.nodes.lockstep_cdr import step_ack_cdr, world_tick_from_cdr
     node = LeanNode("robot", namespace=f"/robot_{robot_id}")
     ack_pub = node.create_publisher(StepAck, "step_ack", qos.LOCKSTEP)
 
-    def on_tick(tick: WorldTick) -> None:
-        ack = StepAck()
-        ack.header.stamp = tick.header.stamp
-        ack.robot_id = robot_id
-        ack.tick = tick.tick
-        ack_pub.publish(ack)
+    def on_tick(data: bytes) -> None:
+        tick = world_tick_from_cdr(data)
+        batch.add(tick.tick, ack_pub, step_ack_cdr(tick.stamp_ns, robot_id, tick.tick, 0.0, 0.0, []))
 
-    node.create_subscription(WorldTick, "/world/tick", on_tick, qos.LOCKSTEP)
+    node.create_subscription(WorldTick, "/world/tick", on_tick, qos.LOCKSTEP, raw=True)
     return node
 
 
@@ -50,9 +51,11 @@ def echo(robot_ids: list[int]) -> None:
     import rclpy
     from rclpy.experimental import EventsExecutor
     rclpy.init()
+    from social_foraging.nodes.robot import AckBatch
     executor = EventsExecutor()
+    batch = AckBatch(len(robot_ids))
     for robot_id in robot_ids:
-        executor.add_node(_echo_node(robot_id))
+        executor.add_node(_echo_node(robot_id, batch))
     signal.signal(signal.SIGTERM, lambda *_: rclpy.try_shutdown())
     try:
         while rclpy.ok():
@@ -65,9 +68,10 @@ def measure(robots: int, ticks: int, per_process: int = 1) -> float:
     """Ticks per wall second of a lockstep of ``robots`` echo nodes, ``per_process`` to a process."""
     import rclpy
     from rclpy.experimental import EventsExecutor
-    from social_foraging_interfaces.msg import StepAck, TeamPoses, WorldTick
+    from social_foraging_interfaces.msg import StepAck, WorldTick
     from social_foraging.nodes import qos
     from social_foraging.nodes.lean_node import LeanNode
+    from social_foraging.nodes.lockstep_cdr import step_ack_from_cdr, world_tick_cdr
     from social_foraging.team.placement import robot_process_groups
     groups = robot_process_groups(list(range(1, robots + 1)), per_process)
     children = [subprocess.Popen([sys.executable, __file__, "--echo", ",".join(map(str, ids))])
@@ -79,12 +83,14 @@ def measure(robots: int, ticks: int, per_process: int = 1) -> float:
         ids = list(range(1, robots + 1))
         state = {"tick": 0, "acked": set()}
 
-        def publish_tick() -> None:
-            tick = WorldTick(tick=state["tick"], active_robot_ids=ids, trial_running=True,
-                             poses=TeamPoses(robot_ids=ids, x=[1.0] * robots, y=[2.0] * robots, yaw=[0.0] * robots))
-            tick_pub.publish(tick)
+        poses = {rid: (1.0, 2.0, 0.0) for rid in ids}
 
-        def on_ack(ack: StepAck) -> None:
+        def publish_tick() -> None:
+            stamp = state["tick"] * round(CONTROL_PERIOD * 1e9)
+            tick_pub.publish(world_tick_cdr(stamp, 0, state["tick"], 0, ids, True, poses))
+
+        def on_ack(data: bytes) -> None:
+            ack = step_ack_from_cdr(data)
             if ack.tick == state["tick"]:
                 state["acked"].add(ack.robot_id)
                 if len(state["acked"]) == robots:
@@ -93,7 +99,7 @@ def measure(robots: int, ticks: int, per_process: int = 1) -> float:
                     publish_tick()
 
         for rid in ids:
-            node.create_subscription(StepAck, f"/robot_{rid}/step_ack", on_ack, qos.LOCKSTEP)
+            node.create_subscription(StepAck, f"/robot_{rid}/step_ack", on_ack, qos.LOCKSTEP, raw=True)
         executor = EventsExecutor()
         executor.add_node(node)
         deadline = time.monotonic() + DISCOVERY_TIMEOUT
