@@ -7,10 +7,10 @@ For each size, robot nodes that do nothing but answer the tick: a WorldTick (wit
 team) in, a StepAck out, with the robot node's QoS, LeanNode and EventsExecutor, one process per robot or
 K robot nodes per process (as run_team groups them). They read and write the messages as the robot nodes do:
 the tick taken as bytes and read once per process (``world_tick_from_cdr``), the acks written as bytes and
-published together once every robot of the process has answered (``AckBatch``). A
-driver plays the world: it publishes the next tick, as bytes, once every robot acked the last one. No physics and no learning, so ticks/s here bounds what run_team
-can reach with that grouping on this machine; the real-time factor is that rate times the default
-control period (0.25 s).
+published together once every robot of the process has answered (``AckBatch``). A driver plays the world:
+it publishes the next tick, as bytes, once every robot acked the last one. No physics and no learning, so
+ticks/s here bounds what run_team can reach with that grouping on this machine; the real-time factor is that
+rate times the default control period (0.25 s).
 """
 
 from __future__ import annotations

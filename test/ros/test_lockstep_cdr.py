@@ -179,10 +179,11 @@ def _commands_msg(stamp: int, tick: int, ids, commands, requests) -> TeamCommand
     msg = TeamCommands(tick=tick, robot_ids=list(ids), linear=[commands[r][0] for r in ids],
                        angular=[commands[r][1] for r in ids])
     msg.header.stamp, msg.header.frame_id = time_msg(stamp), "map"
-    msg.gripper = [GripperCommand(header=GripperCommand().header, robot_id=r, command=c, entity_ids=list(e))
-                   for r in ids for c, e in requests[r]]
-    for request in msg.gripper:
-        request.header.stamp = time_msg(stamp)
+    for rid in ids:
+        for command, entity_ids in requests[rid]:
+            request = GripperCommand(robot_id=rid, command=command, entity_ids=list(entity_ids))
+            request.header.stamp = time_msg(stamp)
+            msg.gripper.append(request)
     return msg
 
 

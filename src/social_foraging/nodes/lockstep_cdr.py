@@ -1,8 +1,8 @@
 """The lockstep's messages as CDR bytes: ``/world/tick`` (WorldTick with its TeamPoses snapshot),
 ``/robot_N/step_ack`` (StepAck with its GripperCommands) and ``/world/commands`` (TeamCommands), written by
-their publishers and read by their subscribers without rclpy's Python messages. The bytes are those rclpy's serializer makes of the same
-message (``test/ros/test_lockstep_cdr.py``), so ``ros2 topic echo``, the recorder and the bag's readers see
-the standard types.
+their publishers and read by their subscribers without rclpy's Python messages. The bytes are those rclpy's
+serializer makes of the same message (``test/ros/test_lockstep_cdr.py``), so ``ros2 topic echo``, the
+recorder and the bag's readers see the standard types.
 
 Readers return None for bytes that are not a whole message of the type; the values' own checks (finite
 numbers, known ids) stay with the node that uses them.
@@ -79,10 +79,15 @@ def step_ack_cdr(stamp_ns: int, robot_id: int, tick: int, linear: float, angular
     out.pack("Qdd", 8, tick, linear, angular)
     out.pack("I", 4, len(gripper))
     for command, entity_ids in gripper:
-        out.header(stamp_ns, "")
-        out.pack("IB", 4, robot_id, command)
-        out.sequence("I", 4, entity_ids)
+        _gripper_command(out, stamp_ns, robot_id, command, entity_ids)
     return out.bytes()
+
+
+def _gripper_command(out: CdrWriter, stamp_ns: int, robot_id: int, command: int, entity_ids) -> None:
+    """A GripperCommand of ``robot_id`` stamped ``stamp_ns`` (frame ''), as a StepAck and a TeamCommands carry it."""
+    out.header(stamp_ns, "")
+    out.pack("IB", 4, robot_id, command)
+    out.sequence("I", 4, entity_ids)
 
 
 def step_ack_from_cdr(data: bytes) -> Ack | None:
@@ -122,9 +127,7 @@ def team_commands_cdr(stamp_ns: int, tick: int, robot_ids: list[int], commands: 
     applied = [(rid, command, entity_ids) for rid in robot_ids for command, entity_ids in requests[rid]]
     out.pack("I", 4, len(applied))
     for rid, command, entity_ids in applied:
-        out.header(stamp_ns, "")
-        out.pack("IB", 4, rid, command)
-        out.sequence("I", 4, entity_ids)
+        _gripper_command(out, stamp_ns, rid, command, entity_ids)
     return out.bytes()
 
 
