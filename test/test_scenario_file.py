@@ -10,7 +10,7 @@ import yaml
 
 from social_foraging.core.scenario import validate_scenario
 from social_foraging.errors import InputError
-from social_foraging.scenario_file import load_scenario
+from social_foraging.scenario_file import load_scenario, load_scenario_parameter
 
 SCENARIOS = Path(__file__).resolve().parents[1] / "config" / "scenarios"
 
@@ -44,6 +44,25 @@ def test_shipped_scenarios_load(number, m, n):
     assert [r.id for r in scenario.robots] == list(range(1, m + 1))
     assert scenario.learning.alpha == 0.99 and scenario.learning.gamma == 0.9
     assert set(scenario.robot_types) == {"P2", "S_P1"}
+
+
+def test_a_node_parameter_file_is_read_anew_once_it_changes(tmp_path):
+    """The nodes of a process share one parse of the same content, never a stale one: an edited file is read as
+    it now is, and a file made invalid is refused."""
+    raw = raw_scenario(2)
+    path = write(tmp_path, raw)
+    first = load_scenario_parameter(str(path))
+    assert load_scenario_parameter(str(path)) == first
+    raw["name"] = "edited"
+    raw["learning"]["alpha"] = 0.5
+    write(tmp_path, raw)
+    edited = load_scenario_parameter(str(path))
+    assert (edited.name, edited.learning.alpha) == ("edited", 0.5) and first.name != "edited"
+    raw["learning"]["alpha"] = 2.0
+    write(tmp_path, raw)
+    with pytest.raises(InputError) as info:
+        load_scenario_parameter(str(path))
+    assert info.value.source == str(path) and "alpha" in info.value.field
 
 
 def test_unknown_robot_type(tmp_path):

@@ -175,7 +175,7 @@ class RobotNode(LeanNode):
         self.entities: tuple = ()
         self.entities_stamp = -1
         # The world always lists every entity of the trial (delivered ones included), ids 1..n.
-        self.entity_ids = list(range(1, scenario.entities.count + 1))
+        self.entity_count = scenario.entities.count
         self.pending_tick: Tick | None = None
         self.done_tick = -1
         self.latest_tick_ns = 0
@@ -249,7 +249,7 @@ class RobotNode(LeanNode):
                                       "id ignored", throttle_duration_sec=WARN_PERIOD)
             return
         stamp, views = decoded
-        if sorted(view.entity_id for view in views) != self.entity_ids:
+        if not lists_ids_1_to(views, self.entity_count):
             self.get_logger().warning("/world/entities: list with unknown or missing entity ids ignored",
                                       throttle_duration_sec=WARN_PERIOD)
             return
@@ -492,6 +492,23 @@ def tick_facts(tick: Tick, n_robots: int) -> TickFacts:
                       {rid: snapshot[rid] for rid in active if rid in snapshot})
     _last_facts = (tick, n_robots, facts)
     return facts
+
+
+# The robots of a process receive one decoded entity list (``entities_from_cdr`` keeps it), so its ids are
+# checked once per list, not once per robot: sorting 200 ids cost each robot 20 us per list.
+_last_ids_check: tuple = (None, 0, False)
+
+
+def lists_ids_1_to(views: tuple, count: int) -> bool:
+    """Whether the entity views ``views`` have the ids 1..``count``, each once; the same answer for the same
+    tuple object."""
+    global _last_ids_check
+    last_views, last_count, answer = _last_ids_check
+    if last_views is views and last_count == count:
+        return answer
+    answer = sorted(view.entity_id for view in views) == list(range(1, count + 1))
+    _last_ids_check = (views, count, answer)
+    return answer
 
 
 def _write_json(path: str, data: dict) -> None:
