@@ -13,10 +13,11 @@ ROOT = pathlib.Path(__file__).resolve().parents[2]
 
 pytestmark = pytest.mark.slow
 
-# Run from a directory with no checkout in sight: both environments reset and step, then the study's
-# quick variant writes its report. The kernels run as the plain Python twins (NUMBA_DISABLE_JIT): this
-# checks what the wheel holds and finds; compiling them in a fresh venv (a minute) is what the rest of the
-# suite checks already.
+# Run from a directory with no checkout in sight: both environments reset and step, then a study of every
+# scenario and the ablation writes its report, at the smallest size that runs every step (what the wheel
+# holds and finds does not depend on the size; the quick study's contents are test_reproduce_script's). The
+# kernels run as the plain Python twins (NUMBA_DISABLE_JIT): this checks what the wheel holds and finds;
+# compiling them in a fresh venv (a minute) is what the rest of the suite checks already.
 USER_SESSION = """
 import sys
 from social_foraging.envs import foraging_v0, physical_v0
@@ -30,7 +31,7 @@ observations, _ = parallel.reset(seed=0)
 actions = {a: int(o["action_mask"].nonzero()[0][0]) for a, o in observations.items()}
 parallel.step(actions)
 from social_foraging.cli import main
-sys.exit(main(["study", "--quick", "--workers", "1", "--out", sys.argv[1]]))
+sys.exit(main(["study", "--quick", "--experiments", "2", "--trials", "10", "--workers", "1", "--out", sys.argv[1]]))
 """
 
 
