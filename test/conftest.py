@@ -28,3 +28,14 @@ if signal.getsignal(signal.SIGINT) == signal.SIG_IGN:
 # it shares the plain-refcount kernel cache with the team's processes and the study's workers: a fresh
 # clone compiles the kernels once, not once per style. (The refcount tests run their own processes.)
 use_plain_refcounts()
+
+
+def pytest_configure(config):
+    """Hand the test files to the xdist workers in collection order.
+
+    pytest-xdist's default hands out the files with the most tests first, so the long files of one or two
+    tests (the wheel install, the leftovers of a SIGKILLed run) came last, one worker running them while
+    the other idled; in collection order they spread over the run.
+    """
+    if hasattr(config.option, "loadscopereorder"):
+        config.option.loadscopereorder = False
