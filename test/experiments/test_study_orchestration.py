@@ -5,6 +5,7 @@ import dataclasses
 import numpy as np
 import pytest
 
+from social_foraging.experiments import figures
 from social_foraging.experiments.complexity import paper_numbers, scenario_bounds
 from social_foraging.experiments.report import write_outputs
 from social_foraging.experiments.study import (
@@ -55,8 +56,10 @@ def test_plan_covers_main_and_ablation_conditions_once():
     assert ("scenario_2", "social@paper_table_1") in plan_conditions(flipped)
 
 
-def test_same_seed_same_bytes_whatever_the_workers_and_another_seed_differs(tmp_path):
+def test_same_seed_same_bytes_whatever_the_workers_and_another_seed_differs(tmp_path, monkeypatch):
     study_1, claims = write_study(CONFIG, tmp_path / "w1")
+    # Only the first run's figures are looked at (rendering them is most of a run): the others' are closed unsaved.
+    monkeypatch.setattr(figures, "save_png", lambda figure, path: figures.plt.close(figure))
     write_study(dataclasses.replace(CONFIG, workers=2), tmp_path / "w2")
     write_study(dataclasses.replace(CONFIG, seed=12), tmp_path / "other")
     one, two, other = (data_files(tmp_path / d) for d in ("w1", "w2", "other"))
