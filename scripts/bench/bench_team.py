@@ -26,7 +26,9 @@ lockstep floor (``bench_lockstep_floor.py`` with the same grouping), the team wi
 team with the recorder on, and the in-process team (world and agents in this process, no ROS: the bound
 of what physics and agents cost). Each team run is one trial cut at the round's ticks (``trial_timeout``).
 It prints every round, then a table of medians with the spread (min-max): real-time factor, the floor's,
-their ratio, recorder on/off, the team's CPU s per sim s, peak memory and start-up, and last
+their ratio, the serial bound (the ratio of a team that cost the floor's messaging and then the in-process
+compute, nothing else: in-process RTF / (in-process RTF + floor RTF)), recorder on/off, the team's CPU s per
+sim s, peak memory and start-up, and last
 ``floor ratio: m=5 <a> m=20 <b> ...; recorder on/off: m=5 <d> ...`` (medians of the per-round ratios).
 """
 
@@ -188,6 +190,12 @@ class _SizeRuns:
         """Per round: the team's real-time factor (recorder off) over the floor's."""
         return [t / f for t, f in zip(self.off, self.floor)]
 
+    def serial_bounds(self) -> list[float]:
+        """Per round: the floor ratio of a team that cost the floor's messaging and then the in-process team's
+        compute (physics and every agent, one core), one after the other, and nothing else: 1 / (1 + floor RTF /
+        in-process RTF)."""
+        return [local / (local + f) for local, f in zip(self.local, self.floor)]
+
     def recorder_ratios(self) -> list[float]:
         """Per round: recorder on over recorder off."""
         return [on / off for on, off in zip(self.on, self.off)]
@@ -263,13 +271,15 @@ def _ceiling_round(runs: _SizeRuns, options: TeamOptions, bags: Path, round_inde
 
 def _ceiling_table(sizes: list[_SizeRuns]) -> None:
     """The medians (min-max) of every size, then the line to quote."""
-    print("| robots | per process | ticks per round | RTF (recorder off) | floor RTF | ratio | RTF (recorder on) "
-          "| on/off | in-process RTF | team CPU s per sim s (off / on) | peak memory (on) | start-up (on) |")
-    print("| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |")
+    print("| robots | per process | ticks per round | RTF (recorder off) | floor RTF | ratio | serial bound "
+          "| RTF (recorder on) | on/off | in-process RTF | team CPU s per sim s (off / on) | peak memory (on) "
+          "| start-up (on) |")
+    print("| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |")
     for r in sizes:
         print(f"| {r.m} | {r.per_process} | {statistics.median(r.team_ticks):.0f} | {_spread(r.off)} | "
-              f"{_spread(r.floor)} | {_spread(r.floor_ratios(), 2)} | {_spread(r.on)} | "
-              f"{_spread(r.recorder_ratios(), 2)} | {_spread(r.local)} | {statistics.median(r.cpu_off):.2f} / "
+              f"{_spread(r.floor)} | {_spread(r.floor_ratios(), 2)} | {_spread(r.serial_bounds(), 2)} | "
+              f"{_spread(r.on)} | {_spread(r.recorder_ratios(), 2)} | {_spread(r.local)} | "
+              f"{statistics.median(r.cpu_off):.2f} / "
               f"{statistics.median(r.cpu_on):.2f} | {statistics.median(r.memory_on) / 1024:.2f} GB | "
               f"{statistics.median(r.startup_on):.1f} s |")
     print("floor ratio: " + " ".join(f"m={r.m} {statistics.median(r.floor_ratios()):.2f}" for r in sizes)
