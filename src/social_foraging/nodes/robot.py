@@ -495,7 +495,7 @@ def tick_facts(tick: Tick, n_robots: int) -> TickFacts:
 
 
 # The robots of a process receive one decoded entity list (``entities_from_cdr`` keeps it), so its ids are
-# checked once per list, not once per robot: sorting 200 ids cost each robot 20 us per list.
+# checked once per list, not once per robot: the check of 200 ids took each robot 14 us per list (timeit).
 _last_ids_check: tuple = (None, 0, False)
 
 
