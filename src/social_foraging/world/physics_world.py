@@ -49,6 +49,15 @@ _set_body_angular_velocity = _lib.cpBodySetAngularVelocity
 _set_body_position = _lib.cpBodySetPosition
 
 
+def _speed_limit(robot: _Robot) -> float:
+    """A robot's current linear speed limit: loaded, pushing or unloaded."""
+    if robot.carried:
+        return robot.spec.carry_speed
+    if robot.pushing:
+        return robot.spec.sweep_speed
+    return robot.spec.speed
+
+
 def _xy(body: pymunk.Body) -> tuple[float, float]:
     """A body's position as pymunk's ``Body.position`` reads it (the same doubles), without building a Vec2d:
     about 0.2 us instead of 0.6, and the substeps read every robot twice (pymunk 7.3, pinned)."""
@@ -226,12 +235,7 @@ class PhysicsWorld:
     # -- commands ----------------------------------------------------------------------------
     def speed_limit(self, robot_id: int) -> float:
         """The robot's current linear speed limit: loaded, pushing or unloaded."""
-        robot = self.robots[robot_id]
-        if robot.carried:
-            return robot.spec.carry_speed
-        if robot.pushing:
-            return robot.spec.sweep_speed
-        return robot.spec.speed
+        return _speed_limit(self.robots[robot_id])
 
     def set_command(self, robot_id: int, linear: float, angular: float) -> None:
         """Set a robot's velocity command, clamped to its current limits (non-finite values -> 0)."""
@@ -381,8 +385,7 @@ class PhysicsWorld:
                 _set_body_velocity(body, (0.0, 0.0))
                 _set_body_angular_velocity(body, 0.0)
             else:
-                spec = robot.spec      # speed_limit's rule, inline
-                limit = spec.carry_speed if robot.carried else spec.sweep_speed if robot.pushing else spec.speed
+                limit = _speed_limit(robot)
                 linear = min(max(robot.linear, -limit), limit)
                 heading = _body_angle(body)
                 _set_body_velocity(body, (linear * math.cos(heading), linear * math.sin(heading)))
