@@ -76,20 +76,22 @@ def test_world_killed_ends_the_run_with_one_problem_line_and_a_valid_bag(fault_t
 
 def test_recorder_killed_the_team_finishes_and_the_bag_reads_to_its_last_chunk(fault_team, tmp_path):
     from social_foraging.bag.reader import read_bag
+    from social_foraging.bag.recording import EVENT_END
     from social_foraging.errors import InputError
     scenario, policy = fault_team
     run_dir, bag = tmp_path / "run", tmp_path / "team.mcap"
     team = TeamRun(["--scenario", str(scenario), "--policy", str(policy), "--trials", "4", "--bag", str(bag)],
                    run_dir, free_domain())
 
-    def trials_written() -> set[int]:
+    def trials_ended() -> set[int]:
         try:
-            return {m.trial_index for _, m in read_bag(bag).decoded("/world/trial")}
+            return {m.trial_index for _, m in read_bag(bag).decoded("/world/trial") if m.event == EVENT_END}
         except InputError:        # the file is still being started (no header or first chunk yet)
             return set()
     try:
-        # A fast trial may end within the recorder's 1 s chunk: killed then, the bag would hold none of it.
-        team.wait_until(lambda: 0 in trials_written(), 90, "trial 0 in a chunk written to the bag")
+        # The kill waits for trial 0's end in a chunk on disk: a trial's start alone was once all a cut bag
+        # held of it (a fast trial can start and end within the recorder's 1 s chunk, or run past it).
+        team.wait_until(lambda: 0 in trials_ended(), 90, "trial 0's end in a chunk written to the bag")
         _kill_when(team, "recorder", 1)
         code = team.wait(timeout=90)
     finally:
