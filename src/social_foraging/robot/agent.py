@@ -19,6 +19,7 @@ sight. A robot that knows of nothing it could do searches the field (``searches`
 
 from __future__ import annotations
 
+import bisect
 import math
 from dataclasses import dataclass, field
 from functools import cached_property
@@ -45,6 +46,7 @@ STRAIGHT_TOLERANCE = 0.3                              # rad between displacement
 # (at 50 robots on a ring 1 m outside the disc the gaps were a quarter of a diameter: carriers never got in).
 PARK_SPACING_DIAMETERS = 3.0
 STARTED, COMPLETED, ABORTED = 0, 1, 2                 # ActionState status constants
+_NO_HEADINGS = np.zeros((0, 5))                       # the rows of no robot approaching (``RobotAgent._approaching``)
 
 
 def robot_noise(seed: int, robot_id: int, n_robots: int) -> np.random.Generator:
@@ -248,6 +250,9 @@ class RobotAgent:
         self.superiors = frozenset(rid for rid in range(1, scenario.n_robots + 1)
                                    if self.structure.rank[rid - 1] < self.rank)
         self.superior_ids = tuple(sorted(self.superiors))
+        self.robots_by_rank = tuple(sorted(range(1, scenario.n_robots + 1),
+                                           key=lambda rid: (int(self.structure.rank[rid - 1]), rid)))
+        self._hits = np.zeros((2, scenario.n_robots), dtype=np.int64)    # headings_for's output, reused
         self._active_p2: tuple[tuple[int, ...] | None, int] = (None, 0)   # (active ids, how many are P2)
         self.radius_of = [0.0] + [scenario.robot_types[r.type].radius for r in scenario.robots]   # by robot id
         social = self.condition.social
@@ -330,18 +335,44 @@ class RobotAgent:
         return heading
 
     def _approaching_superiors(self, obs: Observation, view: EntityArrays) -> list[tuple[int, tuple]]:
-        """Higher-ranked active robots seen approaching something: driving straight, carrying nothing."""
-        # Over my superiors, not every active robot: its users ask whether any superior does, and which entities
-        # some superior heads for, so the order does not matter.
-        result = []
+        """Higher-ranked active robots seen approaching something: (id, heading) of each one driving straight
+        and carrying nothing. Its users ask whether any superior does, and which entities some superior heads
+        for, so the order does not matter."""
+        return self._approaching(obs, view)[0]
+
+    def _approaching(self, obs: Observation, view: EntityArrays) -> tuple[list[tuple[int, tuple]], np.ndarray]:
+        """``_approaching_superiors`` and their rows for ``headings_for``: x, y, hx, hy, the max_cross of
+        ``_aligned``. Agents that share their pose histories see the same robots approaching: the first to ask
+        this tick lists them all, in rank order, and each agent takes the ones ranked above it."""
+        shared = self.intent.shared
+        if shared is None:
+            return self._approaching_among(obs, view, self.superior_ids)
+        known = shared.derived.get("approaching")
+        if known is None or known[0] is not obs.poses or known[1] is not view or known[2] is not obs.active_ids:
+            rows, table = self._approaching_among(obs, view, self.robots_by_rank)
+            ranks = [int(self.structure.rank[rid - 1]) for rid, _ in rows]
+            known = (obs.poses, view, obs.active_ids, rows, table, ranks)
+            shared.derived["approaching"] = known
+        count = bisect.bisect_left(known[5], self.rank)
+        return known[3][:count], known[4]
+
+    def _approaching_among(self, obs: Observation, view: EntityArrays,
+                           candidates: tuple[int, ...]) -> tuple[list[tuple[int, tuple]], np.ndarray]:
+        """Of the robots ``candidates`` (in their order), those active and seen driving straight, carrying nothing."""
+        rows = []
         active = obs.active
-        for rid in self.superior_ids:
+        for rid in candidates:
             if rid not in active or rid not in obs.poses or rid in view.carriers:
                 continue
             heading = self._driving_straight(obs, rid)
             if heading is not None:
-                result.append((rid, heading))
-        return result
+                rows.append((rid, heading))
+        if not rows:
+            return rows, _NO_HEADINGS
+        entity_radius = self.scenario.entities.radius
+        table = np.array([(h[0], h[1], h[2], h[3], self.radius_of[rid] + entity_radius) for rid, h in rows],
+                         dtype=float).reshape(-1, 5)
+        return rows, table
 
     def _neighbours(self, obs: Observation) -> list[Neighbour]:
         """Other robots for the controller; a moving higher-ranked robot has right of way.
@@ -643,27 +674,17 @@ class RobotAgent:
         ("a higher ranking robot in its proximity approaching the same object", Sec. III.C): a
         heading estimate that sweeps past my target from afar does not make me give up.
         """
+        rows, table = self._approaching(obs, view)
+        if not rows:
+            return False
+        hits = self._hits
+        n = kernels.fast().headings_for(table, len(rows), view.xy, view.on_field, ks[0], ks[1] if len(ks) > 1 else -1,
+                                        hits)
         x, y, _ = obs.poses[self.robot_id]
-        for rid, heading in self._approaching_superiors(obs, view):
-            if not self._may_head_for(rid, heading, view, ks):
-                continue
-            aligned = self._aligned(rid, heading, view, view.on_field)
-            if aligned in ks:
-                tx, ty = view.xy[aligned]
-                if math.hypot(tx - heading[0], ty - heading[1]) < math.hypot(tx - x, ty - y):
-                    return True
-        return False
-
-    def _may_head_for(self, rid: int, heading: tuple, view: EntityArrays, ks: list[int]) -> bool:
-        """Whether ``_aligned`` can pick one of the entities ``ks`` for robot ``rid``: one of them lies ahead of it
-        and near its heading line (``core.intent_estimate.alignment``'s test, with room for rounding). Only
-        ``aligned_target``'s pick among all the field's entities says which it heads for; this bound on my
-        targets alone spares that scan for most superiors."""
-        x, y, hx, hy, _ = heading
-        max_cross = self.radius_of[rid] + self.scenario.entities.radius + 1e-9
-        for k in ks:
-            dx, dy = float(view.xy[k, 0]) - x, float(view.xy[k, 1]) - y
-            if dx * hx + dy * hy > -1e-9 and abs(dx * hy - dy * hx) <= max_cross:
+        for i in range(n):
+            heading = rows[hits[0, i]][1]
+            tx, ty = view.xy[hits[1, i]]
+            if math.hypot(tx - heading[0], ty - heading[1]) < math.hypot(tx - x, ty - y):
                 return True
         return False
 
