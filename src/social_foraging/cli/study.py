@@ -70,7 +70,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help=f"trials per experiment beyond the paper ({defaults.beyond_trials})")
     parser.add_argument("--observability", action="store_true",
                         help="run the partial-observability study instead (scenarios 2, 3, team_10, team_20; sensor "
-                             "range and pose-noise sweeps; docs/model.md): observability.md, .csv and .png in --out")
+                             "range and pose-noise sweeps; docs/model.md): observability.md, .csv and .png in --out; "
+                             "finished experiments are saved in OUT/observability_experiments, and --resume reuses "
+                             "them")
     parser.add_argument("--quick", action="store_true",
                         help="tiny run for tests: " + ", ".join(f"{k}={v}" for k, v in QUICK_OVERRIDES.items()))
 
@@ -103,13 +105,13 @@ def run(args: argparse.Namespace, job_runner: Callable | None = None) -> int:
     from social_foraging.experiments.workers import StudyStopped
 
     config = study_config(args)
-    if args.observability:
-        from social_foraging.experiments.observability import run_observability
-        written = run_observability(Path(config.out), quick=args.quick, workers=config.workers, seed=config.seed,
-                                    experiments=args.experiments, trials=args.trials)
-        print(f"wrote {written}")
-        return 0
     try:
+        if args.observability:
+            from social_foraging.experiments.observability import run_observability
+            written = run_observability(Path(config.out), quick=args.quick, workers=config.workers, seed=config.seed,
+                                        experiments=args.experiments, trials=args.trials, resume=config.resume)
+            print(f"wrote {written}")
+            return 0
         claims = reproduce(config, argv=sys.argv, job_runner=job_runner or run_job)
     except StudyStopped as exc:
         print(f"error: {exc}", file=sys.stderr)

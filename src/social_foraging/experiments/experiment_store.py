@@ -80,11 +80,24 @@ def _decode(job: Job, data) -> JobOutcome:
 
 
 class ExperimentStore:
-    """The saved experiments of a study writing to ``out``, keyed for ``job_runner``."""
+    """The saved experiments of a study writing to ``out``, keyed for ``job_runner``.
 
-    def __init__(self, out: Path, job_runner: Callable[[Job], JobOutcome]) -> None:
-        self.directory = Path(out) / DIRECTORY
+    A study of other jobs keeps its own store by overriding ``directory_name``, ``_stem`` (a job's name, unique in
+    its plan), ``encode`` and ``decode``; its jobs have a ``scenario_path`` field, as ``Job`` does."""
+
+    directory_name = DIRECTORY
+
+    def __init__(self, out: Path, job_runner: Callable) -> None:
+        self.directory = Path(out) / self.directory_name
         self._runner = job_runner
+
+    def encode(self, job, outcome, dependencies: str) -> bytes:
+        """The file's bytes: ``outcome`` and the ``dependencies`` it was saved under."""
+        return _encode(job, outcome, dependencies)
+
+    def decode(self, job, data):
+        """The outcome of ``job`` from its loaded ``.npz`` file."""
+        return _decode(job, data)
 
     def _dependencies(self, job: Job) -> str:
         return json.dumps(depends_on(job, self._runner), sort_keys=True)
@@ -100,7 +113,7 @@ class ExperimentStore:
     def save(self, job: Job, outcome: JobOutcome) -> None:
         """Write ``outcome`` atomically (a reader sees no file or the whole file)."""
         self.directory.mkdir(parents=True, exist_ok=True)
-        write_bytes_atomic(self.path(job), _encode(job, outcome, self._dependencies(job)))
+        write_bytes_atomic(self.path(job), self.encode(job, outcome, self._dependencies(job)))
 
     def has(self, job: Job) -> bool:
         """Whether ``job``'s outcome is saved under this study's key."""
@@ -113,7 +126,7 @@ class ExperimentStore:
             with np.load(path, allow_pickle=False) as data:
                 if str(data[DEPENDS_ON]) != self._dependencies(job):
                     raise ValueError("it was saved for another experiment")
-                return _decode(job, data)
+                return self.decode(job, data)
         except (OSError, ValueError, KeyError) as exc:
             raise InputError(path, "", f"cannot reuse this saved experiment ({exc}); delete it to run it again")
 

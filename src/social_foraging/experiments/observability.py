@@ -21,6 +21,7 @@ from pathlib import Path
 import numpy as np
 
 from social_foraging.atomic_write import write_bytes_atomic, write_text_atomic
+from social_foraging.experiments.experiment_store import DEPENDS_ON, ExperimentStore
 from social_foraging.experiments.stats import mean_ci, paired_less
 
 SCENARIOS = ("scenario_2", "scenario_3", "team_10", "team_20")
@@ -73,6 +74,7 @@ class ObservabilityJob:
     experiment: int
     trials: int
     seed: int
+    scenario_path: str       # the shipped file of ``scenario`` (its content is in a saved experiment's key)
 
 
 @dataclass(frozen=True)
@@ -87,7 +89,10 @@ class ObservabilityOutcome:
 
 def plan(sizing: Sizing, scenarios: tuple[str, ...], seed: int) -> list[ObservabilityJob]:
     """Every job, in the fixed order the results are reduced in."""
-    return [ObservabilityJob(scenario, setting, condition, experiment, sizing.trials, seed)
+    from social_foraging.resources import shipped_scenario
+
+    return [ObservabilityJob(scenario, setting, condition, experiment, sizing.trials, seed,
+                             str(shipped_scenario(scenario)))
             for scenario in scenarios for setting in settings() for condition in CONDITIONS
             for experiment in range(sizing.experiments)]
 
@@ -107,10 +112,9 @@ def run_observability_job(job: ObservabilityJob) -> ObservabilityOutcome:
     from social_foraging.core.trainer import run_experiment
     from social_foraging.experiments.stats import convergence_trial
     from social_foraging.experiments.study import experiment_streams
-    from social_foraging.resources import shipped_scenario
     from social_foraging.scenario_file import load_scenario
 
-    scenario = observed_scenario(load_scenario(shipped_scenario(job.scenario)), job.setting)
+    scenario = observed_scenario(load_scenario(job.scenario_path), job.setting)
     placement_stream, learning_stream = experiment_streams(job.seed, job.scenario, job.experiment)
     noise_seed = int(learning_stream.generate_state(1)[0])
     result = run_experiment(scenario, CORE_CONDITIONS[job.condition](), place_entities(
@@ -123,16 +127,50 @@ def run_observability_job(job: ObservabilityJob) -> ObservabilityOutcome:
                                 float(result.robot_state_actions[-1]))
 
 
-def run_jobs(jobs: list[ObservabilityJob], workers: int) -> list[ObservabilityOutcome]:
-    """Every job's outcome in plan order, on ``workers`` local processes, with a progress bar."""
+class ObservabilityStore(ExperimentStore):
+    """The finished experiments of an observability study writing to ``out``, in ``<out>/observability_experiments``
+    (``experiment_store``: atomic, keyed by everything an outcome depends on, no pickle)."""
+
+    directory_name = "observability_experiments"
+
+    def __init__(self, out: Path) -> None:
+        super().__init__(out, run_observability_job)
+
+    def _stem(self, job: ObservabilityJob) -> str:
+        setting = job.setting
+        return (f"{job.scenario}.range{setting.sensor_range:g}.noise{setting.pose_noise:g}.{job.condition}."
+                f"{job.experiment:05d}")
+
+    def encode(self, job: ObservabilityJob, outcome: ObservabilityOutcome, dependencies: str) -> bytes:
+        buffer = io.BytesIO()
+        np.savez_compressed(buffer, **{DEPENDS_ON: np.array(dependencies)},
+                            **{name: np.float64(getattr(outcome, name)) for name in MEASURES})
+        return buffer.getvalue()
+
+    def decode(self, job: ObservabilityJob, data) -> ObservabilityOutcome:
+        return ObservabilityOutcome(job, *(float(data[name]) for name in MEASURES))
+
+
+def run_jobs(jobs: list[ObservabilityJob], workers: int, store: ObservabilityStore | None = None,
+             resume: bool = False) -> list[ObservabilityOutcome]:
+    """Every job's outcome in plan order, on ``workers`` local processes, with a progress bar. With a ``store``
+    each outcome is saved as it arrives, and with ``resume`` the jobs it already holds are loaded from it."""
     from tqdm import tqdm
 
+    from social_foraging.experiments.study import report_resume
     from social_foraging.experiments.workers import local_outcomes
 
-    outcomes: list[ObservabilityOutcome | None] = [None] * len(jobs)
-    with tqdm(total=len(jobs), desc="observability", unit="exp") as bar:
-        for index, outcome in local_outcomes(jobs, run_observability_job, workers):
-            outcomes[index] = outcome
+    saved = {i for i, job in enumerate(jobs) if store.has(job)} if resume and store is not None else set()
+    if resume and store is not None:
+        report_resume(store, jobs, saved)
+    outcomes: list[ObservabilityOutcome | None] = [store.load(jobs[i]) if i in saved else None
+                                                   for i in range(len(jobs))]
+    todo = [i for i in range(len(jobs)) if i not in saved]
+    with tqdm(total=len(jobs), initial=len(saved), desc="observability", unit="exp") as bar:
+        for position, outcome in local_outcomes([jobs[i] for i in todo], run_observability_job, workers):
+            if store is not None:
+                store.save(jobs[todo[position]], outcome)
+            outcomes[todo[position]] = outcome
             bar.update(1)
     return outcomes
 
@@ -253,14 +291,29 @@ def plot(lines: list[list], path: Path) -> None:
 
 
 def run_observability(out: Path, *, quick: bool, workers: int, seed: int, experiments: int | None = None,
-                      trials: int | None = None) -> Path:
+                      trials: int | None = None, resume: bool = False) -> Path:
     """Run the study and write its table (markdown, CSV) and plot into ``out``; returns the markdown's path.
-    ``experiments`` / ``trials`` override the sizing (``FULL``, or ``QUICK`` with ``quick``)."""
+    ``experiments`` / ``trials`` override the sizing (``FULL``, or ``QUICK`` with ``quick``).
+
+    Each finished experiment is saved in ``<out>/observability_experiments`` as it completes, and deleted once the
+    table is written; ``resume`` reuses the saved ones. A study whose workers all die raises StudyStopped, and
+    Ctrl-C StudyInterrupted, each saying how many experiments are saved and where."""
+    from social_foraging.experiments.pipeline import StudyInterrupted
+    from social_foraging.experiments.workers import StudyStopped
+
     sizing = QUICK if quick else FULL
     sizing = Sizing(experiments or sizing.experiments, trials or sizing.trials)
     out.mkdir(parents=True, exist_ok=True)
-    lines = table(reduce(run_jobs(plan(sizing, QUICK_SCENARIOS if quick else SCENARIOS, seed), workers)))
+    jobs = plan(sizing, QUICK_SCENARIOS if quick else SCENARIOS, seed)
+    store = ObservabilityStore(out)
+    try:
+        lines = table(reduce(run_jobs(jobs, workers, store, resume)))
+    except StudyStopped as exc:
+        raise StudyStopped(f"{exc}; {store.progress(jobs)}") from None
+    except KeyboardInterrupt:
+        raise StudyInterrupted(store.progress(jobs)) from None
     write_text_atomic(out / "observability.md", markdown(lines, sizing))
     write_text_atomic(out / "observability.csv", csv_text(lines))
     plot(lines, out / "observability.png")
+    store.discard(jobs)
     return out / "observability.md"

@@ -311,7 +311,7 @@ def run_study(config: StudyConfig, *, progress: bool = True,
     resuming = config.resume and store is not None
     saved = {i for i, job in enumerate(jobs) if store.has(job)} if resuming else set()
     if resuming:
-        _report_resume(store, jobs, saved)
+        report_resume(store, jobs, saved)
     todo = [i for i in range(len(jobs)) if i not in saved]
     workers = max(1, min(config.workers, len(todo)))
     started = time.perf_counter()
@@ -337,7 +337,7 @@ def run_study(config: StudyConfig, *, progress: bool = True,
     return StudyResult(config, conditions, time.perf_counter() - started, len(jobs), workers)
 
 
-def _report_resume(store, jobs: list[Job], saved: set[int]) -> None:
+def report_resume(store, jobs: list, saved: set[int]) -> None:
     """One line on stderr: what ``--resume`` reuses, and how many saved files it does not (another key)."""
     others = store.other_keys(jobs)
     note = f"; {others} saved under other settings, scenarios or code run again" if others else ""
