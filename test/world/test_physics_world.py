@@ -209,6 +209,6 @@ def test_overlap_pass_over_near_pairs_equals_the_pass_over_every_pair(crowded):
                                          physics_world.SEPARATION_MARGIN / 4.0) is not crowded
     physics_world._separate_pairs(((i, j) for i in range(m) for j in range(i + 1, m)), xs, ys, radii, [False] * m,
                                   math.inf)
-    assert world._separate_robots(robots) == (xs, ys)
+    assert world._separate_robots([r.body for r in robots], tuple(radii)) == (xs, ys)
     assert [tuple(r.body.position) for r in robots] == list(zip(xs, ys))
     assert xs != [x for x, _ in xy.tolist()]        # the pass moved robots

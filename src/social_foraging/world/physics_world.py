@@ -135,6 +135,8 @@ class _Robot:
     pending: tuple[str, tuple[int, ...]] | None = None
     active: bool = True
     distance: float = 0.0
+    half_w: float = 0.0          # the centre's bounds inside the walls (half the field less the radius)
+    half_h: float = 0.0
 
 
 class PhysicsWorld:
@@ -159,11 +161,14 @@ class PhysicsWorld:
             shape.filter = _ROBOT_FILTER
             shape.friction = 0.0
             self.space.add(body, shape)
-            self.robots[spec.robot_id] = _Robot(spec=spec, body=body, shape=shape)
+            self.robots[spec.robot_id] = _Robot(spec=spec, body=body, shape=shape,
+                                                half_w=field_spec.width / 2.0 - spec.radius,
+                                                half_h=field_spec.height / 2.0 - spec.radius)
         self.entities: dict[int, _Entity] = {}
         self._entity_of_shape: dict[int, _Entity] = {}
         self._events: list[WorldEvent] = []
         self.substeps = 0
+        self._active: tuple | None = None    # the substep's active robots, their bodies and radii (``_active_robots``)
         self.version = 0            # bumped whenever an entity's state or a resting position changes
         self.trial_start = 0.0
         self.last_delivery = 0.0
@@ -226,6 +231,7 @@ class PhysicsWorld:
             if not robot.active:
                 self.space.add(robot.body, robot.shape)
                 robot.active = True
+        self._active = None
         self.space.reindex_shapes_for_body(self.space.static_body)
         self.trial_start = self.time
         self.last_delivery = self.time
@@ -363,6 +369,7 @@ class PhysicsWorld:
         self._put_down(robot, deliver=False)
         robot.linear = robot.angular = 0.0
         robot.active = False
+        self._active = None
         self.space.remove(robot.body, robot.shape)
         return WorldEvent(self.time, "stopped", robot_id, dropped, reason)
 
@@ -378,7 +385,7 @@ class PhysicsWorld:
         # Each body's pose is read from pymunk once per substep and carried on as floats (a read is a
         # Python property and a Vec2d): the same numbers, with a third of the substep's cost gone.
         dt = self.physics_dt
-        active = [robot for robot in self.robots.values() if robot.active]
+        active, bodies, radii = self._active_robots()
         for robot in active:
             body = robot.body._body
             if robot.busy_steps:
@@ -393,11 +400,10 @@ class PhysicsWorld:
         before = [_xy(robot.body) for robot in active]
         self.space.step(dt)
         self.substeps += 1
-        xs, ys = self._separate_robots(active)
+        xs, ys = self._separate_robots(bodies, radii)
         for robot, start, x, y in zip(active, before, xs, ys):
             # Velocity control pushes a body into a wall faster than contacts resolve: hold it inside.
-            half_w = self.field.width / 2.0 - robot.spec.radius
-            half_h = self.field.height / 2.0 - robot.spec.radius
+            half_w, half_h = robot.half_w, robot.half_h
             if abs(x) > half_w or abs(y) > half_h:
                 x, y = min(max(x, -half_w), half_w), min(max(y, -half_h), half_h)
                 _set_body_position(robot.body._body, (x, y))
@@ -410,8 +416,16 @@ class PhysicsWorld:
                 if robot.busy_steps == 0:
                     self._finish_pending(robot)
 
+    def _active_robots(self) -> tuple[list[_Robot], list[pymunk.Body], tuple[float, ...]]:
+        """The active robots in id order, their bodies and radii; made again only after a robot is stopped or a
+        trial starts (the only changes of ``active``)."""
+        if self._active is None:
+            active = [robot for robot in self.robots.values() if robot.active]
+            self._active = (active, [robot.body for robot in active], tuple(robot.spec.radius for robot in active))
+        return self._active
+
     @staticmethod
-    def _separate_robots(robots: list[_Robot]) -> tuple[list[float], list[float]]:
+    def _separate_robots(bodies: list[pymunk.Body], radii: tuple[float, ...]) -> tuple[list[float], list[float]]:
         """Undo overlaps left by velocity control: each pair moves apart by half the overlap. Returns
         every robot's position afterwards (x list, y list).
 
@@ -422,8 +436,6 @@ class PhysicsWorld:
         overlap unless its robots are moved by the margin together; once a robot has been moved by a
         quarter of it, every pair is taken again from the start. So the outcome is that of the whole loop.
         """
-        bodies = [robot.body for robot in robots]
-        radii = [robot.spec.radius for robot in robots]
         positions = [_xy(body) for body in bodies]
         xs = [p[0] for p in positions]
         ys = [p[1] for p in positions]
