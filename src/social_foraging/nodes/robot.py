@@ -48,6 +48,7 @@ from social_foraging.core.scenario import Scenario, ScheduleSpec, scenario_hash
 from social_foraging.core.condition import CONDITIONS
 from social_foraging.core.learners import QTable, SharedPoses
 from social_foraging.errors import EXIT_BAD_INPUT, EXIT_CRASH, InputError
+from social_foraging.memo import last_call
 from social_foraging.nodes import qos
 from social_foraging.nodes.convert import entities_from_cdr, pose_from_msg, stamp_ns, time_msg, twist_msg
 from social_foraging.nodes.executors import EXECUTORS, check_executor
@@ -475,40 +476,24 @@ class TickFacts:
 # alike is made once per tick, not once per robot: at 50 robots to a process of 13 these checks and copies of the
 # 50-pose snapshot cost each robot more than its ack's publish. Sharing the pose dict also lets an agent's pose table
 # be made once per tick.
-_last_facts: tuple = (None, 0, None)
-
-
+@last_call
 def tick_facts(tick: Tick, n_robots: int) -> TickFacts:
     """The ``TickFacts`` of ``tick`` in a team of ``n_robots``; the same object for the same tick."""
-    global _last_facts
-    last_tick, last_n, facts = _last_facts
-    if last_tick is tick and last_n == n_robots:
-        return facts
     active = tuple(r for r in tick.active_ids if 1 <= r <= n_robots)
     usable = (tick.poses is not None and tick.poses_stamp_ns == tick.stamp_ns
               and all(1 <= rid <= n_robots for rid, _pose in tick.poses))
     snapshot = dict(tick.poses) if usable else {}
-    facts = TickFacts(usable, usable and all(rid in snapshot for rid in tick.active_ids), active,
-                      {rid: snapshot[rid] for rid in active if rid in snapshot})
-    _last_facts = (tick, n_robots, facts)
-    return facts
+    return TickFacts(usable, usable and all(rid in snapshot for rid in tick.active_ids), active,
+                     {rid: snapshot[rid] for rid in active if rid in snapshot})
 
 
 # The robots of a process receive one decoded entity list (``entities_from_cdr`` keeps it), so its ids are
 # checked once per list, not once per robot: the check of 200 ids took each robot 14 us per list (timeit).
-_last_ids_check: tuple = (None, 0, False)
-
-
+@last_call
 def lists_ids_1_to(views: tuple, count: int) -> bool:
     """Whether the entity views ``views`` have the ids 1..``count``, each once; the same answer for the same
     tuple object."""
-    global _last_ids_check
-    last_views, last_count, answer = _last_ids_check
-    if last_views is views and last_count == count:
-        return answer
-    answer = sorted(view.entity_id for view in views) == list(range(1, count + 1))
-    _last_ids_check = (views, count, answer)
-    return answer
+    return sorted(view.entity_id for view in views) == list(range(1, count + 1))
 
 
 def _write_json(path: str, data: dict) -> None:

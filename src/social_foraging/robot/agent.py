@@ -35,6 +35,7 @@ from social_foraging.core.observation import robot_generators
 from social_foraging.core.scenario import ROLE_NAMES, Scenario
 from social_foraging.core.social_structure import build_social_structure
 from social_foraging.core.trainer import Condition, q_floor
+from social_foraging.memo import last_call
 from social_foraging.robot.go_to_goal import ControllerGains, Neighbour, go_to_goal, turn_to, wrap_angle
 from social_foraging.robot.sensor import SEARCH_MARGIN, EntityArrays, Sensor, entity_arrays
 from social_foraging.world.entity_view import CLUSTERED, DELIVERED, GRIP_MARGIN, SINGLE, EntityView
@@ -55,40 +56,23 @@ def robot_noise(seed: int, robot_id: int, n_robots: int) -> np.random.Generator:
     return robot_generators(seed, n_robots)[robot_id - 1]
 
 
-# The last pose dict made a table in this process: the agents of one process (the in-process team) see the
-# same dict each tick.
-_last_poses: tuple = (None, None)
-
-
+@last_call
 def pose_table(poses: dict[int, tuple[float, float, float]]) -> tuple[list[int], np.ndarray]:
     """The robot ids of ``poses`` in its order and their (x, y) as an (n, 2) array; the same dict object (the
-    same tick's poses: an observation's dicts are never changed once made) is converted once."""
-    global _last_poses
-    last = _last_poses
-    if last[0] is poses:
-        return last[1]
-    table = list(poses), np.array([pose[:2] for pose in poses.values()], dtype=float).reshape(-1, 2)
-    _last_poses = (poses, table)
-    return table
+    same tick's poses: an observation's dicts are never changed once made) is converted once, for every agent of
+    the process."""
+    return list(poses), np.array([pose[:2] for pose in poses.values()], dtype=float).reshape(-1, 2)
 
 
-_last_distances: tuple = (None, None)
-
-
+@last_call
 def pose_distances(poses: dict[int, tuple[float, float, float]]) -> tuple[list[int], dict[int, int], np.ndarray]:
     """``pose_table``'s ids, the row of each id, and the squared distances between every two robots (row i, column
     j: dx * dx + dy * dy with dx = x_j - x_i, as each robot would work out from its own pose); the same dict
     object is worked out once, for every agent of the process."""
-    global _last_distances
-    last = _last_distances
-    if last[0] is poses:
-        return last[1]
     ids, xy = pose_table(poses)
     dx = xy[None, :, 0] - xy[:, None, 0]
     dy = xy[None, :, 1] - xy[:, None, 1]
-    table = ids, {rid: k for k, rid in enumerate(ids)}, dx * dx + dy * dy
-    _last_distances = (poses, table)
-    return table
+    return ids, {rid: k for k, rid in enumerate(ids)}, dx * dx + dy * dy
 
 
 def _midpoint(xy: np.ndarray, ks: list[int]) -> tuple[float, float, float]:

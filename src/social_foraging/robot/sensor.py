@@ -26,6 +26,7 @@ from social_foraging.core import kernels
 from social_foraging.core import observation as model
 from social_foraging.core.scenario import Scenario
 from social_foraging.core.trainer import start_positions
+from social_foraging.memo import last_call
 from social_foraging.world.entity_view import CLUSTERED, SINGLE, EntityView
 
 # m: a physical robot's search grid is sized for its entity range less this, so that a robot within this
@@ -65,22 +66,13 @@ class EntityArrays:
         return frozenset(self.carrier.tolist())
 
 
-# The last published list converted in this process and its arrays: the agents of one process (the in-process
-# team) receive the same tuple, and each converting it again was an eighth of a 50-robot tick. Views are
-# never written to, so the agents share the arrays.
-_last_published: tuple = ((), None)
-
-
+# The agents of one process (the in-process team) receive the same tuple, and each converting it again was an
+# eighth of a 50-robot tick. Views are never written to, so the agents share the arrays.
+@last_call
 def entity_arrays(entities: tuple[EntityView, ...]) -> EntityArrays:
     """The published entity list as arrays (every entity, exactly as published); the same tuple object
     (the same list) is converted once."""
-    global _last_published
-    last = _last_published
-    if last[0] is entities and last[1] is not None:
-        return last[1]
-    arrays = _entity_arrays(entities)
-    _last_published = (entities, arrays)
-    return arrays
+    return _entity_arrays(entities)
 
 
 def _entity_arrays(entities: tuple[EntityView, ...]) -> EntityArrays:
