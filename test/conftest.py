@@ -39,3 +39,28 @@ def pytest_configure(config):
     """
     if hasattr(config.option, "loadscopereorder"):
         config.option.loadscopereorder = False
+
+
+def pytest_sessionstart(session):
+    """On a fresh clone the numba cache is empty, and both xdist workers' first tests compiled the trainer's
+    kernel at the same time (about 40 s each). Each worker compiles a different one first instead: gw0 the
+    trainer's (``run_trials``), gw1 the environments' (``run_events_external``); later each loads the other's from
+    the cache (a warm cache only loads them). Without xdist nothing is done here."""
+    worker = os.environ.get("PYTEST_XDIST_WORKER")
+    if worker not in ("gw0", "gw1"):
+        return
+    import numpy as np
+
+    if worker == "gw0":
+        from social_foraging.core.scenario import experiment_placement
+        from social_foraging.core.trainer import Condition, run_experiment
+        from social_foraging.resources import shipped_scenario
+        from social_foraging.scenario_file import load_scenario
+        scenario = load_scenario(shipped_scenario("scenario_2"))
+        placement = experiment_placement(scenario, 0)
+        run_experiment(scenario, Condition.social_default(), placement, 1, np.random.default_rng(0))
+        return
+    from social_foraging.envs import foraging_v0
+    env = foraging_v0.parallel_env(seed=0)
+    observations, _ = env.reset()
+    env.step({agent: int(np.flatnonzero(observations[agent]["action_mask"])[0]) for agent in env.agents})
