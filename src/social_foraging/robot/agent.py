@@ -598,8 +598,8 @@ class RobotAgent:
         """Target indices of the trainer's rule (a cluster pick names anchor and partner)."""
         chosen = np.full(2, -1, dtype=np.int64)
         home = self.scenario.field
-        act.select_target(action, view.xy, single_ok, cluster_ok, home.home_x, home.home_y, me[0], me[1],
-                          leader[0], leader[1], chosen)
+        kernels.fast().select_target(action, view.xy, single_ok, cluster_ok, home.home_x, home.home_y, me[0], me[1],
+                                     leader[0], leader[1], chosen)
         if act.PICK_CLUSTER_HOME <= action < act.SWEEP_HOME and chosen[0] >= 0:
             chosen[1] = view.partner_index[chosen[0]]
         return int(chosen[0]), int(chosen[1])
