@@ -157,12 +157,10 @@ def run_jobs(jobs: list[ObservabilityJob], workers: int, store: ObservabilitySto
     each outcome is saved as it arrives, and with ``resume`` the jobs it already holds are loaded from it."""
     from tqdm import tqdm
 
-    from social_foraging.experiments.study import report_resume
+    from social_foraging.experiments.study import resumed_jobs
     from social_foraging.experiments.workers import local_outcomes
 
-    saved = {i for i, job in enumerate(jobs) if store.has(job)} if resume and store is not None else set()
-    if resume and store is not None:
-        report_resume(store, jobs, saved)
+    saved = resumed_jobs(store, jobs, resume)
     outcomes: list[ObservabilityOutcome | None] = [store.load(jobs[i]) if i in saved else None
                                                    for i in range(len(jobs))]
     todo = [i for i in range(len(jobs)) if i not in saved]

@@ -308,10 +308,7 @@ def run_study(config: StudyConfig, *, progress: bool = True,
     ``config.resume`` the jobs it already holds are loaded from it instead of run.
     """
     jobs = plan_jobs(config)
-    resuming = config.resume and store is not None
-    saved = {i for i, job in enumerate(jobs) if store.has(job)} if resuming else set()
-    if resuming:
-        report_resume(store, jobs, saved)
+    saved = resumed_jobs(store, jobs, config.resume)
     todo = [i for i in range(len(jobs)) if i not in saved]
     workers = max(1, min(config.workers, len(todo)))
     started = time.perf_counter()
@@ -337,8 +334,14 @@ def run_study(config: StudyConfig, *, progress: bool = True,
     return StudyResult(config, conditions, time.perf_counter() - started, len(jobs), workers)
 
 
-def report_resume(store, jobs: list, saved: set[int]) -> None:
-    """One line on stderr: what ``--resume`` reuses, and how many saved files it does not (another key)."""
+def resumed_jobs(store, jobs: list, resume: bool) -> set[int]:
+    """With ``resume`` and a ``store`` (an ``experiment_store.ExperimentStore``): the indices of the ``jobs`` it holds
+    under this run's key, said in one line on stderr with how many saved files it does not reuse (another key).
+    Else none."""
+    if not resume or store is None:
+        return set()
+    saved = {i for i, job in enumerate(jobs) if store.has(job)}
     others = store.other_keys(jobs)
     note = f"; {others} saved under other settings, scenarios or code run again" if others else ""
     tqdm.write(f"resuming: {len(saved)} of {len(jobs)} experiments saved in {store.directory}{note}", file=sys.stderr)
+    return saved
