@@ -2,8 +2,8 @@
 (issues 6 and 11).
 
 NaN and infinite poses, acks carrying NaN or infinite commands, acks with gripper requests naming
-unknown entities or another robot, an entity list with unknown ids, the world's first entity list
-replayed later (back in time) and stamped far ahead (forward in time), a finite pose stamped far
+unknown entities or another robot, ticks carrying an entity list with unknown ids, the world's first
+entity list replayed later (back in time) and stamped far ahead (forward in time), a finite pose stamped far
 ahead, a pose and an ack from a robot that does not exist. No node crashes; each input is ignored
 with a throttled warning; every trial completes.
 
@@ -35,6 +35,16 @@ WARN_PERIOD = 2.0           # the nodes' throttle period
 ROGUE_TICK = 10 ** 9        # the tick number of injected ticks
 
 
+def _tick_carrying(entities, entities_stamp_ns: int):
+    """A tick from no world carrying the entity list ``entities`` stamped ``entities_stamp_ns``; its snapshot names
+    a robot that does not exist, so no robot takes the tick itself, while each checks the list it carries."""
+    from social_foraging_interfaces.msg import TeamPoses, WorldTick
+    rogue = WorldTick(tick=ROGUE_TICK, active_robot_ids=[2], trial_running=True, entities_stamp_ns=entities_stamp_ns,
+                      poses=TeamPoses(robot_ids=[9], x=[1.0], y=[1.0], yaw=[0.0]), entities=list(entities))
+    rogue.header.stamp.sec = rogue.poses.header.stamp.sec = 10 ** 6
+    return rogue
+
+
 def _injector(probe: Probe):
     """Publishers of every bad message kind, and a function publishing one burst of them."""
     from geometry_msgs.msg import Twist
@@ -45,7 +55,6 @@ def _injector(probe: Probe):
         "tick": node.create_publisher(WorldTick, "/world/tick", qos.LOCKSTEP),
         "cmd": node.create_publisher(Twist, "/robot_1/cmd_vel", qos.COMMAND),
         "gripper": node.create_publisher(GripperCommand, "/robot_1/gripper", qos.COMMAND),
-        "entities": node.create_publisher(EntityArray, "/world/entities", qos.LATEST_STATE),
         "ack": node.create_publisher(StepAck, "/robot_1/step_ack", qos.LOCKSTEP),
         "ghost_ack": node.create_publisher(StepAck, "/robot_9/step_ack", qos.LOCKSTEP),
     }
@@ -81,10 +90,8 @@ def _injector(probe: Probe):
                           poses=TeamPoses(robot_ids=[2], x=[2.0], y=[0.0], yaw=[0.0]))
         ahead.header.stamp.sec = 10 ** 6
         pubs["tick"].publish(ahead)
-        if seen["first"] is not None:
-            future = EntityArray(entities=seen["first"].entities)   # the world's list, stamped far ahead
-            future.header.stamp.sec = 10 ** 6
-            pubs["entities"].publish(future)
+        if seen["first"] is not None:      # the world's list, stamped far ahead
+            pubs["tick"].publish(_tick_carrying(seen["first"].entities, 10 ** 15))
         # Foreign, well-formed commands for robot 1: full speed ahead, a grip and a release.
         cmd = Twist()
         cmd.linear.x, cmd.angular.z = 0.5, 1.0
@@ -105,11 +112,12 @@ def _injector(probe: Probe):
             GripperCommand(robot_id=1, command=GripperCommand.GRIP, entity_ids=[999])]))
         pubs["ack"].publish(StepAck(robot_id=1, tick=tick, gripper=[
             GripperCommand(robot_id=7, command=GripperCommand.RELEASE)]))
-        unknown = EntityArray()
-        unknown.entities = [Entity(id=1, state=Entity.STATE_SINGLE), Entity(id=555, state=Entity.STATE_SINGLE)]
-        pubs["entities"].publish(unknown)
-        if seen["first"] is not None and seen["latest_ns"] > 0:
-            pubs["entities"].publish(seen["first"])      # the world's first snapshot again: back in time
+        unknown = [Entity(id=1, state=Entity.STATE_SINGLE), Entity(id=555, state=Entity.STATE_SINGLE)]
+        pubs["tick"].publish(_tick_carrying(unknown, 0))
+        if seen["first"] is not None and seen["latest_ns"] > 0:      # the world's first list again: back in time
+            first = seen["first"]
+            pubs["tick"].publish(_tick_carrying(first.entities, first.header.stamp.sec * 10 ** 9
+                                                + first.header.stamp.nanosec))
         pubs["ack"].publish(StepAck(robot_id=9, tick=k))
         pubs["ghost_ack"].publish(StepAck(robot_id=9, tick=k))
 
@@ -122,9 +130,9 @@ def _warnings(log: str, text: str) -> int:
 
 EXPECTED = [("robot_1", "/world/tick: pose snapshot with a non-finite number"),
             ("robot_3", "/world/tick: pose snapshot with a non-finite number"),
-            ("robot_1", "/world/entities: list older than the last one ignored"),
-            ("robot_2", "/world/entities: list with unknown or missing entity ids ignored"),
-            ("robot_3", "/world/entities: list stamped ahead of the sim clock ignored"),
+            ("robot_1", "/world/tick: entity list older than the last one ignored"),
+            ("robot_2", "/world/tick: entity list with unknown or missing entity ids ignored"),
+            ("robot_3", "/world/tick: entity list stamped ahead of the sim clock ignored"),
             ("world_sim", "/robot_1/step_ack: non-finite command ignored"),
             ("world_sim", "/robot_1/step_ack: request with robot_id 7"),
             ("world_sim", "/robot_1/step_ack: ack of robot 9 ignored"),

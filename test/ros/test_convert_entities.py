@@ -28,7 +28,8 @@ def entity_array_msg(stamp: int, trial_index: int, views: list[EntityView]) -> E
     return msg
 
 
-def _views(count: int, rng: np.random.Generator) -> list[EntityView]:
+def random_views(count: int, rng: np.random.Generator) -> list[EntityView]:
+    """``count`` entity views with ids 1..count at random positions, states and partners."""
     return [EntityView(k + 1, float(rng.uniform(-20, 20)), float(rng.uniform(-20, 20)), int(rng.integers(0, 4)),
                        int(rng.integers(0, 300)), int(rng.integers(0, 60))) for k in range(count)]
 
@@ -36,7 +37,7 @@ def _views(count: int, rng: np.random.Generator) -> list[EntityView]:
 @pytest.mark.parametrize("frame_id", ["", "map", "m", "a_longer_frame"])
 @pytest.mark.parametrize("count", [0, 1, 2, 3, 200])
 def test_the_bytes_give_the_messages_views(frame_id, count):
-    views = _views(count, np.random.default_rng([count, len(frame_id)]))
+    views = random_views(count, np.random.default_rng([count, len(frame_id)]))
     msg = entity_array_msg(1_234_567_891_234, 7, views)
     msg.header.frame_id = frame_id
     assert entities_from_cdr(serialize_message(msg)) == (1_234_567_891_234, tuple(views))
@@ -44,12 +45,12 @@ def test_the_bytes_give_the_messages_views(frame_id, count):
 
 def test_the_same_bytes_give_the_same_views_once_read():
     """Robots sharing a process each receive the list: it is read once, equal bytes give the same object."""
-    data = serialize_message(entity_array_msg(5, 0, _views(50, np.random.default_rng(3))))
+    data = serialize_message(entity_array_msg(5, 0, random_views(50, np.random.default_rng(3))))
     assert entities_from_cdr(bytes(data)) is entities_from_cdr(bytes(data))
 
 
 def test_a_cut_or_foreign_buffer_is_refused():
-    data = serialize_message(entity_array_msg(5, 0, _views(4, np.random.default_rng(1))))
+    data = serialize_message(entity_array_msg(5, 0, random_views(4, np.random.default_rng(1))))
     assert entities_from_cdr(data[:-1]) is None
     assert entities_from_cdr(data[:10]) is None
     assert entities_from_cdr(b"\x07\x07" + data[2:]) is None      # no CDR encapsulation
@@ -58,6 +59,6 @@ def test_a_cut_or_foreign_buffer_is_refused():
 @pytest.mark.parametrize("change", [{"x": math.nan}, {"y": math.inf}, {"state": 4}, {"entity_id": 0},
                                     {"entity_id": 1}])
 def test_an_invalid_entity_refuses_the_list(change):
-    views = _views(3, np.random.default_rng(2))
+    views = random_views(3, np.random.default_rng(2))
     views[2] = EntityView(**{**views[2].__dict__, **change})     # entity_id 1 repeats the first
     assert entities_from_cdr(serialize_message(entity_array_msg(5, 0, views))) is None

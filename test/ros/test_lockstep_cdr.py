@@ -19,7 +19,7 @@ rclpy = pytest.importorskip("rclpy")
 import rclpy.executors  # noqa: E402
 from rclpy.serialization import deserialize_message, serialize_message  # noqa: E402
 from social_foraging_interfaces.msg import GripperCommand, StepAck, TeamCommands, TeamPoses, WorldTick  # noqa: E402
-from test_convert_entities import entity_array_msg  # noqa: E402
+from test_convert_entities import entity_array_msg, random_views  # noqa: E402
 
 from ros_domains import DomainClaim  # noqa: E402
 from social_foraging.nodes import qos  # noqa: E402
@@ -114,22 +114,39 @@ def _team_poses_msg(stamp: int, poses, ids) -> TeamPoses:
     return msg
 
 
+def _views(count: int, rng) -> tuple[EntityView, ...]:
+    return tuple(random_views(count, rng))
+
+
 @pytest.mark.parametrize("ids", [(), (1,), (2, 5), tuple(range(1, 51))])
 @pytest.mark.parametrize("running", [True, False])
-def test_a_tick_is_written_as_rclpy_serializes_it_and_read_back(ids, running):
-    rng = np.random.default_rng([len(ids), running])
+@pytest.mark.parametrize("entities", [0, 1, 3])
+def test_a_tick_is_written_as_rclpy_serializes_it_and_read_back(ids, running, entities):
+    """With the entity list or without, whichever alignment the snapshot's length leaves its first entity."""
+    rng = np.random.default_rng([len(ids), running, entities])
     poses = _poses(ids, rng)
+    views = _views(entities, rng)
     stamp = 1_234_500_000_000 + len(ids)
     msg = WorldTick(trial_index=3, tick=4_937, entities_stamp_ns=stamp - 250_000_000, active_robot_ids=list(ids),
-                    trial_running=running, poses=_team_poses_msg(stamp, poses, ids))
+                    trial_running=running, poses=_team_poses_msg(stamp, poses, ids),
+                    entities=entity_array_msg(0, 0, views).entities)
     msg.header.stamp, msg.header.frame_id = time_msg(stamp), "map"
-    ours = world_tick_cdr(stamp, 3, 4_937, stamp - 250_000_000, ids, running, poses)
+    ours = world_tick_cdr(stamp, 3, 4_937, stamp - 250_000_000, ids, running, poses, views)
     assert_same_cdr(ours, msg)
     assert_same_cdr(team_poses_cdr(stamp, poses, ids), msg.poses)
     read = world_tick_from_cdr(serialize_message(msg))
     assert (read.stamp_ns, read.trial_index, read.tick, read.entities_stamp_ns, read.active_ids,
             read.trial_running, read.poses_stamp_ns) == (stamp, 3, 4_937, stamp - 250_000_000, ids, running, stamp)
     assert read.poses == tuple((rid, as_received(*poses[rid])) for rid in ids)
+    assert read.entities == views
+
+
+def test_a_tick_with_an_unusable_entity_list_is_read_with_none_for_it():
+    views = (EntityView(1, math.nan, 0.0, 0, 0, 0), EntityView(2, 1.0, 1.0, 0, 0, 0))
+    read = world_tick_from_cdr(world_tick_cdr(5, 0, 1, 5, (1,), True, {1: (0.0, 0.0, 0.0)}, views))
+    assert read.entities is None and read.poses == ((1, (0.0, 0.0, 0.0)),)
+    repeated = (EntityView(1, 0.0, 0.0, 0, 0, 0), EntityView(1, 1.0, 1.0, 0, 0, 0))
+    assert world_tick_from_cdr(world_tick_cdr(5, 0, 1, 5, (1,), True, {1: (0.0, 0.0, 0.0)}, repeated)).entities is None
 
 
 @pytest.mark.parametrize("change", ["nan", "inf", "repeat", "short"])
@@ -194,9 +211,7 @@ def test_the_applied_commands_are_written_as_rclpy_serializes_them(commands):
 
 @pytest.mark.parametrize("count", [0, 1, 2, 200])
 def test_the_entity_list_is_written_as_rclpy_serializes_it(count):
-    rng = np.random.default_rng(count)
-    views = tuple(EntityView(k + 1, float(rng.uniform(-20, 20)), float(rng.uniform(-20, 20)), int(rng.integers(0, 4)),
-                             int(rng.integers(0, 300)), int(rng.integers(0, 60))) for k in range(count))
+    views = _views(count, np.random.default_rng(count))
     ours = entity_array_cdr(7_000_000_001, 4, views)
     assert_same_cdr(ours, entity_array_msg(7_000_000_001, 4, views))
     assert entities_from_cdr(ours) == (7_000_000_001, views)
@@ -246,7 +261,8 @@ def test_the_bytes_are_those_rclpy_publishes():
     empty = WorldTick(tick=3, poses=_team_poses_msg(0, {}, ()))
     empty.header.frame_id = "map"
     views = tuple(EntityView(k + 1, float(k), -float(k), k % 4, 0, k % 3) for k in range(200))
-    ours = [world_tick_cdr(19_250_000_000, 1, 77, 5, ids, True, poses), world_tick_cdr(0, 0, 3, 0, (), False, {}),
+    tick.entities = entity_array_msg(0, 0, views).entities
+    ours = [world_tick_cdr(19_250_000_000, 1, 77, 5, ids, True, poses, views), world_tick_cdr(0, 0, 3, 0, (), False, {}),
             step_ack_cdr(*ACKS[2]), step_ack_cdr(*ACKS[0]), team_poses_cdr(19_250_000_000, poses, ids),
             entity_array_cdr(8, 2, views), team_commands_cdr(*COMMANDS[2]), team_commands_cdr(*COMMANDS[0])]
     samples = [tick, empty, _ack_msg(*ACKS[2]), _ack_msg(*ACKS[0]), tick.poses, entity_array_msg(8, 2, views),

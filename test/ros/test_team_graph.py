@@ -112,9 +112,10 @@ def test_topics_and_types(team):
 def test_robots_communicate_only_through_observation(team):
     """No robot subscribes to another robot's role, action, command, gripper or ack (Sec. IV)."""
     _, node, executor, _ = team
-    # The tick carries the pose snapshot, and is the robots' clock: no /clock, no /world/team_poses.
+    # The tick carries the pose snapshot and the entity list when it changed, and is the robots' clock: no /clock,
+    # no /world/team_poses, no /world/entities (only for a robot that joined after the list it needs was sent).
     # /world/trial tells them when the world's run is over.
-    allowed = {"/world/entities", "/world/tick", "/world/trial"}
+    allowed = {"/world/tick", "/world/trial"}
     private = re.compile(r"^/robot_(\d+)/(role|action|cmd_vel|gripper|step_ack)$")
     for rid in ROBOTS:
         def subscriptions():
@@ -144,10 +145,8 @@ def test_non_finite_messages_are_ignored_with_throttled_warnings(team):
     from social_foraging.nodes import qos
     tick_pub = node.create_publisher(WorldTick, "/world/tick", qos.LOCKSTEP)
     ack_pub = node.create_publisher(StepAck, "/robot_1/step_ack", qos.LOCKSTEP)
-    entities_pub = node.create_publisher(EntityArray, "/world/entities", qos.LATEST_STATE)
     # Volatile samples published before a robot matched are lost to it: wait until every robot matched.
     assert _spin_until(node, executor, lambda: tick_pub.get_subscription_count() >= len(ROBOTS) + 1   # + our own
-                       and entities_pub.get_subscription_count() >= len(ROBOTS)
                        and ack_pub.get_subscription_count() >= 1, 30.0), "the robots did not match the probe"
     before = len(ticks)
     for k in range(60):
@@ -158,11 +157,12 @@ def test_non_finite_messages_are_ignored_with_throttled_warnings(team):
         tick_pub.publish(bad_tick)
         # In lockstep the ack carries the tick's command (a cmd_vel is not read): a NaN one is refused.
         ack_pub.publish(StepAck(robot_id=1, tick=10 ** 9, linear=math.inf if k % 2 else math.nan))
-        bad_entities = EntityArray()
-        bad_entities.header.stamp.sec = 10 ** 6
-        bad_entities.entities = [Entity(id=1, state=0)]
-        bad_entities.entities[0].position.x = math.nan
-        entities_pub.publish(bad_entities)
+        # A tick from no world carrying an entity list with a NaN position (and a snapshot of no robot).
+        bad_list = WorldTick(tick=10 ** 9, active_robot_ids=[2], trial_running=True,
+                             poses=TeamPoses(robot_ids=[9], x=[0.0], y=[0.0], yaw=[0.0]), entities=[Entity(id=1)])
+        bad_list.header.stamp.sec = bad_list.poses.header.stamp.sec = 10 ** 6
+        bad_list.entities[0].position.x = math.nan
+        tick_pub.publish(bad_list)
         executor.spin_once(timeout_sec=0.02)
     assert _spin_until(node, executor, lambda: len(ticks) > before + 40, 30.0), "the team stopped stepping"
     for name, child in processes.children.items():
@@ -171,11 +171,11 @@ def test_non_finite_messages_are_ignored_with_throttled_warnings(team):
     def warnings():
         robot_log, world_log = processes.log("robot_1"), processes.log("world_sim")
         return (robot_log.count("/world/tick: pose snapshot with a non-finite number"),
-                robot_log.count("/world/entities: list with a non-finite position"),
+                robot_log.count("/world/tick: entity list with a non-finite position"),
                 world_log.count("/robot_1/step_ack: non-finite command ignored"))
 
-    # A reader can match the probe's writer after the writer matched it (transient-local lists then
-    # arrive late): wait for the warnings themselves, not for a number of ticks.
+    # A reader can match the probe's writer after the writer matched it: wait for the warnings themselves, not
+    # for a number of ticks.
     _spin_until(node, executor, lambda: min(warnings()) >= 1, 30.0)
     pose_warnings, entity_warnings, cmd_warnings = warnings()
     # 60 bad messages of each kind within about two seconds: warned about, but throttled.

@@ -224,3 +224,74 @@ def test_interrupting_run_team_ends_every_child(policy, tmp_path, domain, sig, e
         except (ProcessLookupError, FileNotFoundError):
             alive = False
         assert not alive, f"{name} (pid {pid}) still running"
+
+
+def test_a_robot_that_missed_the_tick_carrying_the_entity_list_takes_it_from_the_world_entities_topic(
+        policy, tmp_path, domain, monkeypatch):
+    """A tick carries the entity list only when it changed. A robot that joined after that tick (here the list
+    was published before the robot started, and its first tick carries none) takes the latest from
+    /world/entities, which keeps it, and answers; a list that a later tick carries is taken from the tick."""
+    import os
+    import signal
+    import time
+    import rclpy
+    from rclpy.executors import SingleThreadedExecutor
+    from social_foraging_interfaces.msg import EntityArray, StepAck, TeamPoses, WorldTick
+    from test_convert_entities import entity_array_msg
+    from social_foraging.nodes import qos
+    from social_foraging.nodes.convert import time_msg
+    from social_foraging.scenario_file import load_scenario
+    from social_foraging.world.entity_view import EntityView
+    run_dir = tmp_path / "run"
+    made = run_team_cli(["--scenario", str(SMALL_SCENARIO), "--policy", str(policy), "--no-record", "--params-only",
+                         "--run-dir", str(run_dir)], domain)
+    assert made.returncode == 0, made.stderr
+    count = load_scenario(SMALL_SCENARIO).entities.count
+    monkeypatch.setenv("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
+    context = rclpy.Context()
+    rclpy.init(context=context, domain_id=domain)
+    robot = None
+    try:
+        node = rclpy.create_node("late_join_probe", context=context)
+        executor = SingleThreadedExecutor(context=context)
+        executor.add_node(node)
+        entities_pub = node.create_publisher(EntityArray, "/world/entities", qos.LATEST_STATE)
+        tick_pub = node.create_publisher(WorldTick, "/world/tick", qos.LOCKSTEP)
+        acks = []
+        node.create_subscription(StepAck, "/robot_1/step_ack", acks.append, qos.LOCKSTEP)
+        # Published before the robot is up: only the topic's history keeps it.
+        entities_pub.publish(entity_array_msg(0, 0, [EntityView(k, float(k), 1.0, 0, 0, 0) for k in range(1, count + 1)]))
+        robot = subprocess.Popen([sys.executable, "-m", "social_foraging.nodes.robot", "--ros-args", "-r",
+                                  "__ns:=/robot_1", "--params-file", str(run_dir / "team_params.yaml")],
+                                 env=ros_env(domain), stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True,
+                                 start_new_session=True)
+
+        def tick(number: int, stamp_ns: int, views=()) -> WorldTick:
+            msg = WorldTick(trial_index=0, tick=number, entities_stamp_ns=stamp_ns, active_robot_ids=[1],
+                            trial_running=True, poses=TeamPoses(robot_ids=[1], x=[0.5], y=[0.5], yaw=[0.0]),
+                            entities=entity_array_msg(0, 0, views).entities)
+            msg.header.stamp = msg.poses.header.stamp = time_msg(stamp_ns)
+            msg.header.frame_id = msg.poses.header.frame_id = "map"
+            return msg
+
+        def answer(number: int, msg: WorldTick) -> None:
+            """Publish ``msg`` (re-sent as the world re-sends a tick) until the robot acks tick ``number``."""
+            deadline = time.monotonic() + 60
+            while not any(ack.tick == number for ack in acks):
+                assert robot.poll() is None, robot.stderr.read()
+                assert time.monotonic() < deadline, f"the robot never answered tick {number}"
+                tick_pub.publish(msg)
+                for _ in range(5):
+                    executor.spin_once(timeout_sec=0.05)
+
+        answer(0, tick(0, 0))           # names the list stamped 0, carries none
+        subscribed = {name for name, _ in node.get_subscriber_names_and_types_by_node("robot", "/robot_1")}
+        assert "/world/entities" in subscribed, subscribed
+        # A new list only in the tick (nothing new on /world/entities): without it the robot could not answer.
+        answer(1, tick(1, 250_000_000, [EntityView(k, float(k), 2.0, 0, 0, 0) for k in range(1, count + 1)]))
+        node.destroy_node()
+    finally:
+        if robot is not None:
+            os.killpg(robot.pid, signal.SIGKILL)
+            robot.wait(timeout=10)
+        rclpy.try_shutdown(context=context)

@@ -15,6 +15,7 @@ from builtin_interfaces.msg import Time
 from geometry_msgs.msg import PoseStamped, Twist
 from social_foraging_interfaces.msg import Entity
 
+from social_foraging.memo import last_call
 from social_foraging.nodes.cdr import NS_PER_S, CdrError, CdrReader, CdrWriter
 from social_foraging.robot.pose_math import quaternion_yaw, yaw_quaternion
 from social_foraging.world.entity_view import EntityView
@@ -85,13 +86,28 @@ def entity_array_cdr(stamp: int, trial_index: int, views) -> bytes:
     it more than the whole list's bytes."""
     out = CdrWriter()
     out.header(stamp, "map")
-    out.pack("II", 4, trial_index, len(views))
-    rows = [(v.entity_id, v.x, v.y, 0.0, v.state, v.cluster_id, v.carrier_id) for v in views]
-    if rows and out.offset % 8 == 0:
-        out.extend(struct.pack("<" + _ENTITY_AT_0, *rows[0]))
-        rows = rows[1:]
-    out.extend(b"".join(itertools.starmap(_ENTITY_REST_LE.pack, rows)))
+    out.pack("I", 4, trial_index)
+    write_entities(out, views)
     return out.bytes()
+
+
+def write_entities(out: CdrWriter, views) -> None:
+    """An ``Entity[]`` of the entity views at the writer's offset (an EntityArray's list, a WorldTick's)."""
+    first, rest = _packed_entities(views)
+    out.pack("I", 4, len(views))
+    if first is not None:
+        out.extend(struct.pack("<" + (_ENTITY_AT_0 if out.offset % 8 == 0 else _ENTITY_AT_4), *first))
+    out.extend(rest)
+
+
+@last_call
+def _packed_entities(views) -> tuple[tuple | None, bytes]:
+    """The first entity's row and the others' bytes (each 4 past an 8-byte boundary, wherever the first falls);
+    the world writes the same list into its EntityArray and its tick, so the same tuple is packed once."""
+    rows = [(v.entity_id, v.x, v.y, 0.0, v.state, v.cluster_id, v.carrier_id) for v in views]
+    if not rows:
+        return None, b""
+    return rows[0], b"".join(itertools.starmap(_ENTITY_REST_LE.pack, rows[1:]))
 
 
 @functools.lru_cache(maxsize=4)
@@ -104,13 +120,21 @@ def entities_from_cdr(data: bytes) -> tuple[int, tuple[EntityView, ...]] | None:
     try:
         read = CdrReader(data)
         stamp, _frame = read.header()
-        _trial_index, count = read.unpack("II", 4)
-        first = [read.unpack(_ENTITY_AT_0, 4)] if count and read.offset % 8 == 0 else []
-        rows = first + read.records(_ENTITY_AT_4, count - len(first))
+        read.unpack("I", 4)         # the trial index
+        views = read_entities(read)
     except CdrError:
         return None
+    return (stamp, views) if views is not None else None
+
+
+def read_entities(read: CdrReader) -> tuple[EntityView, ...] | None:
+    """The ``Entity[]`` at the reader's offset as views; None when a position is not finite, a state is unknown
+    or an id is 0 or repeats (CdrError when the bytes end early)."""
+    (count,) = read.unpack("I", 4)
+    first = [read.unpack(_ENTITY_AT_0, 4)] if count and read.offset % 8 == 0 else []
+    rows = first + read.records(_ENTITY_AT_4, count - len(first))
     views = _entity_views(rows)
-    return (stamp, tuple(views)) if views is not None else None
+    return tuple(views) if views is not None else None
 
 
 def _entity_views(rows) -> list[EntityView] | None:

@@ -1,4 +1,4 @@
-"""The lockstep's messages as CDR bytes: ``/world/tick`` (WorldTick with its TeamPoses snapshot),
+"""The lockstep's messages as CDR bytes: ``/world/tick`` (WorldTick with its TeamPoses snapshot and entity list),
 ``/robot_N/step_ack`` (StepAck with its GripperCommands) and ``/world/commands`` (TeamCommands), written by
 their publishers and read by their subscribers without rclpy's Python messages. The bytes are those rclpy's
 serializer makes of the same message (``test/ros/test_lockstep_cdr.py``), so ``ros2 topic echo``, the
@@ -16,7 +16,9 @@ import struct
 from dataclasses import dataclass
 
 from social_foraging.nodes.cdr import ENCAPSULATION_LE, NS_PER_S, CdrError, CdrReader, CdrWriter
+from social_foraging.nodes.convert import read_entities, write_entities
 from social_foraging.robot.pose_math import as_received
+from social_foraging.world.entity_view import EntityView
 
 FRAME = "map"
 _MAX_STAMP_NS = 2**31 * NS_PER_S      # a stamp whose seconds fit the header's int32
@@ -47,7 +49,10 @@ class Ack:
 @dataclass(frozen=True)
 class Tick:
     """A WorldTick's content; ``poses`` (robot id, (x, y, yaw)) in the snapshot's order, None when the
-    snapshot is unusable: arrays of unequal length, a repeated id or a number not finite."""
+    snapshot is unusable: arrays of unequal length, a repeated id or a number not finite. ``entities``: the
+    entity list stamped ``entities_stamp_ns`` when the tick carries it (the tick at which it changed), ``()``
+    when it carries none, None when the one it carries is unusable (a position not finite, an unknown state,
+    an id 0 or repeated)."""
 
     stamp_ns: int
     trial_index: int
@@ -57,6 +62,7 @@ class Tick:
     trial_running: bool
     poses_stamp_ns: int
     poses: tuple[tuple[int, Pose], ...] | None
+    entities: tuple[EntityView, ...] | None = ()
 
 
 # A StepAck with frame '' and no GripperCommand, the ack of nearly every tick, in one struct: the stamp
@@ -148,8 +154,9 @@ def team_poses_cdr(stamp_ns: int, poses: dict[int, Pose], robot_ids) -> bytes:
 
 
 def world_tick_cdr(stamp_ns: int, trial_index: int, tick: int, entities_stamp_ns: int, active_ids,
-                   trial_running: bool, poses: dict[int, Pose]) -> bytes:
-    """``/world/tick``: the tick, in frame ``map``, with the snapshot of the active robots' poses."""
+                   trial_running: bool, poses: dict[int, Pose], entities=()) -> bytes:
+    """``/world/tick``: the tick, in frame ``map``, with the snapshot of the active robots' poses and the entity
+    views ``entities`` (the list stamped ``entities_stamp_ns``, at the tick that changed it; else none)."""
     out = CdrWriter()
     out.header(stamp_ns, FRAME)
     out.pack("I", 4, trial_index)
@@ -157,6 +164,7 @@ def world_tick_cdr(stamp_ns: int, trial_index: int, tick: int, entities_stamp_ns
     out.sequence("I", 4, active_ids)
     out.pack("?", 1, trial_running)
     _team_poses(out, stamp_ns, active_ids, poses)
+    write_entities(out, entities)
     return out.bytes()
 
 
@@ -174,10 +182,11 @@ def world_tick_from_cdr(data: bytes) -> Tick | None:
         (running,) = read.unpack("B", 1)
         poses_stamp, _frame = read.header()
         ids, xs, ys, yaws = (read.sequence(code, size) for code, size in (("I", 4), ("d", 8), ("d", 8), ("d", 8)))
+        entities = read_entities(read)
     except CdrError:
         return None
     return Tick(stamp, trial_index, tick, entities_stamp, active, running != 0, poses_stamp,
-                _snapshot(ids, xs, ys, yaws))
+                _snapshot(ids, xs, ys, yaws), entities)
 
 
 def _snapshot(ids, xs, ys, yaws) -> tuple[tuple[int, Pose], ...] | None:

@@ -1,7 +1,8 @@
 """robot: one team member as a ROS 2 node (run one process per robot, namespace ``/robot_<id>``).
 
-Subscribes only to what a robot can observe: the lockstep ``/world/tick``, ``/world/entities`` and
-the robots' poses. The poses come from the snapshot that each tick carries (parameter ``pose_source:
+Subscribes only to what a robot can observe: the lockstep ``/world/tick``, which carries the entity list
+whenever it changes (a robot that joined later takes the latest from ``/world/entities`` once), and the
+robots' poses. The poses come from the snapshot that each tick carries (parameter ``pose_source:
 team_poses``, the default: one message per robot per tick) or from every robot's ``/robot_<j>/pose``
 (``pose_topics``, e.g. where each robot's pose comes from its own localisation or motion capture).
 The tick is the robot's clock (its stamp is sim time, and every output carries it), so a robot does not
@@ -161,10 +162,12 @@ class RobotNode(LeanNode):
         self.role_pub = self.create_publisher(RoleState, "role", qos.EVENT_LOG)
         self.action_pub = self.create_publisher(ActionState, "action", qos.EVENT_LOG)
         self.ack_pub = self.create_publisher(StepAck, "step_ack", qos.LOCKSTEP)
-        # Raw: the tick and the entity list are read from their bytes (once per process for all its robots),
-        # not built as Python messages first; the ack goes out as bytes too (nodes/lockstep_cdr.py).
+        # Raw: the tick, with the entity list when it changed, is read from its bytes (once per process for all its
+        # robots), not built as a Python message first; the ack goes out as bytes too (nodes/lockstep_cdr.py).
         self.create_subscription(WorldTick, "/world/tick", self._on_tick, qos.LOCKSTEP, raw=True)
-        self.create_subscription(EntityArray, "/world/entities", self._on_entities, qos.LATEST_STATE, raw=True)
+        # /world/entities only for a robot that lacks the list a tick names (it joined after the tick that carried
+        # it): every robot taking each list there too cost the team a second message per tick.
+        self.entities_sub = None
         self._end_with_the_world(run_over or Future(), silence_timeout, source)
         self.pose_source = pose_source
         if pose_source == "pose_topics":
@@ -246,25 +249,37 @@ class RobotNode(LeanNode):
     def _on_entities(self, data: bytes) -> None:
         decoded = entities_from_cdr(data)
         if decoded is None:
-            self.get_logger().warning("/world/entities: list with a non-finite position, unknown state or repeated "
-                                      "id ignored", throttle_duration_sec=WARN_PERIOD)
-            return
-        stamp, views = decoded
+            self._bad_entities("/world/entities")
+        elif self._take_entities("/world/entities", *decoded):
+            self._try_compute()
+
+    def _bad_entities(self, topic: str) -> None:
+        self.get_logger().warning(f"{topic}: entity list with a non-finite position, unknown state or repeated id "
+                                  "ignored", throttle_duration_sec=WARN_PERIOD)
+
+    def _take_entities(self, topic: str, stamp: int, views: tuple) -> bool:
+        """Keep the entity list ``views`` stamped ``stamp`` unless its ids are not 1..n, or it lies ahead of the
+        ticks or behind the last list (False, warned about, throttled)."""
         if not lists_ids_1_to(views, self.entity_count):
-            self.get_logger().warning("/world/entities: list with unknown or missing entity ids ignored",
-                                      throttle_duration_sec=WARN_PERIOD)
-            return
-        if self._ahead_of_time(stamp):
-            self.get_logger().warning("/world/entities: list stamped ahead of the sim clock ignored",
-                                      throttle_duration_sec=WARN_PERIOD)
-            return
-        if stamp < self.entities_stamp:
-            self.get_logger().warning("/world/entities: list older than the last one ignored",
-                                      throttle_duration_sec=WARN_PERIOD)
-            return
-        self.entities = tuple(views)
-        self.entities_stamp = stamp
-        self._try_compute()
+            problem = "with unknown or missing entity ids"
+        elif self._ahead_of_time(stamp):
+            problem = "stamped ahead of the sim clock"
+        elif stamp < self.entities_stamp:
+            problem = "older than the last one"
+        else:
+            self.entities = views
+            self.entities_stamp = stamp
+            return True
+        self.get_logger().warning(f"{topic}: entity list {problem} ignored", throttle_duration_sec=WARN_PERIOD)
+        return False
+
+    def _take_carried_entities(self, tick: Tick) -> None:
+        """Take the entity list a tick carries, checked on its own as on its own topic (a tick refused for its
+        snapshot may still carry a good list)."""
+        if tick.entities is None:
+            self._bad_entities("/world/tick")
+        elif tick.entities:
+            self._take_entities("/world/tick", tick.entities_stamp_ns, tick.entities)
 
     def _ahead_of_time(self, stamp: int) -> bool:
         """A stamp more than AHEAD_LIMIT_NS past the next tick's (the latest tick's plus a control period)."""
@@ -311,9 +326,14 @@ class RobotNode(LeanNode):
                 self.ack_batch.flush()
             self.ack_pub.publish(self.last_ack)
             return
+        self._take_carried_entities(tick)
         if self.pose_source == "team_poses" and not self._take_snapshot(tick):
             return
         self.latest_tick_ns = max(self.latest_tick_ns, tick.stamp_ns)
+        if self.entities_stamp != tick.entities_stamp_ns and self.entities_sub is None:
+            # It joined after the tick that carried the list this one names: /world/entities keeps the latest.
+            self.entities_sub = self.create_subscription(EntityArray, "/world/entities", self._on_entities,
+                                                         qos.LATEST_STATE, raw=True)
         self.pending_tick = tick
         self.trial_index = tick.trial_index
         self._try_compute()
@@ -487,7 +507,7 @@ def tick_facts(tick: Tick, n_robots: int) -> TickFacts:
                      {rid: snapshot[rid] for rid in active if rid in snapshot})
 
 
-# The robots of a process receive one decoded entity list (``entities_from_cdr`` keeps it), so its ids are
+# The robots of a process receive one decoded entity list (``world_tick_from_cdr`` keeps the tick), so its ids are
 # checked once per list, not once per robot: the check of 200 ids took each robot 14 us per list (timeit).
 @last_call
 def lists_ids_1_to(views: tuple, count: int) -> bool:

@@ -4,9 +4,9 @@ Each control tick (``control_period`` of sim time, ``control_period / physics_dt
 it applies every robot's latest ``cmd_vel`` and pending gripper requests, steps the PhysicsWorld,
 then publishes ``/clock`` (only when subscribed: the tick is the robots' clock), ``/world/entities`` (when
 they changed, and at ``entities_period`` while a single is being pushed) and ``/world/tick``, which carries
-every active robot's pose; after the tick, while the robots compute, it publishes what tools and the bag
-read: each robot's ``pose``, ``/world/team_poses``, ``/world/markers`` (every ``markers_period``; the three
-only when subscribed) and ``/world/trial`` events.
+every active robot's pose and that new entity list; after the tick, while the robots compute, it publishes
+what tools and the bag read: each robot's ``pose``, ``/world/team_poses``, ``/world/markers`` (every
+``markers_period``; the three only when subscribed) and ``/world/trial`` events.
 
 Lockstep (default): the next tick is computed only when every active robot has answered the current
 tick with a ``step_ack``, which carries the robot's velocity command and gripper requests for that tick:
@@ -335,19 +335,22 @@ class WorldSim(LeanNode):
         self.trial_pub.wait_for_all_acked(Duration(seconds=RUN_END_ACK_TIMEOUT))
 
     def _publish_frame(self, frame: TickFrame, resend: bool = False) -> None:
-        """Publish a frame: /clock, the entity list (when changed) and the tick with its pose snapshot,
-        which is all a robot needs; then what tools and the bag read (the per-robot poses, the snapshot
+        """Publish a frame: /clock, the entity list (when changed) and the tick with its pose snapshot and
+        the changed list, which is all a robot needs; then what tools and the bag read (the per-robot poses, the snapshot
         on /world/team_poses, markers at their rate, trial events), while the robots already compute."""
         # /clock is for tools on sim time and the bag (the tick is the robots' clock): not built for no one.
         if not resend and self.clock_pub.get_subscription_count() > 0:
             self.clock_pub.publish(ClockMsg(clock=time_msg(frame.stamp_ns)))
         # The entity list and the tick go out as their CDR bytes (nodes/lockstep_cdr.py), not built as
-        # Python messages first: hundreds of Entity objects and m poses per tick.
+        # Python messages first: hundreds of Entity objects and m poses per tick. A changed list also rides in
+        # the tick, which is where robots take it: as a second message it cost the lockstep floor a third of
+        # its rate at 50 robots (docs/benchmarks.md). /world/entities stays for the bag, tools and late joiners.
         if frame.entities_changed or resend:
             self.entities_pub.publish(entity_array_cdr(frame.entities_stamp_ns, frame.trial_index, frame.entities))
         if not resend:
             self.tick_cdr = world_tick_cdr(frame.stamp_ns, frame.trial_index, frame.tick, frame.entities_stamp_ns,
-                                           frame.active_ids, frame.trial_running, frame.poses)
+                                           frame.active_ids, frame.trial_running, frame.poses,
+                                           frame.entities if frame.entities_changed else ())
         self.tick_pub.publish(self.tick_cdr)
         if not resend:
             self.tick_sent_at = self.steady.now()
