@@ -60,5 +60,5 @@ def test_a_cut_or_foreign_buffer_is_refused():
                                     {"entity_id": 1}])
 def test_an_invalid_entity_refuses_the_list(change):
     views = random_views(3, np.random.default_rng(2))
-    views[2] = EntityView(**{**views[2].__dict__, **change})     # entity_id 1 repeats the first
+    views[2] = views[2]._replace(**change)     # entity_id 1 repeats the first
     assert entities_from_cdr(serialize_message(entity_array_msg(5, 0, views))) is None

@@ -6,7 +6,7 @@ load the physics engine.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from typing import NamedTuple
 
 SINGLE = 0
 CLUSTERED = 1
@@ -17,9 +17,11 @@ DELIVERED = 3
 GRIP_MARGIN = 0.15
 
 
-@dataclass(frozen=True)
-class EntityView:
-    """An entity as published on /world/entities."""
+class EntityView(NamedTuple):
+    """An entity as published on /world/entities (in a tick's list, and on that topic).
+
+    A named tuple, not a frozen dataclass: the world makes one per entity at every change and each robot process
+    reads hundreds per list, and a frozen dataclass took three times as long to make (2.2 against 0.8 us, timeit)."""
 
     entity_id: int
     x: float
