@@ -166,7 +166,7 @@ class RobotNode(LeanNode):
         # robots), not built as a Python message first; the ack goes out as bytes too (nodes/lockstep_cdr.py).
         self.create_subscription(WorldTick, "/world/tick", self._on_tick, qos.LOCKSTEP, raw=True)
         # /world/entities only for a robot that lacks the list a tick names (it joined after the tick that carried
-        # it): every robot taking each list there too cost the team a second message per tick.
+        # it): otherwise each list would reach every robot twice.
         self.entities_sub = None
         self._end_with_the_world(run_over or Future(), silence_timeout, source)
         self.pose_source = pose_source

@@ -343,8 +343,8 @@ class WorldSim(LeanNode):
             self.clock_pub.publish(ClockMsg(clock=time_msg(frame.stamp_ns)))
         # The entity list and the tick go out as their CDR bytes (nodes/lockstep_cdr.py), not built as
         # Python messages first: hundreds of Entity objects and m poses per tick. A changed list also rides in
-        # the tick, which is where robots take it: as a second message it cost the lockstep floor a third of
-        # its rate at 50 robots (docs/benchmarks.md). /world/entities stays for the bag, tools and late joiners.
+        # the tick, which is where robots take it: one message per robot per tick. /world/entities stays for the
+        # bag, tools and late joiners.
         if frame.entities_changed or resend:
             self.entities_pub.publish(entity_array_cdr(frame.entities_stamp_ns, frame.trial_index, frame.entities))
         if not resend:
