@@ -322,6 +322,8 @@ class RobotAgent:
         """Higher-ranked active robots seen approaching something: (id, heading) of each one driving straight
         and carrying nothing. Its users ask whether any superior does, and which entities some superior heads
         for, so the order does not matter."""
+        if self.intent.shared is None:       # only the rows: the table is for ``headings_for``
+            return self._approaching_rows(obs, view, self.superior_ids)
         return self._approaching(obs, view)[0]
 
     def _approaching(self, obs: Observation, view: EntityArrays) -> tuple[list[tuple[int, tuple]], np.ndarray]:
@@ -330,19 +332,22 @@ class RobotAgent:
         this tick lists them all, in rank order, and each agent takes the ones ranked above it."""
         shared = self.intent.shared
         if shared is None:
-            return self._approaching_among(obs, view, self.superior_ids)
+            rows = self._approaching_rows(obs, view, self.superior_ids)
+            return rows, self._heading_table(rows)
         known = shared.derived.get("approaching")
         if known is None or known[0] is not obs.poses or known[1] is not view or known[2] is not obs.active_ids:
-            rows, table = self._approaching_among(obs, view, self.robots_by_rank)
+            rows = self._approaching_rows(obs, view, self.robots_by_rank)
+            table = self._heading_table(rows)
             ranks = [int(self.structure.rank[rid - 1]) for rid, _ in rows]
             known = (obs.poses, view, obs.active_ids, rows, table, ranks)
             shared.derived["approaching"] = known
         count = bisect.bisect_left(known[5], self.rank)
         return known[3][:count], known[4]
 
-    def _approaching_among(self, obs: Observation, view: EntityArrays,
-                           candidates: tuple[int, ...]) -> tuple[list[tuple[int, tuple]], np.ndarray]:
-        """Of the robots ``candidates`` (in their order), those active and seen driving straight, carrying nothing."""
+    def _approaching_rows(self, obs: Observation, view: EntityArrays,
+                          candidates: tuple[int, ...]) -> list[tuple[int, tuple]]:
+        """Of the robots ``candidates`` (in their order), those active and seen driving straight, carrying nothing:
+        (id, heading) of each."""
         rows = []
         active = obs.active
         for rid in candidates:
@@ -351,12 +356,15 @@ class RobotAgent:
             heading = self._driving_straight(obs, rid)
             if heading is not None:
                 rows.append((rid, heading))
+        return rows
+
+    def _heading_table(self, rows: list[tuple[int, tuple]]) -> np.ndarray:
+        """The rows of ``headings_for`` for the (id, heading) ``rows``: x, y, hx, hy and the max_cross of ``_aligned``."""
         if not rows:
-            return rows, _NO_HEADINGS
+            return _NO_HEADINGS
         entity_radius = self.scenario.entities.radius
-        table = np.array([(h[0], h[1], h[2], h[3], self.radius_of[rid] + entity_radius) for rid, h in rows],
-                         dtype=float).reshape(-1, 5)
-        return rows, table
+        return np.array([(h[0], h[1], h[2], h[3], self.radius_of[rid] + entity_radius) for rid, h in rows],
+                        dtype=float).reshape(-1, 5)
 
     def _neighbours(self, obs: Observation) -> list[Neighbour]:
         """Other robots for the controller; a moving higher-ranked robot has right of way.
