@@ -30,6 +30,7 @@ from social_foraging.errors import InputError, run_cli
 
 CONTROL_PERIOD = 0.25      # sim s per tick, run_team's default
 DISCOVERY_TIMEOUT = 60.0   # wall s for every echo to match the driver
+ENTITIES = 200             # entities in an --entity-list list, as team_50 has
 
 
 def _echo_node(robot_id: int, batch, entity_topic: bool):
@@ -72,7 +73,8 @@ def echo(robot_ids: list[int], entity_topic: bool) -> None:
         pass
 
 
-def measure(robots: int, ticks: int, per_process: int = 1, entity_list: str = "none", entities: int = 200) -> float:
+def measure(robots: int, ticks: int, per_process: int = 1, entity_list: str = "none",
+            entities: int = ENTITIES) -> float:
     """Ticks per wall second of a lockstep of ``robots`` echo nodes, ``per_process`` to a process; ``entity_list``
     none, tick or topic: where a list of ``entities`` goes at 5 of every 12 ticks."""
     import rclpy
@@ -157,7 +159,7 @@ def main() -> int:
     parser.add_argument("--domain-id", type=int, default=None, help="ROS_DOMAIN_ID (default: a free one)")
     parser.add_argument("--entity-list", choices=("none", "tick", "topic"), default="none",
                         help="an entity list at 5 of every 12 ticks, in the tick or on /world/entities (default none)")
-    parser.add_argument("--entities", type=int, default=200, help="entities in that list (default 200)")
+    parser.add_argument("--entities", type=int, default=ENTITIES, help=f"entities in that list (default {ENTITIES})")
     args = parser.parse_args()
     try:
         sizes = [int(v) for v in args.robots.split(",")]
@@ -193,7 +195,7 @@ if __name__ == "__main__":
         at = sys.argv.index("--one")
         robots, ticks, per_process = (int(v) for v in sys.argv[at + 1:at + 4])
         extra = sys.argv[at + 4:at + 6]      # bench_team.py passes the first three alone
-        entity_list, entities = (extra[0], int(extra[1])) if len(extra) == 2 else ("none", 200)
+        entity_list, entities = (extra[0], int(extra[1])) if len(extra) == 2 else ("none", ENTITIES)
         rate = measure(robots, ticks, per_process, entity_list, entities)
         listed = "" if entity_list == "none" else f", {entities} entities by {entity_list}"
         print(f"robots {robots:3d}, {per_process} per process{listed}: {rate:7.0f} ticks/s, real-time factor "

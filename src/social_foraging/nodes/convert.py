@@ -133,18 +133,17 @@ def read_entities(read: CdrReader) -> tuple[EntityView, ...] | None:
     (count,) = read.unpack("I", 4)
     first = [read.unpack(_ENTITY_AT_0, 4)] if count and read.offset % 8 == 0 else []
     rows = first + read.records(_ENTITY_AT_4, count - len(first))
-    views = _entity_views(rows)
-    return tuple(views) if views is not None else None
+    return _entity_views(rows)
 
 
-def _entity_views(rows) -> list[EntityView] | None:
+def _entity_views(rows) -> tuple[EntityView, ...] | None:
     """Views of (id, x, y, z, state, cluster_id, carrier_id) rows; None for a non-finite position, an
     unknown state, id 0 or a repeated id. The checks run on whole columns, then the views are made in one map:
     half the time of checking and making them row by row (131 against 239 us for 200 rows, timeit)."""
     if not rows:
-        return []
+        return ()
     ids, xs, ys, _zs, states, cluster_ids, carrier_ids = zip(*rows)
     if (0 in ids or len(set(ids)) != len(ids) or max(states) > Entity.STATE_DELIVERED
             or not all(map(math.isfinite, xs)) or not all(map(math.isfinite, ys))):
         return None
-    return list(map(EntityView, ids, xs, ys, states, cluster_ids, carrier_ids))
+    return tuple(map(EntityView, ids, xs, ys, states, cluster_ids, carrier_ids))

@@ -359,7 +359,8 @@ class RobotAgent:
         return rows
 
     def _heading_table(self, rows: list[tuple[int, tuple]]) -> np.ndarray:
-        """The rows of ``headings_for`` for the (id, heading) ``rows``: x, y, hx, hy and the max_cross of ``_aligned``."""
+        """The rows of ``headings_for`` for the (id, heading) ``rows``: x, y, hx, hy and the max_cross of
+        ``_aligned``."""
         if not rows:
             return _NO_HEADINGS
         entity_radius = self.scenario.entities.radius
