@@ -42,3 +42,40 @@ def test_an_unknown_executor_is_refused_with_one_line(tmp_path, domain, node):
     done = subprocess.run(argv, env=ros_env(domain), capture_output=True, text=True, timeout=60, cwd=REPO)
     assert done.returncode == 2, done.stderr
     assert "executor" in done.stderr and "fastest" in done.stderr and "Traceback" not in done.stderr
+
+
+# A node process whose subscription callback is at work when SIGINT comes: the callback signals its own
+# process, then sleeps (Python runs its signal handler inside that sleep, so inside the callback).
+STOPPED_IN_A_CALLBACK = """
+import os, signal, sys, time
+import rclpy
+from rclpy.executors import ExternalShutdownException
+from std_msgs.msg import Empty
+from social_foraging.nodes.spin import init_rclpy, make_executor, spin_until
+
+init_rclpy(None)
+node = rclpy.create_node("stopped_in_a_callback")
+publisher = node.create_publisher(Empty, "kick", 10)
+
+def on_kick(_msg):
+    os.kill(os.getpid(), signal.SIGINT)
+    time.sleep(0.5)
+    print("the callback ended", flush=True)
+
+node.create_subscription(Empty, "kick", on_kick, 10)
+node.create_timer(0.1, lambda: publisher.publish(Empty()))
+try:
+    spin_until(make_executor(sys.argv[1]), node)
+except ExternalShutdownException:
+    pass
+print("stopped", rclpy.ok(), flush=True)
+"""
+
+
+@pytest.mark.parametrize("executor", ["events", "single_threaded"])
+def test_sigint_inside_a_callback_lets_it_end_and_stops_the_node_without_an_error_log(domain, executor):
+    done = subprocess.run([sys.executable, "-c", STOPPED_IN_A_CALLBACK, executor], env=ros_env(domain),
+                          capture_output=True, text=True, timeout=60, cwd=REPO)
+    assert done.returncode == 0, done.stdout + done.stderr
+    assert done.stdout.splitlines() == ["the callback ended", "stopped False"], done.stdout + done.stderr
+    assert "Exception in" not in done.stderr and "KeyboardInterrupt" not in done.stderr, done.stderr

@@ -36,7 +36,6 @@ loses at most the chunk being filled (chunks close at ``chunk_size`` bytes or af
 from __future__ import annotations
 
 import importlib
-import signal
 import sys
 import time
 from pathlib import Path
@@ -45,7 +44,6 @@ import rclpy
 from rclpy.clock import Clock, ClockType
 from rclpy.executors import ExternalShutdownException
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
-from rclpy.signals import SignalHandlerOptions
 from rclpy.topic_endpoint_info import TopicEndpointInfo
 from rcl_interfaces.msg import ParameterDescriptor, ParameterType
 
@@ -78,6 +76,7 @@ from social_foraging.bag.writer import (
 from social_foraging.errors import InputError, run_cli
 from social_foraging.nodes.lean_node import LeanNode
 from social_foraging.nodes.raw_take import TakingSpinner
+from social_foraging.nodes.spin import init_rclpy
 from social_foraging.shutdown import bounded_teardown
 
 _SEQUENCE_MODULUS = 1 << 32
@@ -237,17 +236,15 @@ def _import_message_type(type_name: str):
 
 def main() -> int:
     """Entry point: record until SIGINT/SIGTERM or ROS shutdown, then close the file."""
-    # rclpy's handler shuts the context down on SIGINT, which ends the spinner at its next wait; Python's own
-    # would also raise KeyboardInterrupt wherever the main thread is, which inside a write could leave a message
-    # counted in the bag's statistics but not in its chunk.
-    signal.signal(signal.SIGINT, lambda _sig, _frame: None)
-    rclpy.init(args=sys.argv, signal_handler_options=SignalHandlerOptions.ALL)
+    # A KeyboardInterrupt inside a write could leave a message counted in the bag's statistics but not in its
+    # chunk: a stop signal only shuts the context down, which ends the spinner at its next wait.
+    init_rclpy(sys.argv)
     recorder = None
     try:
         recorder = Recorder()
         try:
             TakingSpinner(recorder, gather_s=recorder.gather_period_s).spin()
-        except (KeyboardInterrupt, ExternalShutdownException):
+        except ExternalShutdownException:
             pass
     finally:
         if recorder is not None:

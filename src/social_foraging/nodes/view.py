@@ -40,7 +40,7 @@ from social_foraging.nodes import qos
 from social_foraging.nodes.executors import EXECUTORS, check_executor
 from social_foraging.nodes.lean_node import LeanNode
 from social_foraging.nodes.markers import scene_markers
-from social_foraging.nodes.spin import make_executor, spin_until
+from social_foraging.nodes.spin import init_rclpy, make_executor, spin_until, stopped_while_working
 from social_foraging.scenario_file import load_scenario_parameter
 from social_foraging.shutdown import bounded_teardown
 from social_foraging.view.scene import (SceneLayout, TeamState, apply_action, apply_entities, apply_role, apply_tick,
@@ -133,7 +133,7 @@ def main(args: list[str] | None = None) -> int:
     # A watcher yields the CPU: on a busy machine the team's processes, whose lockstep waits on each other,
     # go first. Before rclpy starts, so that every thread (DDS's, the server's) inherits it.
     os.nice(NICENESS)
-    rclpy.init(args=args)
+    init_rclpy(args)
     node = None
     code = 0
     try:
@@ -142,8 +142,11 @@ def main(args: list[str] | None = None) -> int:
     except InputError as exc:
         print(f"error: {exc}", file=sys.stderr)
         code = EXIT_BAD_INPUT
-    except (KeyboardInterrupt, ExternalShutdownException):
+    except ExternalShutdownException:
         pass
+    except Exception as exc:   # noqa: BLE001 - a stop while the view starts is no crash
+        if not stopped_while_working(exc):
+            raise
     finally:
         if node is not None:
             node.close()

@@ -41,7 +41,7 @@ from visualization_msgs.msg import Marker, MarkerArray
 from social_foraging.atomic_write import write_text_atomic
 from social_foraging.core.refcounts import use_plain_refcounts
 from social_foraging.core.scenario import experiment_placement
-from social_foraging.errors import EXIT_BAD_INPUT, EXIT_CRASH, InputError
+from social_foraging.errors import EXIT_BAD_INPUT, EXIT_CRASH, EXIT_INTERRUPTED, InputError
 from social_foraging.nodes import qos
 from social_foraging.nodes.convert import entity_array_cdr, pose_msg, time_msg, twist_from_msg
 from social_foraging.nodes.executors import EXECUTORS, check_executor
@@ -49,7 +49,7 @@ from social_foraging.nodes.lean_node import LeanNode
 from social_foraging.nodes.marker_cdr import MarkerSpec, marker_array_cdr
 from social_foraging.nodes.lockstep_cdr import (GripperRequest, step_ack_from_cdr, team_commands_cdr, team_poses_cdr,
                                                 world_tick_cdr)
-from social_foraging.nodes.spin import make_executor, spin_until
+from social_foraging.nodes.spin import init_rclpy, make_executor, spin_until, stopped_while_working
 from social_foraging.scenario_file import load_scenario_parameter
 from social_foraging.shutdown import bounded_teardown
 from social_foraging.view.palette import AFFILIATION_COLORS, ENTITY_COLORS, NO_ROLE_COLOR, STOPPED_COLOR
@@ -456,26 +456,29 @@ class WorldSim(LeanNode):
         write_text_atomic(self.summary_file, json.dumps(summary, indent=1))
 
 
+def _exit_code(node: WorldSim | None) -> int:
+    """The process's code once spinning ended: the run's, or 130 when a stop signal ended it first."""
+    return node.exit_code if node is not None and node.finished else EXIT_INTERRUPTED
+
+
 def main(args: list[str] | None = None) -> None:
     """Run world_sim until its trials are done or it is shut down."""
     use_plain_refcounts()
-    rclpy.init(args=args)
+    init_rclpy(args)
     node = None
     code = 0
     try:
         node = WorldSim()
         spin_until(make_executor(node.executor_kind), node, node.done)
-        code = node.exit_code
+        code = _exit_code(node)
     except InputError as exc:
         print(f"error: {exc}", file=sys.stderr)
         code = EXIT_BAD_INPUT
-    except (KeyboardInterrupt, ExternalShutdownException):
-        code = 130 if node is None or not node.finished else node.exit_code
+    except ExternalShutdownException:
+        code = _exit_code(node)
     except Exception as exc:   # noqa: BLE001 - every crash is named in the summary and the exit status
-        # A signal can shut the context down while the executor is taking a message; rclpy then
-        # raises a RuntimeError from the take. That is a shutdown, not a fault.
-        if isinstance(exc, RuntimeError) and not rclpy.ok():
-            code = 130 if node is None or not node.finished else node.exit_code
+        if stopped_while_working(exc):
+            code = _exit_code(node)
         else:
             traceback.print_exc()
             code = EXIT_CRASH
