@@ -45,30 +45,29 @@ def test_an_unknown_executor_is_refused_with_one_line(tmp_path, domain, node):
 
 
 # A node process whose subscription callback is at work when SIGINT comes: the callback signals its own
-# process, then sleeps (Python runs its signal handler inside that sleep, so inside the callback).
+# process, sleeps (Python runs its signal handler inside that sleep, so inside the callback), then publishes, as a
+# robot answering its tick does.
 STOPPED_IN_A_CALLBACK = """
 import os, signal, sys, time
 import rclpy
-from rclpy.executors import ExternalShutdownException
 from std_msgs.msg import Empty
 from social_foraging.nodes.spin import init_rclpy, make_executor, spin_until
 
 init_rclpy(None)
 node = rclpy.create_node("stopped_in_a_callback")
-publisher = node.create_publisher(Empty, "kick", 10)
+kicks = node.create_publisher(Empty, "kick", 10)
+answers = node.create_publisher(Empty, "answer", 10)
 
 def on_kick(_msg):
     os.kill(os.getpid(), signal.SIGINT)
     time.sleep(0.5)
+    answers.publish(Empty())
     print("the callback ended", flush=True)
 
 node.create_subscription(Empty, "kick", on_kick, 10)
-node.create_timer(0.1, lambda: publisher.publish(Empty()))
-try:
-    spin_until(make_executor(sys.argv[1]), node)
-except ExternalShutdownException:
-    pass
-print("stopped", rclpy.ok(), flush=True)
+node.create_timer(0.1, lambda: kicks.publish(Empty()))
+spin_until(make_executor(sys.argv[1]), node)
+print("stopped", flush=True)
 """
 
 
@@ -77,5 +76,25 @@ def test_sigint_inside_a_callback_lets_it_end_and_stops_the_node_without_an_erro
     done = subprocess.run([sys.executable, "-c", STOPPED_IN_A_CALLBACK, executor], env=ros_env(domain),
                           capture_output=True, text=True, timeout=60, cwd=REPO)
     assert done.returncode == 0, done.stdout + done.stderr
-    assert done.stdout.splitlines() == ["the callback ended", "stopped False"], done.stdout + done.stderr
+    assert done.stdout.splitlines() == ["the callback ended", "stopped"], done.stdout + done.stderr
     assert "Exception in" not in done.stderr and "KeyboardInterrupt" not in done.stderr, done.stderr
+
+
+STOPPED_WHILE_STARTING = """
+import os, signal, time
+from social_foraging.nodes.spin import init_rclpy
+
+init_rclpy(None)
+try:
+    os.kill(os.getpid(), signal.SIGTERM)
+    time.sleep(5)
+    print("not stopped", flush=True)
+except KeyboardInterrupt:
+    print("stopped while starting", flush=True)
+"""
+
+
+def test_a_stop_signal_before_the_node_serves_stops_its_start_at_once(domain):
+    done = subprocess.run([sys.executable, "-c", STOPPED_WHILE_STARTING], env=ros_env(domain),
+                          capture_output=True, text=True, timeout=60, cwd=REPO)
+    assert done.stdout.splitlines() == ["stopped while starting"], done.stdout + done.stderr

@@ -21,6 +21,8 @@ from rclpy.executors import ExternalShutdownException
 from rclpy.impl.implementation_singleton import rclpy_implementation as _rclpy
 from rclpy.subscription import Subscription
 
+from social_foraging.nodes.spin import begin_serving, stop_requested
+
 RMW_GID_STORAGE_SIZE = 16  # Jazzy's rmw
 RCL_RET_OK = 0
 
@@ -108,8 +110,10 @@ class TakingSpinner:
         self._take_serialized = _SerializedTake()
 
     def spin(self) -> None:
-        """Serve the node until its context shuts down; ExternalShutdownException then, as rclpy's spin."""
-        while self._context.ok():
+        """Serve the node until a stop signal (``spin.init_rclpy``) or its context shuts down;
+        ExternalShutdownException then, as rclpy's spin."""
+        begin_serving()
+        while self._context.ok() and not stop_requested():
             if self._gather_s > 0:
                 time.sleep(self._gather_s)
             self.spin_once()

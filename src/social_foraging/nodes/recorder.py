@@ -237,7 +237,7 @@ def _import_message_type(type_name: str):
 def main() -> int:
     """Entry point: record until SIGINT/SIGTERM or ROS shutdown, then close the file."""
     # A KeyboardInterrupt inside a write could leave a message counted in the bag's statistics but not in its
-    # chunk: a stop signal only shuts the context down, which ends the spinner at its next wait.
+    # chunk: once the recorder serves, a stop signal ends the spinner after the takes at hand.
     init_rclpy(sys.argv)
     recorder = None
     try:

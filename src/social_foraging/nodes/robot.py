@@ -55,7 +55,7 @@ from social_foraging.nodes.convert import entities_from_cdr, pose_from_msg, stam
 from social_foraging.nodes.executors import EXECUTORS, check_executor
 from social_foraging.nodes.lean_node import LeanNode
 from social_foraging.nodes.lockstep_cdr import Tick, step_ack_cdr, world_tick_from_cdr
-from social_foraging.nodes.spin import init_rclpy, make_executor, spin_until, stopped_while_working
+from social_foraging.nodes.spin import init_rclpy, make_executor, spin_until
 from social_foraging.robot.go_to_goal import ControllerGains
 from social_foraging.robot.agent import Observation, RobotAgent, StepOutput, robot_noise
 from social_foraging.scenario_file import load_scenario_parameter
@@ -562,14 +562,13 @@ def main(args: list[str] | None = None) -> None:
     except InputError as exc:
         print(f"error: {exc}", file=sys.stderr)
         code = EXIT_BAD_INPUT
-    except ExternalShutdownException:
+    except (KeyboardInterrupt, ExternalShutdownException):
         pass
     except Exception as exc:   # noqa: BLE001 - every crash is named in the summary and the exit status
-        if not stopped_while_working(exc):
-            traceback.print_exc()
-            code = EXIT_CRASH
-            for node in nodes:       # the process ends for all of them: each summary names the error
-                node.record_crash(exc)
+        traceback.print_exc()
+        code = EXIT_CRASH
+        for node in nodes:       # the process ends for all of them: each summary names the error
+            node.record_crash(exc)
     finally:
         for node in nodes:
             node.shutdown_outputs()

@@ -8,7 +8,7 @@ recorder is spun by its own loop, ``nodes/raw_take.py``), and ``executor: single
 ``run_team.py --executor single_threaded`` stays an option; lockstep gives the same trials with either
 (``test/ros/test_executors.py``).
 
-A node process starts rclpy with ``init_rclpy``, so that a stop signal only shuts its context down.
+A node process starts rclpy with ``init_rclpy``, so that a stop signal ends its spinning between callbacks.
 """
 
 from __future__ import annotations
@@ -17,7 +17,6 @@ import gc
 import signal
 
 import rclpy
-from rclpy.exceptions import NotInitializedException
 from rclpy.executors import Executor, SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.signals import SignalHandlerOptions
@@ -31,27 +30,45 @@ SPIN_TIMEOUT = 0.1
 
 
 def init_rclpy(args: list[str] | None) -> None:
-    """``rclpy.init(args)`` for a node process: SIGINT, as SIGTERM, only shuts the context down, which ends
-    ``spin_until`` (with ExternalShutdownException from an EventsExecutor).
+    """``rclpy.init(args)`` for a node process, with its stop signals (SIGINT, SIGTERM) its own: while the node
+    starts, one raises KeyboardInterrupt, as Python's default SIGINT does; once it serves (``spin_until``,
+    ``raw_take.TakingSpinner``), one asks the serving to end after the callback at work, and the context stays
+    valid until the node is torn down.
 
-    rclpy's signal handler shuts the context down and then calls the handler installed before it. Python's
-    default there raises KeyboardInterrupt wherever the main thread is: inside a subscription's callback the
-    EventsExecutor logs that as a FATAL callback exception with its stack, so a Ctrl-C left one in the log
-    of any node it caught at work. A handler that does nothing, installed first, leaves the stop to rclpy.
-    Main thread only.
+    rclpy's own handlers shut the context down at once, wherever the main thread is: a callback at work then
+    met an invalid context at its next publish, or Python's KeyboardInterrupt, chained by rclpy, inside it; the
+    EventsExecutor logs either as a FATAL callback exception with its stack, so a Ctrl-C could leave one in the
+    log of any node it caught at work. Main thread only.
     """
-    signal.signal(signal.SIGINT, _leave_the_stop_to_rclpy)
-    rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.ALL)
+    for signum in (signal.SIGINT, signal.SIGTERM):
+        signal.signal(signum, _STOP)
+    rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
 
 
-def _leave_the_stop_to_rclpy(_signum, _frame) -> None:
-    """Python's part of a SIGINT in a node process: nothing (``init_rclpy``)."""
+class _StopSignal:
+    """A node process's handler of SIGINT and SIGTERM (``init_rclpy``)."""
+
+    def __init__(self) -> None:
+        self.serving = False
+        self.requested = False
+
+    def __call__(self, _signum, _frame) -> None:
+        if not self.serving:
+            raise KeyboardInterrupt
+        self.requested = True
 
 
-def stopped_while_working(exc: Exception) -> bool:
-    """Whether ``exc`` is what rclpy raises when a stop signal shut the context down under running code (a
-    node being made, a publish): a shutdown, not a fault."""
-    return isinstance(exc, (RuntimeError, NotInitializedException)) and not rclpy.ok()
+_STOP = _StopSignal()
+
+
+def begin_serving() -> None:
+    """From now on a stop signal ends the serving loop instead of raising where the process is."""
+    _STOP.serving = True
+
+
+def stop_requested() -> bool:
+    """Whether a stop signal came while serving: the loop ends at its next turn."""
+    return _STOP.requested
 
 
 def make_executor(kind: str) -> Executor:
@@ -65,10 +82,10 @@ def make_executor(kind: str) -> Executor:
 
 
 def spin_until(executor: Executor, nodes: Node | list[Node], done: Future | None = None) -> None:
-    """Spin ``nodes`` (one node or several sharing the process) until their context shuts down or ``done``
-    (if given) completes, then shut the executor down.
+    """Spin ``nodes`` (one node or several sharing the process) until a stop signal (``init_rclpy``), ``done``
+    (if given) completes or their context shuts down, then shut the executor down.
 
-    Raises ExternalShutdownException (or KeyboardInterrupt) as rclpy.spin does when a signal ends it.
+    Raises ExternalShutdownException, as rclpy.spin does, when the context was shut down under it.
     """
     for node in nodes if isinstance(nodes, list) else [nodes]:
         executor.add_node(node)
@@ -76,8 +93,9 @@ def spin_until(executor: Executor, nodes: Node | list[Node], done: Future | None
     # frozen, the collector's full passes no longer walk it. Those took 35 ms each in a process of 13 robots,
     # a stall of the whole lockstep every time.
     gc.freeze()
+    begin_serving()
     try:
-        while executor.context.ok() and not (done is not None and done.done()):
+        while executor.context.ok() and not stop_requested() and not (done is not None and done.done()):
             executor.spin_once(timeout_sec=SPIN_TIMEOUT)
     finally:
         executor.shutdown()

@@ -40,7 +40,7 @@ from social_foraging.nodes import qos
 from social_foraging.nodes.executors import EXECUTORS, check_executor
 from social_foraging.nodes.lean_node import LeanNode
 from social_foraging.nodes.markers import scene_markers
-from social_foraging.nodes.spin import init_rclpy, make_executor, spin_until, stopped_while_working
+from social_foraging.nodes.spin import init_rclpy, make_executor, spin_until
 from social_foraging.scenario_file import load_scenario_parameter
 from social_foraging.shutdown import bounded_teardown
 from social_foraging.view.scene import (SceneLayout, TeamState, apply_action, apply_entities, apply_role, apply_tick,
@@ -142,11 +142,8 @@ def main(args: list[str] | None = None) -> int:
     except InputError as exc:
         print(f"error: {exc}", file=sys.stderr)
         code = EXIT_BAD_INPUT
-    except ExternalShutdownException:
+    except (KeyboardInterrupt, ExternalShutdownException):
         pass
-    except Exception as exc:   # noqa: BLE001 - a stop while the view starts is no crash
-        if not stopped_while_working(exc):
-            raise
     finally:
         if node is not None:
             node.close()

@@ -49,7 +49,7 @@ from social_foraging.nodes.lean_node import LeanNode
 from social_foraging.nodes.marker_cdr import MarkerSpec, marker_array_cdr
 from social_foraging.nodes.lockstep_cdr import (GripperRequest, step_ack_from_cdr, team_commands_cdr, team_poses_cdr,
                                                 world_tick_cdr)
-from social_foraging.nodes.spin import init_rclpy, make_executor, spin_until, stopped_while_working
+from social_foraging.nodes.spin import init_rclpy, make_executor, spin_until
 from social_foraging.scenario_file import load_scenario_parameter
 from social_foraging.shutdown import bounded_teardown
 from social_foraging.view.palette import AFFILIATION_COLORS, ENTITY_COLORS, NO_ROLE_COLOR, STOPPED_COLOR
@@ -457,7 +457,7 @@ class WorldSim(LeanNode):
 
 
 def _exit_code(node: WorldSim | None) -> int:
-    """The process's code once spinning ended: the run's, or 130 when a stop signal ended it first."""
+    """The process's code once it stopped: the run's, or 130 when a stop signal came first."""
     return node.exit_code if node is not None and node.finished else EXIT_INTERRUPTED
 
 
@@ -474,16 +474,13 @@ def main(args: list[str] | None = None) -> None:
     except InputError as exc:
         print(f"error: {exc}", file=sys.stderr)
         code = EXIT_BAD_INPUT
-    except ExternalShutdownException:
+    except (KeyboardInterrupt, ExternalShutdownException):
         code = _exit_code(node)
     except Exception as exc:   # noqa: BLE001 - every crash is named in the summary and the exit status
-        if stopped_while_working(exc):
-            code = _exit_code(node)
-        else:
-            traceback.print_exc()
-            code = EXIT_CRASH
-            if node is not None:
-                node.record_crash(exc)
+        traceback.print_exc()
+        code = EXIT_CRASH
+        if node is not None:
+            node.record_crash(exc)
     finally:
         with bounded_teardown(code):
             if node is not None:
