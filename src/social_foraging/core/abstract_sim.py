@@ -450,13 +450,14 @@ def run_events(team, tables, fresh, visited, counters, tau, epsilon, trial_index
     (``INLINE``), where the trial's arrays are allocated: inlined, the trainer's loop is as fast as it was
     written in one function; called, it was 5-15 % slower.
 
-    It stays one function, past a screen, because splitting it cost more than it gave. Split into steps inlined
-    the same way (next event, arrive, release, decide: observe, learn, wait or search, choose, start the action,
-    abort rule), each taking ``team`` and ``state``, it gave bit-identical trials (plain and compiled, every
-    shipped scenario, with and without an observation model) but ran the trainer at half the speed
-    (``scripts/bench/bench_trainer_ab.py``, 2 rounds x 5 repeats: 2.02x the CPU time in all, 1.87-2.37x per
-    item) and took about 30 s longer to compile. Micro-benchmarks of inlined steps over tuples of
-    arrays and their row views show no such cost, so where the time went is not known.
+    It stays one function, past a screen, because splitting it cost the trainer more than it gave. Split into named
+    steps inlined the same way (next event, arrive, release, and the decision's state, learning, waiting or
+    searching, choice, start and abort rule), it gave bit-identical trials (plain and compiled, every shipped
+    scenario, with and without an observation model) but took more CPU time: 2.0x with steps that take ``team`` and
+    ``state`` and pick their arrays (``scripts/bench/bench_trainer_ab.py``, 2 rounds x 5 repeats, 1.87-2.37x per
+    item), and 1.2-1.3x with steps that take the arrays themselves, some twenty each (scenario 2, 2,000 trials, best
+    of 5, alternating, under either refcount style). Micro-benchmarks of inlined steps over tuples of arrays or
+    their rows show no such cost, so where the time goes is not known.
 
     Returns -1 when every entity is home and -2 when the next event lies beyond ``t_end`` (the state
     then stays at that event). With a generator ``rng`` each decision learns and chooses here
