@@ -262,7 +262,8 @@ def test_the_bytes_are_those_rclpy_publishes():
     empty.header.frame_id = "map"
     views = tuple(EntityView(k + 1, float(k), -float(k), k % 4, 0, k % 3) for k in range(200))
     tick.entities = entity_array_msg(0, 0, views).entities
-    ours = [world_tick_cdr(19_250_000_000, 1, 77, 5, ids, True, poses, views), world_tick_cdr(0, 0, 3, 0, (), False, {}),
+    ours = [world_tick_cdr(19_250_000_000, 1, 77, 5, ids, True, poses, views),
+            world_tick_cdr(0, 0, 3, 0, (), False, {}),
             step_ack_cdr(*ACKS[2]), step_ack_cdr(*ACKS[0]), team_poses_cdr(19_250_000_000, poses, ids),
             entity_array_cdr(8, 2, views), team_commands_cdr(*COMMANDS[2]), team_commands_cdr(*COMMANDS[0])]
     samples = [tick, empty, _ack_msg(*ACKS[2]), _ack_msg(*ACKS[0]), tick.poses, entity_array_msg(8, 2, views),

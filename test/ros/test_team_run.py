@@ -260,7 +260,8 @@ def test_a_robot_that_missed_the_tick_carrying_the_entity_list_takes_it_from_the
         acks = []
         node.create_subscription(StepAck, "/robot_1/step_ack", acks.append, qos.LOCKSTEP)
         # Published before the robot is up: only the topic's history keeps it.
-        entities_pub.publish(entity_array_msg(0, 0, [EntityView(k, float(k), 1.0, 0, 0, 0) for k in range(1, count + 1)]))
+        published = [EntityView(k, float(k), 1.0, 0, 0, 0) for k in range(1, count + 1)]
+        entities_pub.publish(entity_array_msg(0, 0, published))
         robot = subprocess.Popen([sys.executable, "-m", "social_foraging.nodes.robot", "--ros-args", "-r",
                                   "__ns:=/robot_1", "--params-file", str(run_dir / "team_params.yaml")],
                                  env=ros_env(domain), stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True,

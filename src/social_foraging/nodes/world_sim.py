@@ -336,8 +336,8 @@ class WorldSim(LeanNode):
 
     def _publish_frame(self, frame: TickFrame, resend: bool = False) -> None:
         """Publish a frame: /clock, the entity list (when changed) and the tick with its pose snapshot and
-        the changed list, which is all a robot needs; then what tools and the bag read (the per-robot poses, the snapshot
-        on /world/team_poses, markers at their rate, trial events), while the robots already compute."""
+        the changed list, which is all a robot needs; then what tools and the bag read (the per-robot poses, the
+        snapshot on /world/team_poses, markers at their rate, trial events), while the robots already compute."""
         # /clock is for tools on sim time and the bag (the tick is the robots' clock): not built for no one.
         if not resend and self.clock_pub.get_subscription_count() > 0:
             self.clock_pub.publish(ClockMsg(clock=time_msg(frame.stamp_ns)))
