@@ -44,15 +44,15 @@ def run_cli(main: Callable[[], int | None] | str, bound_stop: bool = False,
     command's libraries load is a clean stop too. For a command that owns its process:
     ``bound_stop``, it ends within 5 s of Ctrl-C or SIGTERM, whatever it is doing
     (``shutdown.watch_for_stop``); ``plain_refcounts``, numba's runtime is built with plain reference
-    counts before anything compiles (``core.refcounts``).
+    counts before anything compiles, once numba is imported (``core.refcounts``).
     """
     try:
         if bound_stop:
             from social_foraging.shutdown import watch_for_stop
             watch_for_stop()
         if plain_refcounts:
-            from social_foraging.core.refcounts import use_plain_refcounts
-            use_plain_refcounts()
+            from social_foraging.core.refcounts import use_plain_refcounts_once_numba_loads
+            use_plain_refcounts_once_numba_loads()
         if isinstance(main, str):
             import importlib
             module, function = main.split(":")

@@ -81,6 +81,21 @@ def test_without_the_choice_numba_keeps_its_atomic_updates(tmp_path):
     assert result["style"] == "atomic" and result["size"] == 0
 
 
+def test_a_command_chooses_plain_counts_as_numba_first_loads_and_not_before(tmp_path):
+    code = ("import json, sys, warnings\n"
+            "warnings.simplefilter('error')\n"
+            "from social_foraging.core import refcounts\n"
+            "refcounts.use_plain_refcounts_once_numba_loads()\n"
+            "before = 'numba' in sys.modules\n"
+            "from numba.typed import List\n"        # numba's own code compiles first here, not the kernels
+            "typed = List(); typed.append(1.0)\n"
+            "print(json.dumps([before, refcounts.refcount_style(), 'atomicrmw' in refcounts.runtime_ir()]))")
+    env = dict(os.environ, NUMBA_CACHE_DIR=str(tmp_path))
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, env=env, timeout=300)
+    assert out.returncode == 0, out.stderr
+    assert json.loads(out.stdout) == [False, "plain", False]
+
+
 def test_a_choice_after_compiling_is_refused_with_one_warning(tmp_path):
     result = probe("after", tmp_path)
     assert result["chosen"] == [False, False]

@@ -221,3 +221,16 @@ def test_the_command_lines_help_imports_no_numba_ros_or_plotting_library():
              "print(sorted(m for m in ('numba', 'rclpy', 'matplotlib', 'pymunk') if m in sys.modules))")
     done = subprocess.run([sys.executable, "-c", probe], capture_output=True, text=True, check=True)
     assert done.stdout.strip().splitlines()[-1] == "[]"
+
+
+@pytest.mark.parametrize("argv", [["--help"], ["team", "--trials", "0"], ["team", "--scenario", "no_such"],
+                                  ["hosts", "--hosts", "9"], ["bag", "analyze", "no_such.mcap"]])
+def test_the_console_script_answers_help_and_bad_input_without_loading_numba_or_ros(argv):
+    # The console script's entry point, as the installed `social-foraging` runs it: it also chooses numba's
+    # reference counts for its process, which must wait until numba is needed.
+    probe = ("import sys\nfrom social_foraging.cli import entry_point\nsys.argv = ['social-foraging', *sys.argv[1:]]\n"
+             "try:\n    entry_point()\nexcept SystemExit as stop:\n    code = stop.code\n"
+             "print(code, sorted(m for m in ('numba', 'rclpy', 'matplotlib', 'pymunk') if m in sys.modules))")
+    done = subprocess.run([sys.executable, "-c", probe, *argv], capture_output=True, text=True, timeout=60)
+    assert done.stdout.strip().splitlines()[-1] == ("0 []" if argv == ["--help"] else "2 []"), done.stderr
+    assert "Traceback" not in done.stderr

@@ -58,19 +58,18 @@ def _print_traffic(description: dict, args: argparse.Namespace) -> None:
 
 def run(args: argparse.Namespace) -> int:
     """Check the inputs and the machine, build the network, run the team on it, print, remove the network."""
-    from social_foraging.atomic_write import write_text_atomic
-    from social_foraging.team.hosts import NetworkError, SimulatedHosts, missing_tools
-    from social_foraging.team.options import team_options
-    from social_foraging.team.placement import robot_process_groups
-    from social_foraging.team.plan import validate
-    from social_foraging.team.report import format_report
-    from social_foraging.team.run import prepare_team, run_team
+    from social_foraging.team.options import team_options, validate
     _check(args)
     options = team_options(args)
-    scenario = validate(options)
+    scenario = validate(options)      # bad input is named before the team's libraries (numba, ROS) load
     robots = [r.id for r in scenario.robots]
     if args.hosts - 1 > len(robots):
         raise InputError("command line", "--hosts", f"at most {len(robots) + 1} for {len(robots)} robots")
+    from social_foraging.atomic_write import write_text_atomic
+    from social_foraging.team.hosts import NetworkError, SimulatedHosts, missing_tools
+    from social_foraging.team.placement import robot_process_groups
+    from social_foraging.team.report import format_report
+    from social_foraging.team.run import prepare_team, run_team
     missing = missing_tools(args.loss, args.rate)
     if missing is not None:
         fail(missing)

@@ -25,10 +25,11 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 def run(args: argparse.Namespace) -> int:
     """Run the team (or only write its parameter file) and print the table."""
-    from social_foraging.team.options import team_options
+    from social_foraging.team.options import team_options, validate
+    options = team_options(args)
+    validate(options)      # bad input is named before the team's libraries (numba, ROS) load
     from social_foraging.team.report import format_report
     from social_foraging.team.run import prepare_team, run_team
-    options = team_options(args)
     if args.params_only:
         print(f"wrote {prepare_team(options).team_params}")
         return 0

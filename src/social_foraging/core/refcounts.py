@@ -23,14 +23,12 @@ when the compiled runtime still holds atomic updates.
 
 from __future__ import annotations
 
+import importlib.abc
+import importlib.util
 import inspect
+import sys
 import warnings
 from importlib.metadata import version
-
-import numba
-from numba.core.compiler_lock import global_compiler_lock
-from numba.core.registry import cpu_target
-from numba.core.runtime import nrt, nrtdynmod
 
 TESTED_NUMBA = "0.68.1"
 TESTED_LLVMLITE = "0.50.0"
@@ -50,6 +48,10 @@ def use_plain_refcounts() -> bool:
     again on a later call, False (after one ``RuntimeWarning`` per process) when the choice is
     refused and numba's atomic counts stay. numba's module is left as it was either way.
     """
+    import numba
+    from numba.core.compiler_lock import global_compiler_lock
+    from numba.core.runtime import nrt
+
     with global_compiler_lock:      # no other thread compiles (and so builds the runtime) meanwhile
         reason = refusal_reason(numba.__version__, version("llvmlite"), _hook_parameters())
         if reason is None and nrt.rtsys._init:
@@ -64,6 +66,39 @@ def use_plain_refcounts() -> bool:
         return True
     _warn_once(f"plain reference counts refused, numba's atomic ones kept: {reason}")
     return False
+
+
+def use_plain_refcounts_once_numba_loads() -> None:
+    """Make ``use_plain_refcounts``'s choice as soon as numba is imported in this process (at once if it is).
+
+    For a command that owns its process but may need no numba at all: the choice still comes before
+    anything compiles, since nothing compiles before numba is imported, and a run that never imports numba
+    never pays its start-up (about 0.6 s).
+    """
+    if "numba" in sys.modules:
+        use_plain_refcounts()
+    elif not any(isinstance(finder, _ChooseAfterNumbaImport) for finder in sys.meta_path):
+        sys.meta_path.insert(0, _ChooseAfterNumbaImport())
+
+
+class _ChooseAfterNumbaImport(importlib.abc.MetaPathFinder):
+    """Finds numba as the other finders do, and has its module call ``use_plain_refcounts`` once executed."""
+
+    def find_spec(self, name, path=None, target=None):
+        if name != "numba":
+            return None
+        sys.meta_path.remove(self)      # one import; numba's own submodules are found as usual
+        spec = importlib.util.find_spec(name)
+        if spec is None or spec.loader is None:
+            return spec
+        execute = spec.loader.exec_module
+
+        def exec_then_choose(module):
+            execute(module)
+            use_plain_refcounts()
+
+        spec.loader.exec_module = exec_then_choose     # this spec's own loader object, made for this import
+        return spec
 
 
 def refusal_reason(numba_version: str, llvmlite_version: str, hook_parameters: tuple[str, ...]) -> str | None:
@@ -85,6 +120,8 @@ def refcount_style() -> str:
     """
     global _style
     if _style is None:
+        from numba.core.registry import cpu_target
+        from numba.core.runtime import nrt
         nrt.rtsys.initialize(cpu_target.target_context)
         _style = ATOMIC if "atomicrmw" in runtime_ir() else PLAIN
     return _style
@@ -92,17 +129,21 @@ def refcount_style() -> str:
 
 def runtime_ir() -> str:
     """The LLVM IR of numba's compiled runtime (its refcount updates, NRT_incref, NRT_decref, ...)."""
+    from numba.core.runtime import nrt
     return nrt.rtsys.library.get_llvm_str()
 
 
 def _hook_parameters() -> tuple[str, ...]:
     """The parameter names of numba's ``_define_atomic_inc_dec`` (none if numba has no such function)."""
+    from numba.core.runtime import nrtdynmod
     hook = getattr(nrtdynmod, "_define_atomic_inc_dec", None)
     return tuple(inspect.signature(hook).parameters) if callable(hook) else ()
 
 
 def _compile_runtime_plain() -> None:
     """Build numba's runtime with ``_plain_inc_dec`` in place of its atomic updates, then put numba's back."""
+    from numba.core.registry import cpu_target
+    from numba.core.runtime import nrt, nrtdynmod
     numba_own = nrtdynmod._define_atomic_inc_dec
     nrtdynmod._define_atomic_inc_dec = _plain_inc_dec
     try:
@@ -118,6 +159,7 @@ def _plain_inc_dec(module, op, ordering):
     count, so a decrement to zero would never free.
     """
     del ordering
+    from numba.core.runtime import nrtdynmod
     ir = nrtdynmod.ir     # llvmlite's IR builder, as numba's runtime module uses it
     word = nrtdynmod._word_type
     function = ir.Function(module, ir.FunctionType(word, [word.as_pointer()]), name=f"nrt_atomic_{op}")

@@ -1,15 +1,21 @@
-"""What a team run does: its options, and the command line that fills them (run_team and run_hosts share it)."""
+"""What a team run does: its options, the command line that fills them (run_team and run_hosts share it), and their
+check."""
 
 from __future__ import annotations
 
 import argparse
+import math
 from dataclasses import dataclass
 from pathlib import Path
 
 from social_foraging.core.condition import CONDITIONS
+from social_foraging.core.scenario import Scenario
+from social_foraging.errors import InputError
 from social_foraging.nodes.executors import EXECUTORS
 from social_foraging.resources import results_dir, scenario_path
+from social_foraging.scenario_file import load_scenario
 from social_foraging.view.port import DEFAULT_PORT as DEFAULT_VIEW_PORT
+from social_foraging.view.port import check_port, check_view_installed
 
 DEFAULT_SCENARIO = "scenario_2"
 POSE_SOURCES = ("team_poses", "pose_topics")
@@ -109,3 +115,36 @@ def team_options(args: argparse.Namespace) -> TeamOptions:
                        executor=args.executor, domain_id=args.domain_id,
                        robots_per_process=args.robots_per_process, pose_source=args.pose_source,
                        results=args.results, run_dir=args.run_dir, progress=not args.no_progress, view=args.view)
+
+
+def validate(options: TeamOptions) -> Scenario:
+    """Check every input before anything starts, and before numba or ROS loads; InputError names the file or
+    option and the field."""
+    scenario = load_scenario(options.scenario_file())
+    checks = (("--trials", options.trials >= 1, "must be >= 1"),
+              ("--rtf", math.isfinite(options.rtf) and options.rtf > 0, "must be a positive number"),
+              ("--train-trials", options.train_trials >= 1, "must be >= 1"),
+              ("--control-period", math.isfinite(options.control_period) and options.control_period > 0,
+               "must be positive"),
+              ("--physics-dt", math.isfinite(options.physics_dt) and 0 < options.physics_dt <= options.control_period,
+               "must be positive and at most the control period"),
+              ("--step-timeout", math.isfinite(options.step_timeout) and options.step_timeout > 0, "must be positive"),
+              ("--world-silence-timeout", math.isfinite(options.world_silence_timeout)
+               and (options.world_silence_timeout == 0 or options.world_silence_timeout > options.step_timeout),
+               "must be 0 (never) or longer than the step timeout"),
+              ("--condition", options.condition in CONDITIONS, "must be social or non_social"),
+              ("--executor", options.executor in EXECUTORS, f"must be one of {', '.join(EXECUTORS)}"),
+              ("--robots-per-process", options.robots_per_process >= 0, "must be >= 0 (0: by team size)"),
+              ("--pose-source", options.pose_source in POSE_SOURCES,
+               "must be team_poses or pose_topics"),
+              ("--domain-id", options.domain_id is None or 0 <= options.domain_id <= 101, "must be in 0..101"))
+    for name, ok, problem in checks:
+        if not ok:
+            raise InputError("command line", name, problem)
+    if options.view is not None:
+        check_view_installed()
+        check_port(options.view)
+    if options.record and options.bag is not None and Path(options.bag).exists():
+        # The recorder would refuse it only after the team started; say so before anything runs.
+        raise InputError("command line", "--bag", f"{options.bag} already exists (a bag is never overwritten)")
+    return scenario

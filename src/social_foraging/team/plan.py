@@ -6,7 +6,6 @@ Every input is checked here, before any process starts: a bad one is one ``Input
 
 from __future__ import annotations
 
-import math
 import time
 from dataclasses import dataclass
 from pathlib import Path
@@ -17,46 +16,9 @@ import yaml
 from social_foraging.core.policy_table import PolicyTables
 from social_foraging.core.scenario import Scenario, experiment_placement, scenario_hash
 from social_foraging.core.social_structure import build_social_structure
-from social_foraging.errors import InputError
 from social_foraging.atomic_write import write_text_atomic
-from social_foraging.nodes.executors import EXECUTORS
-from social_foraging.scenario_file import load_scenario
-from social_foraging.core.condition import CONDITIONS
-from social_foraging.team.options import POSE_SOURCES, TeamOptions
+from social_foraging.team.options import TeamOptions, validate
 from social_foraging.team.policy import ensure_policy
-from social_foraging.view.port import check_port, check_view_installed
-
-
-def validate(options: TeamOptions) -> Scenario:
-    """Check every input before anything starts; InputError names the file or option and the field."""
-    scenario = load_scenario(options.scenario_file())
-    checks = (("--trials", options.trials >= 1, "must be >= 1"),
-              ("--rtf", math.isfinite(options.rtf) and options.rtf > 0, "must be a positive number"),
-              ("--train-trials", options.train_trials >= 1, "must be >= 1"),
-              ("--control-period", math.isfinite(options.control_period) and options.control_period > 0,
-               "must be positive"),
-              ("--physics-dt", math.isfinite(options.physics_dt) and 0 < options.physics_dt <= options.control_period,
-               "must be positive and at most the control period"),
-              ("--step-timeout", math.isfinite(options.step_timeout) and options.step_timeout > 0, "must be positive"),
-              ("--world-silence-timeout", math.isfinite(options.world_silence_timeout)
-               and (options.world_silence_timeout == 0 or options.world_silence_timeout > options.step_timeout),
-               "must be 0 (never) or longer than the step timeout"),
-              ("--condition", options.condition in CONDITIONS, "must be social or non_social"),
-              ("--executor", options.executor in EXECUTORS, f"must be one of {', '.join(EXECUTORS)}"),
-              ("--robots-per-process", options.robots_per_process >= 0, "must be >= 0 (0: by team size)"),
-              ("--pose-source", options.pose_source in POSE_SOURCES,
-               "must be team_poses or pose_topics"),
-              ("--domain-id", options.domain_id is None or 0 <= options.domain_id <= 101, "must be in 0..101"))
-    for name, ok, problem in checks:
-        if not ok:
-            raise InputError("command line", name, problem)
-    if options.view is not None:
-        check_view_installed()
-        check_port(options.view)
-    if options.record and options.bag is not None and Path(options.bag).exists():
-        # The recorder would refuse it only after the team started; say so before anything runs.
-        raise InputError("command line", "--bag", f"{options.bag} already exists (a bag is never overwritten)")
-    return scenario
 
 
 def recorded_topics(scenario: Scenario, view: bool = False) -> list[str]:
