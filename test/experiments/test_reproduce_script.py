@@ -35,8 +35,10 @@ def result_data(out: Path) -> dict[str, bytes]:
 def quick_runs(tmp_path_factory):
     base = tmp_path_factory.mktemp("quick")
     runs = {}
-    for name, args in {"w2": ["--workers", "2"], "w1": ["--workers", "1"],
-                       "seed": ["--workers", "2", "--seed", "1"]}.items():
+    # The worker-count and seed runs need only one scenario: its seeds come from its label, not the plan.
+    one_scenario = ["--scenario", "scenario_2", "--no-ablation"]
+    for name, args in {"w2": ["--workers", "2"], "w1": ["--workers", "1", *one_scenario],
+                       "seed": ["--workers", "1", "--seed", "1", *one_scenario]}.items():
         completed = run_script("--quick", "--out", str(base / name), *args)
         assert completed.returncode == 0, completed.stderr[-3000:]
         runs[name] = (base / name, completed)
@@ -72,11 +74,18 @@ def test_quick_study_writes_every_file_and_valid_images(quick_runs):
             assert (out / f"{kind}_{reading}.png").is_file()
 
 
+def scenario_rows(summary: bytes, scenario: str) -> list[str]:
+    """summary.csv's rows of one scenario."""
+    return [line for line in summary.decode().splitlines() if line.startswith(scenario + ",")]
+
+
 @pytest.mark.slow
 def test_same_seed_gives_the_same_bytes_whatever_the_workers(quick_runs):
     one, two, other = (result_data(quick_runs[name][0]) for name in ("w1", "w2", "seed"))
-    assert set(one) == set(two) and len(one) >= 8
-    assert one == two
+    assert "curves_scenario_1.csv" not in one and len(two) >= 8
+    assert one["curves_scenario_2.csv"] == two["curves_scenario_2.csv"]
+    rows = scenario_rows(one["summary.csv"], "scenario_2")
+    assert len(rows) == 2 * 2 and rows == scenario_rows(two["summary.csv"], "scenario_2")
     assert one["summary.csv"] != other["summary.csv"]
     assert one["curves_scenario_2.csv"] != other["curves_scenario_2.csv"]
 

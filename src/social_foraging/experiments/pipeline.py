@@ -9,7 +9,6 @@ from typing import Callable, Iterator
 from social_foraging.experiments.complexity import paper_numbers, scenario_bounds
 from social_foraging.experiments.experiment_store import ExperimentStore
 from social_foraging.experiments.paper_claims import Claim
-from social_foraging.experiments.report import write_outputs
 from social_foraging.experiments.study import Job, JobOutcome, plan_jobs, run_job, run_study
 from social_foraging.experiments.study_config import (StudyConfig, check_output_dir, needed_scenarios, scenario_label,
                                                       validate)
@@ -62,6 +61,7 @@ def reproduce(config: StudyConfig, *, argv: list[str] | None = None, progress: b
             out = check_output_dir(Path(config.out))
             store = ExperimentStore(out, job_runner)
             study = run_study(config, progress=progress, job_runner=job_runner, client=client, store=store)
+        from social_foraging.experiments.report import write_outputs  # matplotlib: only once there is a study
         bounds = {label: scenario_bounds(*team) for label, team in teams.items()}
         claims = write_outputs(study, out, bounds, paper_numbers(), teams, argv)
         store.discard(plan_jobs(config))
