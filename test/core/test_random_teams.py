@@ -35,7 +35,7 @@ def teams(draw, robots=(1, 50), entities=(1, 200)):
 def test_both_conditions_train_on_any_valid_team(team):
     scenario, placement, seed = team
     for condition in (Condition.social_default(), Condition.non_social()):
-        result = run_experiment(scenario, condition, placement, 200, np.random.default_rng(seed))
+        result = run_experiment(scenario, condition, placement, 100, np.random.default_rng(seed))
         np.testing.assert_array_equal(result.last_trial_deliveries[:, 0], 1.0)   # every entity home once
         assert np.all(result.completion_time > 0) and np.all(np.isfinite(result.min_value))
         # Sparse tables: one row per state a robot decided in, never the dense eq. 6 index.
