@@ -126,7 +126,10 @@ def _sample(pids: dict[str, tuple[int, int]], seconds: int, out: Path) -> tuple[
              for kind, (pid, _) in pids.items()}
     for spy in spies.values():
         spy.wait()
-    used = {kind: tuple(b - a for a, b in zip(before[kind], _cpu(pid))) for kind, (pid, _) in pids.items()}
+    try:
+        used = {kind: tuple(b - a for a, b in zip(before[kind], _cpu(pid))) for kind, (pid, _) in pids.items()}
+    except OSError:         # a process ended within the window: the team finished before the sampling did
+        raise SystemExit("profile_team: the run ended before it was sampled (try --trials more)") from None
     return {kind: out / f"{kind}.txt" for kind in spies if (out / f"{kind}.txt").exists()}, used
 
 
