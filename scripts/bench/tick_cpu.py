@@ -1,7 +1,7 @@
 #!/usr/bin/env python3
 """Profile: where a lockstep team's CPU goes per robot per tick, by thread CPU time (not a timed test).
 
-    python scripts/bench/tick_cpu.py [--scenario team_50] [--trials 1] [--record] [--robots-per-process K]
+    python scripts/bench/tick_cpu.py [--scenario team_50] [--trials 1] [--record] [--robots-per-process K] [--warm-up-ticks 50]
 
 Runs ``run_team.py`` (its defaults for the size, recorder off unless ``--record``) with
 ``scripts/bench/tick_cpu_hooks`` first on the team's ``PYTHONPATH``: every node process then adds up the main-thread
@@ -11,7 +11,9 @@ tick: reading the tick's bytes, the agent, building messages, publishing, the re
 executor's takes and wake-ups (the main thread's CPU in the serving loop that no callback took) and the other
 threads (DDS); for world_sim, per tick: reading the acks, the physics, the rest of the world's step, building
 and publishing its messages, the rest of its callbacks, the executor and the other threads; and the recorder's,
-with ``--record``. The accounting's own cost (about 2 us per wrapped call, measured in each process) is taken
+with ``--record``. Then, as the reference measured in the same run, the same team in one process (the world and
+every agent, no ROS, ``team/in_process.py``) over the same ticks after the same warm-up, by the same clock. The
+accounting's own cost (about 2 us per wrapped call, measured in each process) is taken
 out of the parts and the threads, and printed. The last line is
 ``tick cpu: robot <us> us per robot per tick (agent <us>); world_sim <us> us per tick (physics <us>)``.
 """
@@ -34,6 +36,44 @@ RUN_TEAM = HERE.parent / "run_team.py"
 ROBOT_PARTS = ("read bytes", "agent", "build messages", "publish", "callback, the rest")
 WORLD_PARTS = ("read bytes", "physics", "world step, the rest", "build messages", "publish", "callback, the rest")
 EXECUTOR = "executor: takes, wake-ups"
+# The same team in one process (the world and every agent, no ROS), timed by the same clock: the reference.
+REFERENCE = r"""
+import json, sys, time
+from dataclasses import replace
+from social_foraging.core.scenario import experiment_placement
+from social_foraging.robot.agent import RobotAgent
+from social_foraging.team.in_process import agents_acting_on, drive_team
+from social_foraging.team.options import TeamOptions
+from social_foraging.team.policy import ensure_policy
+from social_foraging.world.physics_world import PhysicsWorld
+from social_foraging.world.sequencer import WorldSequencer
+options = replace(TeamOptions(), scenario=sys.argv[1])
+from social_foraging.scenario_file import load_scenario
+scenario = load_scenario(options.scenario_file())
+_path, policy, _trained = ensure_policy(scenario, options, say=lambda *_: None)
+spent = {"agent": 0, "physics": 0}
+def timed(part, function):
+    def wrapper(*args):
+        start = time.thread_time_ns()
+        try:
+            return function(*args)
+        finally:
+            spent[part] += time.thread_time_ns() - start
+    return wrapper
+RobotAgent.step = timed("agent", RobotAgent.step)
+PhysicsWorld.step = timed("physics", PhysicsWorld.step)
+def team():
+    return (WorldSequencer(scenario, experiment_placement(scenario, 0), 1, 0.25, 0.05, 3600.0, check_invariants=False),
+            agents_acting_on(scenario, policy, 0))
+drive_team(*team(), int(sys.argv[2]))
+sequencer, agents = team()
+drive_team(sequencer, agents, int(sys.argv[2]))
+spent = dict.fromkeys(spent, 0)
+start = time.thread_time_ns()
+ticks = drive_team(sequencer, agents, int(sys.argv[3]))
+print(json.dumps({"ticks": ticks, "tick_us": (time.thread_time_ns() - start) / 1e3 / ticks,
+                  "agent_us": spent["agent"] / 1e3 / ticks / scenario.n_robots, "physics_us": spent["physics"] / 1e3 / ticks}))
+"""
 THREADS = "other threads (DDS)"
 
 
@@ -68,13 +108,15 @@ def main() -> int:
     parser.add_argument("--trials", type=int, default=1, help="trials of the run (default 1)")
     parser.add_argument("--record", action="store_true", help="with the recorder (default off)")
     parser.add_argument("--robots-per-process", type=int, default=0, help="robot nodes per process (0: run_team's)")
+    parser.add_argument("--warm-up-ticks", type=int, default=50,
+                        help="ticks each process handles before its window opens (default 50)")
     args = parser.parse_args()
-    if args.trials < 1 or args.robots_per_process < 0:
-        raise InputError("command line", "--trials/--robots-per-process", "must be >= 1 (>= 0)")
+    if args.trials < 1 or args.robots_per_process < 0 or args.warm_up_ticks < 0:
+        raise InputError("command line", "--trials/--robots-per-process/--warm-up-ticks", "must be >= 1 (>= 0)")
     with tempfile.TemporaryDirectory(prefix="tick_cpu_") as scratch:
         out = Path(scratch) / "cpu"
         out.mkdir()
-        env = dict(os.environ, SF_TICK_CPU_OUT=str(out),
+        env = dict(os.environ, SF_TICK_CPU_OUT=str(out), SF_TICK_CPU_WARM=str(args.warm_up_ticks),
                    PYTHONPATH=os.pathsep.join(p for p in (str(HOOKS), os.environ.get("PYTHONPATH")) if p))
         team = subprocess.run([sys.executable, str(RUN_TEAM), "--scenario", args.scenario, "--trials", str(args.trials),
                                "--no-progress", "--run-dir", str(Path(scratch) / "run"),
@@ -87,26 +129,34 @@ def main() -> int:
         records = _load(out)
     worlds = [r for r in records if r["kind"] == "world_sim"]
     robots = [r for r in records if r["kind"] == "robot"]
-    if len(worlds) != 1 or not robots:
+    if len(worlds) != 1 or not robots or worlds[0]["ticks"] < 1:
         raise SystemExit(f"tick_cpu: expected world_sim's and the robots' records, got {len(records)} files")
-    ticks = worlds[0]["calls"].get("world step, the rest", 0)
+    ticks = worlds[0]["ticks"]
     rtf = next((line for line in team.stdout.splitlines() if line.startswith("real-time factor")), "")
-    print(f"scenario {args.scenario}, recorder {'on' if args.record else 'off'}, {ticks} ticks, "
-          f"{len(robots)} robot processes of {', '.join(str(r['robots']) for r in robots)}; {rtf}")
-    team_robots = sum(r["robots"] for r in robots)
+    print(f"scenario {args.scenario}, recorder {'on' if args.record else 'off'}, {ticks} ticks measured after "
+          f"{args.warm_up_ticks} of warm-up, {len(robots)} robot processes of "
+          f"{', '.join(str(r['robots']) for r in robots)}; {rtf}")
+    robot_ticks = sum(r["ticks"] * r["robots"] for r in robots)      # robot-ticks, each process over its window
     robot_total = _summed(robots, ROBOT_PARTS)
-    robot_us = _print("robot processes", robot_total, ticks * team_robots, "robot per tick")
+    robot_us = _print("robot processes", robot_total, robot_ticks, "robot per tick")
     world_total = _summed(worlds, WORLD_PARTS)
     world_us = _print("world_sim", world_total, ticks, "tick")
     recorders = [r for r in records if r["kind"] == "recorder"]
+    if recorders:
+        _print("recorder", _summed(recorders, ("callback, the rest", "read bytes")), recorders[0]["ticks"], "tick")
     accounting = sum(r["accounting_s"] for r in records)
     print(f"the accounting itself, taken out above: {accounting * 1e6 / ticks:.0f} us per tick in all "
           f"({records[0]['accounting_us_per_call']:.2f} us per wrapped call)")
-    if recorders:
-        _print("recorder", _summed(recorders, ("callback, the rest", "read bytes")), ticks, "tick")
-    print(f"tick cpu: robot {robot_us:.0f} us per robot per tick (agent "
-          f"{robot_total['agent'] * 1e6 / (ticks * team_robots):.0f}); world_sim {world_us:.0f} us per tick "
-          f"(physics {world_total['physics'] * 1e6 / ticks:.0f})")
+    reference = subprocess.run([sys.executable, "-c", REFERENCE, args.scenario, str(args.warm_up_ticks), str(ticks)],
+                               capture_output=True, text=True)
+    if reference.returncode != 0:
+        raise SystemExit(f"tick_cpu: the in-process reference failed: {reference.stderr.strip()[-500:]}")
+    ref = json.loads(reference.stdout.strip().splitlines()[-1])
+    print(f"reference, the same team in one process right after ({ref['ticks']} ticks after the warm-up): "
+          f"{ref['tick_us']:.0f} us per tick, the agent {ref['agent_us']:.1f} us per robot per tick, "
+          f"physics {ref['physics_us']:.1f} us per tick")
+    print(f"tick cpu: robot {robot_us:.0f} us per robot per tick (agent {robot_total['agent'] * 1e6 / robot_ticks:.0f}); "
+          f"world_sim {world_us:.0f} us per tick (physics {world_total['physics'] * 1e6 / ticks:.0f})")
     return 0
 
 

@@ -6,9 +6,10 @@ as each module is imported, the functions that make up a tick: reading and writi
 agent, the world's step and its physics, ``Publisher.publish`` and every subscription callback. Each wrapped call
 adds its own main-thread CPU time (``time.thread_time_ns``, its wrapped callees excluded) to its part; the
 accounting's own cost (about 2 us a call, measured in the process before it serves) is taken out again. The
-serving loop's window (``spin_until``, or the recorder's ``TakingSpinner.spin``) is measured whole, for the
-main thread and for all threads, so what no wrapped call took there is the executor's (its takes and wake-ups)
-and the other threads' (DDS). When the loop ends the process writes ``<kind>-<pid>.json`` to the directory.
+serving loop (``spin_until``, or the recorder's ``TakingSpinner.spin``) is measured from the end of a warm-up
+(``SF_TICK_CPU_WARM`` ticks, default 50: the first ticks load numba's cached kernels and message modules) to its end,
+for the main thread and for all threads, so what no wrapped call took there is the executor's (its takes and
+wake-ups) and the other threads' (DDS). When the loop ends the process writes ``<kind>-<pid>.json`` to the directory.
 
 No import is added: a module is wrapped only when the process itself imports it, so the order in which a node
 loads numba and its reference-count choice stay as they are.
@@ -26,6 +27,7 @@ import threading
 import time
 
 OUT = os.environ.get("SF_TICK_CPU_OUT")
+WARM_TICKS = int(os.environ.get("SF_TICK_CPU_WARM", "50"))
 _MAIN = threading.main_thread().ident
 _own: dict[str, int] = {}          # part -> its calls' own main-thread CPU ns
 _calls: dict[str, int] = {}        # part -> calls
@@ -52,6 +54,8 @@ def _timed(part: str, function):
             _children[part] = _children.get(part, 0) + count
             _nested[-1][0] += spent
             _nested[-1][1] += 1
+            if len(_nested) == 1:
+                _open_window_after_warm_up()
     return wrapper
 
 
@@ -95,42 +99,61 @@ def _lean_node(module) -> None:
 
 
 def _spin(module) -> None:
-    module.spin_until = _window(module.spin_until)
+    module.spin_until = _serving(module.spin_until)
 
 
 def _raw_take(module) -> None:
-    module.TakingSpinner.spin = _window(module.TakingSpinner.spin)
+    module.TakingSpinner.spin = _serving(module.TakingSpinner.spin)
 
 
-def _window(serve):
-    """``serve`` measured whole; the process's file is written when it returns or raises."""
+def _robots_here() -> int:
+    return sys.argv[sys.argv.index("--robots") + 1].count(",") + 1 if "--robots" in sys.argv else 1
+
+
+def _ticks_seen() -> int:
+    """Ticks this process has handled: the world's steps, or the ticks its nodes took (per node)."""
+    steps = _calls.get("world step, the rest", 0)
+    return steps if steps else _topics.get("/world/tick", 0) // _robots_here()
+
+
+_window: dict = {}      # the window's start: the counters and clocks once the warm-up ticks are past
+
+
+def _open_window_after_warm_up() -> None:
+    """Once the process has handled ``SF_TICK_CPU_WARM`` ticks, start the measured window there: the first ticks
+    load what each part first needs (numba's cached kernels, message modules), once per process."""
+    if _window or _ticks_seen() < WARM_TICKS:
+        return
+    _window.update(counters=(dict(_own), dict(_calls), dict(_children)), ticks=_ticks_seen(),
+                   main=time.thread_time_ns(), process=time.process_time_ns(), wall=time.monotonic_ns())
+
+
+def _serving(serve):
+    """``serve`` with the window measured from the warm-up's end to its return; the file is written then."""
     @functools.wraps(serve)
     def wrapper(*args, **kwargs):
         overhead = _calibrate()
-        before = (dict(_own), dict(_calls), dict(_children))
-        main, process, wall = time.thread_time_ns(), time.process_time_ns(), time.monotonic_ns()
         try:
             return serve(*args, **kwargs)
         finally:
-            _write(before, overhead, time.thread_time_ns() - main, time.process_time_ns() - process,
-                   time.monotonic_ns() - wall)
+            if _window:
+                _write(overhead)
     return wrapper
 
 
-def _write(before: tuple[dict, dict, dict], overhead: tuple[float, float], main_ns: int, process_ns: int,
-           wall_ns: int) -> None:
+def _write(overhead: tuple[float, float]) -> None:
     """The window's CPU per part, the accounting's own cost taken out of each part and of the main thread."""
     inside, outside = overhead
+    main_ns, process_ns = time.thread_time_ns() - _window["main"], time.process_time_ns() - _window["process"]
     own, calls, children = ({part: value - earlier.get(part, 0) for part, value in now.items()}
-                            for now, earlier in zip((_own, _calls, _children), before))
+                            for now, earlier in zip((_own, _calls, _children), _window["counters"]))
     parts = {part: max(ns - calls[part] * inside - children[part] * outside, 0.0) / 1e9 for part, ns in own.items()}
     accounting = sum(calls.values()) * (inside + outside)
     kind = os.path.splitext(os.path.basename(sys.argv[0]))[0]
-    robots = sys.argv[sys.argv.index("--robots") + 1].count(",") + 1 if "--robots" in sys.argv else 1
-    record = {"kind": kind, "robots": robots, "main_s": (main_ns - accounting) / 1e9,
-              "all_threads_s": (process_ns - accounting) / 1e9, "wall_s": wall_ns / 1e9, "parts_s": parts,
-              "calls": calls, "callbacks": _topics, "accounting_s": accounting / 1e9,
-              "accounting_us_per_call": (inside + outside) / 1e3}
+    record = {"kind": kind, "robots": _robots_here(), "main_s": (main_ns - accounting) / 1e9,
+              "all_threads_s": (process_ns - accounting) / 1e9, "wall_s": (time.monotonic_ns() - _window["wall"]) / 1e9,
+              "ticks": _ticks_seen() - _window["ticks"], "parts_s": parts, "calls": calls,
+              "accounting_s": accounting / 1e9, "accounting_us_per_call": (inside + outside) / 1e3}
     path = os.path.join(OUT, f"{kind}-{os.getpid()}.json")
     with open(path + ".tmp", "w", encoding="utf-8") as handle:
         json.dump(record, handle)
