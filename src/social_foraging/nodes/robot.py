@@ -260,17 +260,21 @@ class RobotNode(LeanNode):
     def _take_entities(self, topic: str, stamp: int, views: tuple) -> bool:
         """Keep the entity list ``views`` stamped ``stamp`` unless its ids are not 1..n, or it lies ahead of the
         ticks or behind the last list (False, warned about, throttled)."""
+        # One warning call per problem: rclpy throttles per call site, so a steady stream of one kind of bad list
+        # would otherwise hide the others.
+        log = self.get_logger()
         if not lists_ids_1_to(views, self.entity_count):
-            problem = "with unknown or missing entity ids"
+            log.warning(f"{topic}: entity list with unknown or missing entity ids ignored",
+                        throttle_duration_sec=WARN_PERIOD)
         elif self._ahead_of_time(stamp):
-            problem = "stamped ahead of the sim clock"
+            log.warning(f"{topic}: entity list stamped ahead of the sim clock ignored",
+                        throttle_duration_sec=WARN_PERIOD)
         elif stamp < self.entities_stamp:
-            problem = "older than the last one"
+            log.warning(f"{topic}: entity list older than the last one ignored", throttle_duration_sec=WARN_PERIOD)
         else:
             self.entities = views
             self.entities_stamp = stamp
             return True
-        self.get_logger().warning(f"{topic}: entity list {problem} ignored", throttle_duration_sec=WARN_PERIOD)
         return False
 
     def _take_carried_entities(self, tick: Tick) -> None:
