@@ -1,11 +1,11 @@
 """Bad and foreign messages injected by a test publisher on the team's topics during a lockstep run
 (issues 6 and 11).
 
-NaN and infinite poses, acks carrying NaN or infinite commands, acks with gripper requests naming
-unknown entities or another robot, ticks carrying an entity list with unknown ids, the world's first
-entity list replayed later (back in time) and stamped far ahead (forward in time), a finite pose stamped far
-ahead, a pose and an ack from a robot that does not exist. No node crashes; each input is ignored
-with a throttled warning; every trial completes.
+NaN and infinite poses, acks carrying NaN or infinite commands (of two robots, each warned about), acks with
+gripper requests naming unknown entities or another robot, ticks carrying an entity list with unknown ids, the
+world's first entity list replayed later (back in time) and stamped far ahead (forward in time), a finite pose
+stamped far ahead, a pose and an ack from a robot that does not exist. No node crashes; each input is ignored
+with a throttled warning, each kind (and each robot's) throttled on its own; every trial completes.
 
 Foreign but well-formed commands: a steady stream of valid ``cmd_vel`` and gripper requests on
 robot 1's topics, and well-formed acks of robot 1 for ticks other than the current one. They cannot
@@ -56,6 +56,7 @@ def _injector(probe: Probe):
         "cmd": node.create_publisher(Twist, "/robot_1/cmd_vel", qos.COMMAND),
         "gripper": node.create_publisher(GripperCommand, "/robot_1/gripper", qos.COMMAND),
         "ack": node.create_publisher(StepAck, "/robot_1/step_ack", qos.LOCKSTEP),
+        "ack_2": node.create_publisher(StepAck, "/robot_2/step_ack", qos.LOCKSTEP),
         "ghost_ack": node.create_publisher(StepAck, "/robot_9/step_ack", qos.LOCKSTEP),
     }
     count = {"bursts": 0}
@@ -106,8 +107,11 @@ def _injector(probe: Probe):
             if other >= 0:
                 pubs["ack"].publish(StepAck(robot_id=1, tick=other, linear=0.5, angular=1.0, gripper=[
                     GripperCommand(robot_id=1, command=GripperCommand.RELEASE)]))
-        # Malformed acks of robot 1: a non-finite command, requests naming an unknown entity or another robot.
+        # Malformed acks of robot 1: a non-finite command, requests naming an unknown entity or another robot; and
+        # robot 2's non-finite command right after robot 1's, which must not hide it (each robot's warnings are
+        # throttled on their own).
         pubs["ack"].publish(StepAck(robot_id=1, tick=tick, linear=math.inf if k % 2 else math.nan))
+        pubs["ack_2"].publish(StepAck(robot_id=2, tick=tick, angular=math.nan))
         pubs["ack"].publish(StepAck(robot_id=1, tick=tick, gripper=[
             GripperCommand(robot_id=1, command=GripperCommand.GRIP, entity_ids=[999])]))
         pubs["ack"].publish(StepAck(robot_id=1, tick=tick, gripper=[
@@ -134,6 +138,7 @@ EXPECTED = [("robot_1", "/world/tick: pose snapshot with a non-finite number"),
             ("robot_2", "/world/tick: entity list with unknown or missing entity ids ignored"),
             ("robot_3", "/world/tick: entity list stamped ahead of the sim clock ignored"),
             ("world_sim", "/robot_1/step_ack: non-finite command ignored"),
+            ("world_sim", "/robot_2/step_ack: non-finite command ignored"),
             ("world_sim", "/robot_1/step_ack: request with robot_id 7"),
             ("world_sim", "/robot_1/step_ack: ack of robot 9 ignored"),
             # Requests naming entities the world does not have are warned about (a robot's own requests
@@ -185,3 +190,6 @@ def test_injected_bad_messages_are_ignored_with_throttled_warnings_and_the_trial
     most = math.ceil(duration / WARN_PERIOD) + 1
     for name, text in EXPECTED:
         assert 1 <= _warnings(final[name], text) <= most, (name, text, _warnings(final[name], text), most)
+    # Robot 2's bad acks follow robot 1's in every burst: throttled on their own, they are warned about as often.
+    one, two = (_warnings(final["world_sim"], f"/robot_{rid}/step_ack: non-finite command ignored") for rid in (1, 2))
+    assert abs(one - two) <= 1, (one, two)

@@ -66,6 +66,9 @@ class _RobotLink:
 
     robot_id: int
     pose_pub: object
+    # This robot's warnings: rclpy throttles per logger and call site, so with one logger for all robots a bad
+    # message of one robot would hide the same warning of another for the throttle period.
+    log: object
     latest_cmd: tuple[float, float] = (0.0, 0.0)          # free-running: the latest cmd_vel
     grip_queue: list[tuple[int, tuple[int, ...]]] = field(default_factory=list)
     ack_tick: int = -1                                     # lockstep: the tick answered and its commands
@@ -123,7 +126,8 @@ class WorldSim(LeanNode):
         self.links: dict[int, _RobotLink] = {}
         for robot in self.scenario.robots:
             ns = f"/robot_{robot.id}"
-            link = _RobotLink(robot.id, self.create_publisher(PoseStamped, f"{ns}/pose", qos.POSE_STREAM))
+            link = _RobotLink(robot.id, self.create_publisher(PoseStamped, f"{ns}/pose", qos.POSE_STREAM),
+                              self.get_logger().get_child(f"robot_{robot.id}"))
             self.links[robot.id] = link
             if self.lockstep:
                 # Raw: the ack is read from its bytes, not converted to a Python StepAck first (m per tick).
@@ -175,8 +179,8 @@ class WorldSim(LeanNode):
     def _on_cmd_vel(self, link: _RobotLink, msg: Twist) -> None:
         command = twist_from_msg(msg)
         if command is None:
-            self.get_logger().warning(f"/robot_{link.robot_id}/cmd_vel: non-finite command ignored",
-                                      throttle_duration_sec=WARN_PERIOD)
+            link.log.warning(f"/robot_{link.robot_id}/cmd_vel: non-finite command ignored",
+                             throttle_duration_sec=WARN_PERIOD)
             return
         link.latest_cmd = command
 
@@ -189,30 +193,30 @@ class WorldSim(LeanNode):
     def _gripper_request(self, link: _RobotLink, msg: GripperRequest, topic: str) -> tuple[int, tuple[int, ...]] | None:
         """(command, entity ids) of a well-formed request of this robot; None (with a warning) otherwise."""
         if msg.robot_id != link.robot_id or msg.command > GripperCommand.PUSH_END:
-            self.get_logger().warning(f"/robot_{link.robot_id}/{topic}: request with robot_id {msg.robot_id} "
-                                      f"command {msg.command} ignored", throttle_duration_sec=WARN_PERIOD)
+            link.log.warning(f"/robot_{link.robot_id}/{topic}: request with robot_id {msg.robot_id} "
+                             f"command {msg.command} ignored", throttle_duration_sec=WARN_PERIOD)
             return None
         unknown = [e for e in msg.entity_ids if e not in self.world.entities]
         if unknown:
-            self.get_logger().warning(f"/robot_{link.robot_id}/{topic}: request naming unknown entities {unknown} "
-                                      "ignored", throttle_duration_sec=WARN_PERIOD)
+            link.log.warning(f"/robot_{link.robot_id}/{topic}: request naming unknown entities {unknown} "
+                             "ignored", throttle_duration_sec=WARN_PERIOD)
             return None
         return msg.command, msg.entity_ids
 
     def _on_ack(self, link: _RobotLink, data: bytes) -> None:
         msg = step_ack_from_cdr(data)
         if msg is None:
-            self.get_logger().warning(f"/robot_{link.robot_id}/step_ack: malformed ack ignored",
-                                      throttle_duration_sec=WARN_PERIOD)
+            link.log.warning(f"/robot_{link.robot_id}/step_ack: malformed ack ignored",
+                             throttle_duration_sec=WARN_PERIOD)
             return
         if msg.robot_id != link.robot_id:
-            self.get_logger().warning(f"/robot_{link.robot_id}/step_ack: ack of robot {msg.robot_id} ignored",
-                                      throttle_duration_sec=WARN_PERIOD)
+            link.log.warning(f"/robot_{link.robot_id}/step_ack: ack of robot {msg.robot_id} ignored",
+                             throttle_duration_sec=WARN_PERIOD)
             return
         # The content is checked before the tick, so a malformed ack is reported whenever it comes.
         if not (math.isfinite(msg.linear) and math.isfinite(msg.angular)):
-            self.get_logger().warning(f"/robot_{link.robot_id}/step_ack: non-finite command ignored",
-                                      throttle_duration_sec=WARN_PERIOD)
+            link.log.warning(f"/robot_{link.robot_id}/step_ack: non-finite command ignored",
+                             throttle_duration_sec=WARN_PERIOD)
             return
         requests = [self._gripper_request(link, request, "step_ack") for request in msg.gripper]
         if None in requests:
