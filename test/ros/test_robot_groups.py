@@ -15,7 +15,7 @@ from team_support import SMALL_SCENARIO, local_completion_times, run_team_cli, t
 
 from social_foraging.errors import InputError  # noqa: E402
 from social_foraging.nodes.robot import group_ids  # noqa: E402
-from social_foraging.team.placement import robot_process_groups  # noqa: E402
+from social_foraging.team.placement import default_robots_per_process, robot_process_groups  # noqa: E402
 
 pytestmark = [pytest.mark.ros, pytest.mark.slow]
 
@@ -37,6 +37,11 @@ def test_two_robots_in_one_process_give_exactly_the_trials_of_the_in_process_tea
 
 
 def test_process_groups_and_the_robots_option():
+    # run_team's choice: a process per robot up to 5 robots, else one robot process per core.
+    assert [default_robots_per_process(m, cores=2) for m in (1, 5, 6, 20, 50)] == [1, 1, 3, 10, 25]
+    assert default_robots_per_process(50, cores=4) == 13 and default_robots_per_process(5, cores=1) == 1
+    assert robot_process_groups(list(range(1, 51)), 0) == robot_process_groups(list(range(1, 51)),
+                                                                               default_robots_per_process(50))
     assert robot_process_groups([1, 2, 3], 1) == {"robot_1": [1], "robot_2": [2], "robot_3": [3]}
     assert robot_process_groups([1, 2, 3, 4, 5], 2) == {"robots_1-2": [1, 2], "robots_3-4": [3, 4], "robot_5": [5]}
     assert group_ids(["x", "--robots", "3,4", "--ros-args", "--params-file", "p"]) == [3, 4]

@@ -90,7 +90,7 @@ def add_team_arguments(parser: argparse.ArgumentParser) -> None:
                         help="rclpy executor of world_sim and the robots; events (experimental upstream) is faster")
     parser.add_argument("--robots-per-process", type=int, default=0,
                         help="robot nodes per process, sharing one DDS participant (default 0: chosen by team "
-                             "size, a process each up to 5 robots, else two processes per core)")
+                             "size, a process each up to 5 robots, else one process per core)")
     parser.add_argument("--pose-source", choices=POSE_SOURCES, default="team_poses",
                         help="robots read poses from the tick's snapshot (default: one message per tick) or from "
                              "every /robot_<j>/pose")

@@ -13,7 +13,7 @@ from typing import Protocol
 
 EXECUTABLES = ("world_sim", "robot", "recorder", "view")   # social_foraging.nodes.<name>, lib/social_foraging/<name>
 SMALL_TEAM = 5             # robots up to which each robot gets a process of its own by default
-PROCESSES_PER_CORE = 2     # robot processes per core by default for larger teams
+PROCESSES_PER_CORE = 1     # robot processes per core by default for larger teams
 
 
 @dataclass(frozen=True)
@@ -45,13 +45,15 @@ class NodeProcess:
         return argv
 
 
-def default_robots_per_process(robots: int) -> int:
-    """Robot nodes per process that run_team chooses for a team of ``robots`` on this machine's cores.
+def default_robots_per_process(robots: int, cores: int | None = None) -> int:
+    """Robot nodes per process that run_team chooses for a team of ``robots`` on ``cores`` (this machine's).
 
     Robots sharing a process share its DDS participant, its deliveries and its warm caches, so a large
-    team on few cores runs faster and in far less memory grouped (docs/benchmarks.md); a small team
-    keeps a process per robot, as a robot on its own computer would."""
-    return 1 if robots <= SMALL_TEAM else math.ceil(robots / (PROCESSES_PER_CORE * (os.cpu_count() or 1)))
+    team on few cores runs faster and in far less memory grouped: one robot process per core ran 20 and 50
+    robots 1.2-1.35x faster than two per core, in two thirds of the memory (docs/benchmarks.md). A small
+    team keeps a process per robot, as a robot on its own computer would."""
+    cores = cores or os.cpu_count() or 1
+    return 1 if robots <= SMALL_TEAM else math.ceil(robots / (PROCESSES_PER_CORE * cores))
 
 
 def robot_process_groups(robot_ids: list[int], per_process: int) -> dict[str, list[int]]:
