@@ -65,9 +65,9 @@ PhysicsWorld.step = timed("physics", PhysicsWorld.step)
 def team():
     return (WorldSequencer(scenario, experiment_placement(scenario, 0), 1, 0.25, 0.05, 3600.0, check_invariants=False),
             agents_acting_on(scenario, policy, 0))
-drive_team(*team(), int(sys.argv[2]))
+drive_team(*team(), int(sys.argv[2]))          # a team of its own loads the kernels
 sequencer, agents = team()
-drive_team(sequencer, agents, int(sys.argv[2]))
+drive_team(sequencer, agents, int(sys.argv[2]))  # this team's warm-up ticks, left out as in the team's processes
 spent = dict.fromkeys(spent, 0)
 start = time.thread_time_ns()
 ticks = drive_team(sequencer, agents, int(sys.argv[3]))
