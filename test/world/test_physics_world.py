@@ -9,7 +9,9 @@ import numpy as np
 import pytest
 import yaml
 
+from social_foraging.core import kernels, robot_motion
 from social_foraging.core.scenario import validate_scenario
+from social_foraging.world import physics_world
 from social_foraging.world.physics_world import (CARRIED, CLUSTERED, DELIVERED, SINGLE, start_poses,
                                                  world_from_scenario)
 
@@ -186,29 +188,62 @@ def test_push_end_while_taking_hold_cancels_the_push(scenario):
     assert world.request_grip(S_P1, [3]) is None          # free to do something else
 
 
+def _settled(motion, after, radii, margin):
+    """core.robot_motion.settle_robots on robots at ``after`` (m x 2), far from the walls: xs, ys, moved, distance."""
+    m = len(radii)
+    first, second = np.triu_indices(m, 1)
+    reach_squared = (radii[first] + radii[second] + physics_world.SEPARATION_MARGIN) ** 2
+    before = np.zeros(robot_motion.STATE_WIDTH * m)
+    xs, ys, moved, distance = np.zeros(m), np.zeros(m), np.zeros(m, dtype=bool), np.zeros(m)
+    motion.settle_robots(after.ravel().copy(), before, np.arange(m), radii, np.full(m, 50.0), np.full(m, 50.0), first,
+                         second, reach_squared, margin, distance, xs, ys, moved, robot_motion.SQUARE)
+    return xs, ys, moved, distance
+
+
 @pytest.mark.parametrize("crowded", [False, True])
 def test_overlap_pass_over_near_pairs_equals_the_pass_over_every_pair(crowded):
     """A large team's overlap pass takes only the near pairs (and every pair again once a robot moved far):
-    the positions are those of the pass over every pair, to the bit. Rows of robots 0.49 m apart (the P2s
-    overlap by 1 cm) take the near pairs only; a crowd at random takes every pair again."""
+    the positions are those of the pass over every pair, to the bit, in both twins of the kernel. Rows of
+    robots 0.49 m apart (the P2s overlap by 1 cm) take the near pairs only; a crowd at random takes every
+    pair again."""
     from social_foraging.scenario_file import load_scenario
-    from social_foraging.world import physics_world
     team = load_scenario(Path(__file__).resolve().parents[2] / "config" / "scenarios" / "team_50.yaml")
-    world = world_from_scenario(team, 0.05)
     m = team.n_robots
+    radii = np.array([team.robot_types[robot.type].radius for robot in team.robots])
     rows = np.array([[0.49 * (k % 10), 2.0 * (k // 10)] for k in range(m)]) + 0.01 * np.arange(m)[:, None] ** 0.5
     xy = np.random.default_rng(3).uniform(-1.5, 1.5, (m, 2)) if crowded else rows
-    world.reset(np.zeros((0, 2)), np.column_stack([xy, np.zeros(m)]))
-    robots = list(world.robots.values())
-    xs = [r.body.position.x for r in robots]
-    ys = [r.body.position.y for r in robots]
-    radii = [r.spec.radius for r in robots]
-    near = physics_world._near_pairs(xs, ys, radii)
-    assert near and len(near) < m * (m - 1) // 2
-    assert physics_world._separate_pairs(near, list(xs), list(ys), radii, [False] * m,
-                                         physics_world.SEPARATION_MARGIN / 4.0) is not crowded
-    physics_world._separate_pairs(((i, j) for i in range(m) for j in range(i + 1, m)), xs, ys, radii, [False] * m,
-                                  math.inf)
-    assert world._separate_robots([r.body for r in robots], tuple(radii)) == (xs, ys)
-    assert [tuple(r.body.position) for r in robots] == list(zip(xs, ys))
-    assert xs != [x for x, _ in xy.tolist()]        # the pass moved robots
+    first, second = np.triu_indices(m, 1)
+    gaps = np.hypot(*(xy[second] - xy[first]).T) - radii[first] - radii[second]
+    near = gaps < physics_world.SEPARATION_MARGIN
+    assert near.any() and not near.all()
+    xs, ys = xy[:, 0].copy(), xy[:, 1].copy()
+    assert robot_motion.separate_pairs(xs, ys, radii, np.zeros(m, dtype=bool), first, second, near,
+                                       physics_world.SEPARATION_MARGIN / 4.0, robot_motion.SQUARE) is not crowded
+    every_pair = _settled(kernels.plain(), xy, radii, 0.0)
+    assert not np.array_equal(every_pair[0], xy[:, 0])        # the pass moved robots
+    for motion in (kernels.plain(), kernels.fast()):
+        for margin in (0.0, physics_world.SEPARATION_MARGIN):
+            for ours, theirs in zip(_settled(motion, xy, radii, margin), every_pair):
+                assert ours.tobytes() == theirs.tobytes()
+
+
+def test_the_motion_kernels_square_as_python_does():
+    """A distance is the square root of a sum of Python's squares ``d ** 2``, which call libm's pow and for
+    some d differ from d * d in the last bit; both twins of the kernel give Python's value to the bit."""
+    pairs = np.random.default_rng(0).uniform(0.0, 1.0, (100_000, 2)).tolist()
+    dx, dy = next((dx, dy) for dx, dy in pairs if math.sqrt(dx ** 2 + dy ** 2) != math.sqrt(dx * dx + dy * dy))
+    for motion in (kernels.plain(), kernels.fast()):
+        *_, distance = _settled(motion, np.array([[dx, dy]]), np.array([0.2]), 0.0)
+        assert distance[0] == math.sqrt(dx ** 2 + dy ** 2)
+
+
+def test_the_velocity_kernel_drives_the_robots_and_leaves_every_other_body_as_it_was():
+    # Rows: two robots (batch rows 2 and 0) and an entity (row 1), as pymunk.batch lists a space's bodies.
+    state = np.array([0.0, 0.0, 0.5, 9.0, 9.0, 9.0,      # robot 1, heading 0.5 rad, busy
+                      1.0, 1.0, 0.0, 0.25, -0.5, 0.75,   # an entity, with whatever velocity it had
+                      2.0, 2.0, -1.0, 0.0, 0.0, 0.0])    # robot 0, heading -1 rad
+    for motion in (kernels.plain(), kernels.fast()):
+        out = np.full(9, np.nan)
+        motion.robot_velocities(state, np.array([2, 0]), np.array([0.4, 0.3]), np.array([0.2, -0.1]),
+                                np.array([False, True]), out)
+        assert out.tolist() == [0.0, 0.0, 0.0, 0.25, -0.5, 0.75, 0.4 * math.cos(-1.0), 0.4 * math.sin(-1.0), 0.2]

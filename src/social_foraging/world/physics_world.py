@@ -24,7 +24,10 @@ from functools import lru_cache
 
 import numpy as np
 import pymunk
+import pymunk.batch
 
+from social_foraging.core import kernels
+from social_foraging.core.robot_motion import SQUARE, STATE_WIDTH, VELOCITY_WIDTH
 from social_foraging.core.scenario import Scenario
 from social_foraging.core.trainer import start_positions
 from social_foraging.world.entity_view import CARRIED, CLUSTERED, DELIVERED, GRIP_MARGIN, SINGLE, EntityView
@@ -38,15 +41,18 @@ _CAT_ENTITY = 0b100
 _ROBOT_FILTER = pymunk.ShapeFilter(categories=_CAT_ROBOT, mask=_CAT_WALL | _CAT_ROBOT)
 _ENTITY_FILTER = pymunk.ShapeFilter(categories=_CAT_ENTITY, mask=_CAT_ENTITY)
 _ENTITY_QUERY = pymunk.ShapeFilter(mask=_CAT_ENTITY)
-# The chipmunk calls that pymunk's Body properties make, called directly in the substep (pymunk 7.3, pinned): an
-# attribute assignment on a body first passes through a Python-level __setattr__ (pymunk's typing mixin) and then
-# the property, two Python calls per robot and field each substep for the same C call on the same doubles.
+# The chipmunk calls that pymunk's Body properties make, called directly where a body is read or moved often
+# (pymunk 7.3, pinned): an attribute assignment on a body first passes through a Python-level __setattr__
+# (pymunk's typing mixin) and then the property, two Python calls for the same C call on the same doubles.
 _lib = pymunk._chipmunk.lib
 _body_position = _lib.cpBodyGetPosition
 _body_angle = _lib.cpBodyGetAngle
-_set_body_velocity = _lib.cpBodySetVelocity
-_set_body_angular_velocity = _lib.cpBodySetAngularVelocity
 _set_body_position = _lib.cpBodySetPosition
+# What a substep reads and writes of every body in one call each (pymunk.batch, rows as core.robot_motion's).
+_FIELDS = pymunk.batch.BodyFields
+_STATE_FIELDS = _FIELDS.BODY_ID | _FIELDS.POSITION | _FIELDS.ANGLE | _FIELDS.VELOCITY | _FIELDS.ANGULAR_VELOCITY
+_POSITION_FIELDS = _FIELDS.POSITION
+_VELOCITY_FIELDS = _FIELDS.VELOCITY | _FIELDS.ANGULAR_VELOCITY
 
 
 def _speed_limit(robot: _Robot) -> float:
@@ -60,14 +66,27 @@ def _speed_limit(robot: _Robot) -> float:
 
 def _xy(body: pymunk.Body) -> tuple[float, float]:
     """A body's position as pymunk's ``Body.position`` reads it (the same doubles), without building a Vec2d:
-    about 0.2 us instead of 0.6, and the substeps read every robot twice (pymunk 7.3, pinned)."""
+    about 0.2 us instead of 0.6 (pymunk 7.3, pinned)."""
     position = _body_position(body._body)
     return position.x, position.y
+
+
+def _handles(robot: _Robot) -> bool:
+    """Whether a substep has more to do for the robot than move it: a load to carry along, a wait to count."""
+    return bool(robot.busy_steps or robot.carried or robot.pushing)
+
+
+def _read_bodies(space: pymunk.Space, batch: pymunk.batch.Buffer, fields) -> np.ndarray:
+    """``fields`` of every body of the space, one row per body in the space's order (a view of ``batch``)."""
+    batch.clear()
+    pymunk.batch.get_space_bodies(space, fields, batch)
+    return np.frombuffer(batch.float_buf(), dtype=np.float64)
+
+
 # Robots closer than this gap (m) are the pairs the overlap pass takes in a team of at least
 # PAIR_FILTER_MIN_ROBOTS (in a smaller one every pair costs less than finding the near ones).
 SEPARATION_MARGIN = 0.1
 PAIR_FILTER_MIN_ROBOTS = 10
-
 
 
 @dataclass(frozen=True)
@@ -139,6 +158,61 @@ class _Robot:
     half_h: float = 0.0
 
 
+class _Motion:
+    """The active robots, in id order, with the arrays that the substep kernels (core.robot_motion) take.
+
+    Their commands and waits are taken at each step (``take_commands``) and again for a robot whose load or
+    wait changed (``take_command``); the distances are the robots' own, added to in the arrays during a step
+    and given back after it (``give_distances``).
+    """
+
+    def __init__(self, robots: list[_Robot]) -> None:
+        self.robots = robots
+        n = len(robots)
+        self.body_ids = [robot.body.id for robot in robots]
+        self.radii = np.array([robot.spec.radius for robot in robots], dtype=float)
+        self.half_w = np.array([robot.half_w for robot in robots], dtype=float)
+        self.half_h = np.array([robot.half_h for robot in robots], dtype=float)
+        self.first, self.second, self.reach_squared = _pair_table(tuple(robot.spec.radius for robot in robots))
+        self.margin = SEPARATION_MARGIN if n >= PAIR_FILTER_MIN_ROBOTS else 0.0
+        self.linear, self.angular, self.distance = np.zeros(n), np.zeros(n), np.zeros(n)
+        self.busy = np.zeros(n, dtype=bool)
+        self.xs, self.ys, self.moved = np.zeros(n), np.zeros(n), np.zeros(n, dtype=bool)
+        self.handling: list[int] = []
+        self._rows = np.zeros(n, dtype=np.int64)
+        self._row_key = b""
+
+    def take_commands(self) -> None:
+        """Every robot's command, wait and distance, as a step begins."""
+        for i in range(len(self.robots)):
+            self.take_command(i)
+        self.distance[:] = [robot.distance for robot in self.robots]
+        self.handling = [i for i, robot in enumerate(self.robots) if _handles(robot)]
+
+    def take_command(self, i: int) -> None:
+        """Robot i's linear speed within its current limit, its turn rate, and whether it waits."""
+        robot = self.robots[i]
+        limit = _speed_limit(robot)
+        self.linear[i] = min(max(robot.linear, -limit), limit)
+        self.angular[i] = robot.angular
+        self.busy[i] = robot.busy_steps > 0
+
+    def give_distances(self) -> None:
+        """The distances added during the step, back to the robots."""
+        for robot, distance in zip(self.robots, self.distance.tolist()):
+            robot.distance = distance
+
+    def rows(self, batch: pymunk.batch.Buffer) -> np.ndarray:
+        """Each robot's row in a batch read of the space, found again whenever the space's bodies changed
+        (an entity gripped or put down changes their order)."""
+        key = bytes(batch.int_buf())
+        if key != self._row_key:
+            row_of = {body_id: row for row, body_id in enumerate(np.frombuffer(key, dtype=np.uint64).tolist())}
+            self._rows = np.array([row_of[body_id] for body_id in self.body_ids], dtype=np.int64)
+            self._row_key = key
+        return self._rows
+
+
 class PhysicsWorld:
     """The pymunk field with robots and entities, stepped at a constant ``physics_dt``."""
 
@@ -168,7 +242,10 @@ class PhysicsWorld:
         self._entity_of_shape: dict[int, _Entity] = {}
         self._events: list[WorldEvent] = []
         self.substeps = 0
-        self._active: tuple | None = None    # the substep's active robots, their bodies and radii (``_active_robots``)
+        self._active: _Motion | None = None    # the substep's active robots and their arrays (``_motion``)
+        # One batch per use: a buffer given its array (set_float_buf) must never be filled by a read.
+        self._state_batch, self._position_batch, self._velocity_batch = (pymunk.batch.Buffer() for _ in range(3))
+        self._velocity_rows = np.empty(0)
         self.version = 0            # bumped whenever an entity's state or a resting position changes
         self.trial_start = 0.0
         self.last_delivery = 0.0
@@ -376,83 +453,62 @@ class PhysicsWorld:
     # -- stepping ----------------------------------------------------------------------------
     def step(self, duration: float) -> list[WorldEvent]:
         """Advance by ``duration`` (rounded to whole substeps, at least one); return what happened."""
+        motion = self._motion()
+        motion.take_commands()
         for _ in range(max(1, round(duration / self.physics_dt))):
-            self._substep()
+            self._substep(motion)
+        motion.give_distances()
         events, self._events = self._events, []
         return events
 
-    def _substep(self) -> None:
-        # Each body's pose is read from pymunk once per substep and carried on as floats (a read is a
-        # Python property and a Vec2d): the same numbers, with a third of the substep's cost gone.
-        dt = self.physics_dt
-        active, bodies, radii = self._active_robots()
-        for robot in active:
-            body = robot.body._body
-            if robot.busy_steps:
-                _set_body_velocity(body, (0.0, 0.0))
-                _set_body_angular_velocity(body, 0.0)
-            else:
-                limit = _speed_limit(robot)
-                linear = min(max(robot.linear, -limit), limit)
-                heading = _body_angle(body)
-                _set_body_velocity(body, (linear * math.cos(heading), linear * math.sin(heading)))
-                _set_body_angular_velocity(body, robot.angular)
-        before = [_xy(robot.body) for robot in active]
-        self.space.step(dt)
+    def _substep(self, motion: _Motion) -> None:
+        # The bodies are read and written in batches and the per-robot arithmetic is compiled
+        # (core.robot_motion): per robot and substep, five to seven pymunk calls and their Python cost
+        # (2.6 us at 50 robots) were three times pymunk's own step.
+        fast = kernels.fast()
+        state = _read_bodies(self.space, self._state_batch, _STATE_FIELDS)
+        rows = motion.rows(self._state_batch)
+        fast.robot_velocities(state, rows, motion.linear, motion.angular, motion.busy,
+                              self._velocities(len(state) // STATE_WIDTH))
+        pymunk.batch.set_space_bodies(self.space, _VELOCITY_FIELDS, self._velocity_batch)
+        self.space.step(self.physics_dt)
         self.substeps += 1
-        xs, ys = self._separate_robots(bodies, radii)
-        for robot, start, x, y in zip(active, before, xs, ys):
-            # Velocity control pushes a body into a wall faster than contacts resolve: hold it inside.
-            half_w, half_h = robot.half_w, robot.half_h
-            if abs(x) > half_w or abs(y) > half_h:
-                x, y = min(max(x, -half_w), half_w), min(max(y, -half_h), half_h)
-                _set_body_position(robot.body._body, (x, y))
-            # Distance is the body's actual displacement, so pushes by other robots count too.
-            robot.distance += math.sqrt((x - start[0]) ** 2 + (y - start[1]) ** 2)
+        after = _read_bodies(self.space, self._position_batch, _POSITION_FIELDS)
+        fast.settle_robots(after, state, rows, motion.radii, motion.half_w, motion.half_h, motion.first, motion.second,
+                           motion.reach_squared, motion.margin, motion.distance, motion.xs, motion.ys, motion.moved,
+                           SQUARE)
+        for i in np.flatnonzero(motion.moved).tolist():
+            _set_body_position(motion.robots[i].body._body, (float(motion.xs[i]), float(motion.ys[i])))
+        self._handle(motion)
+
+    def _handle(self, motion: _Motion) -> None:
+        """What carries, pushes or waits on a grip or release: its load follows it, its wait counts down."""
+        for i in motion.handling:
+            robot = motion.robots[i]
             if robot.carried or robot.pushing:
-                self._carry_along(robot, x, y)
+                self._carry_along(robot, float(motion.xs[i]), float(motion.ys[i]))
             if robot.busy_steps:
                 robot.busy_steps -= 1
                 if robot.busy_steps == 0:
                     self._finish_pending(robot)
+            # A load or speed limit changes only as a wait begins or ends.
+            if motion.busy[i] != (robot.busy_steps > 0):
+                motion.take_command(i)
+        motion.handling = [i for i in motion.handling if _handles(motion.robots[i])]
 
-    def _active_robots(self) -> tuple[list[_Robot], list[pymunk.Body], tuple[float, ...]]:
-        """The active robots in id order, their bodies and radii; made again only after a robot is stopped or a
-        trial starts (the only changes of ``active``)."""
+    def _motion(self) -> _Motion:
+        """The active robots' arrays for the substep kernels; made again only after a robot is stopped or a
+        trial starts (the only changes of who is active)."""
         if self._active is None:
-            active = [robot for robot in self.robots.values() if robot.active]
-            self._active = (active, [robot.body for robot in active], tuple(robot.spec.radius for robot in active))
+            self._active = _Motion([robot for robot in self.robots.values() if robot.active])
         return self._active
 
-    @staticmethod
-    def _separate_robots(bodies: list[pymunk.Body], radii: tuple[float, ...]) -> tuple[list[float], list[float]]:
-        """Undo overlaps left by velocity control: each pair moves apart by half the overlap. Returns
-        every robot's position afterwards (x list, y list).
-
-        Pairs are taken in order and each sees the moves of the pairs before it. The arithmetic is
-        pymunk's Vec2d arithmetic written out on plain floats (the same results), because the m^2 pair
-        loop over pymunk objects was most of a large team's world step. In a large team only the pairs
-        within ``SEPARATION_MARGIN`` of touching are taken (``_near_pairs``): a pair farther apart cannot
-        overlap unless its robots are moved by the margin together; once a robot has been moved by a
-        quarter of it, every pair is taken again from the start. So the outcome is that of the whole loop.
-        """
-        positions = [_xy(body) for body in bodies]
-        xs = [p[0] for p in positions]
-        ys = [p[1] for p in positions]
-        moved = [False] * len(bodies)
-        n = len(bodies)
-        every_pair = ((i, j) for i in range(n) for j in range(i + 1, n))
-        if n < PAIR_FILTER_MIN_ROBOTS:
-            _separate_pairs(every_pair, xs, ys, radii, moved, math.inf)
-        elif not _separate_pairs(_near_pairs(xs, ys, radii), xs, ys, radii, moved, SEPARATION_MARGIN / 4.0):
-            xs = [p[0] for p in positions]
-            ys = [p[1] for p in positions]
-            moved = [False] * n
-            _separate_pairs(every_pair, xs, ys, radii, moved, math.inf)
-        for body, x, y, was_moved in zip(bodies, xs, ys, moved):
-            if was_moved:
-                _set_body_position(body._body, (x, y))
-        return xs, ys
+    def _velocities(self, bodies: int) -> np.ndarray:
+        """The velocity batch's array, one row per body of the space (its buffer points into it)."""
+        if len(self._velocity_rows) != VELOCITY_WIDTH * bodies:
+            self._velocity_rows = np.empty(VELOCITY_WIDTH * bodies)
+            self._velocity_batch.set_float_buf(self._velocity_rows)
+        return self._velocity_rows
 
     def _carry_along(self, robot: _Robot, x: float, y: float) -> None:
         """Move what the robot carries or pushes with it; (x, y) is the robot's position."""
@@ -610,50 +666,15 @@ class PhysicsWorld:
         return self.robots[robot_id].pushing
 
 
-def _near_pairs(xs: list[float], ys: list[float], radii: list[float]) -> list[tuple[int, int]]:
-    """The pairs (i < j, in loop order) whose gap is below ``SEPARATION_MARGIN``."""
-    first, second, reach_squared = _pair_table(tuple(radii))
-    x, y = np.array(xs), np.array(ys)
-    dx = x[second] - x[first]
-    dy = y[second] - y[first]
-    near = np.flatnonzero(dx * dx + dy * dy < reach_squared)
-    return list(zip(first[near].tolist(), second[near].tolist()))
-
-
 @lru_cache(maxsize=8)
 def _pair_table(radii: tuple[float, ...]) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Every pair (i < j) in loop order, as index arrays, and each pair's squared reach (r_i + r_j + margin)^2.
 
-    A team's radii do not change, so this is made once per world: it halves ``_near_pairs`` (7 against 18 us at
-    20 robots, 14 against 40 at 50), which runs every substep."""
+    A team's radii do not change, so this is made once per set of active robots, not every substep."""
     first, second = np.triu_indices(len(radii), 1)
     r = np.array(radii)
     reach = r[first] + r[second] + SEPARATION_MARGIN
     return first, second, reach * reach
-
-
-def _separate_pairs(pairs, xs: list[float], ys: list[float], radii: list[float], moved: list[bool],
-                    shift_limit: float) -> bool:
-    """Move each overlapping pair of ``pairs`` apart by half the overlap, in order, in place; False (and
-    stop) as soon as a robot has been moved ``shift_limit`` or more in all."""
-    shift = [0.0] * len(xs)
-    for i, j in pairs:
-        dx = xs[j] - xs[i]
-        dy = ys[j] - ys[i]
-        gap = math.sqrt(dx ** 2 + dy ** 2)
-        overlap = radii[i] + radii[j] - gap
-        if overlap <= 0.0:
-            continue
-        ux, uy = (dx / gap, dy / gap) if gap > 1e-9 else (1.0, 0.0)
-        half = overlap / 2.0
-        xs[i], ys[i] = xs[i] - ux * half, ys[i] - uy * half
-        xs[j], ys[j] = xs[j] + ux * half, ys[j] + uy * half
-        moved[i] = moved[j] = True
-        shift[i] += half
-        shift[j] += half
-        if shift[i] >= shift_limit or shift[j] >= shift_limit:
-            return False
-    return True
 
 
 def robot_physics_from_scenario(scenario: Scenario) -> list[RobotPhysics]:
