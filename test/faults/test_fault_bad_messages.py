@@ -5,7 +5,8 @@ NaN and infinite poses, acks carrying NaN or infinite commands (of two robots, e
 gripper requests naming unknown entities or another robot, ticks carrying an entity list with unknown ids, the
 world's first entity list replayed later (back in time) and stamped far ahead (forward in time), a finite pose
 stamped far ahead, a pose and an ack from a robot that does not exist. No node crashes; each input is ignored
-with a throttled warning, each kind (and each robot's) throttled on its own; every trial completes.
+with a throttled warning, each kind (and each robot's) throttled on its own; every trial completes. Read from
+every robot's pose topic, each topic's bad poses are warned about on their own too.
 
 Foreign but well-formed commands: a steady stream of valid ``cmd_vel`` and gripper requests on
 robot 1's topics, and well-formed acks of robot 1 for ticks other than the current one. They cannot
@@ -192,4 +193,48 @@ def test_injected_bad_messages_are_ignored_with_throttled_warnings_and_the_trial
         assert 1 <= _warnings(final[name], text) <= most, (name, text, _warnings(final[name], text), most)
     # Robot 2's bad acks follow robot 1's in every burst: throttled on their own, they are warned about as often.
     one, two = (_warnings(final["world_sim"], f"/robot_{rid}/step_ack: non-finite command ignored") for rid in (1, 2))
+    assert abs(one - two) <= 1, (one, two)
+
+
+def test_bad_poses_on_two_pose_topics_are_each_warned_about(fault_team, tmp_path):
+    """With the poses read from every /robot_<j>/pose: non-finite poses of robot 1 twenty times a second and of
+    robot 2 twice a second. A robot warns about both topics equally often (within one), because each topic's
+    warnings are throttled on their own; throttled together, robot 1's stream would take nearly every slot."""
+    from geometry_msgs.msg import PoseStamped
+    from social_foraging.nodes import qos
+    scenario, policy = fault_team
+    domain = free_domain()
+    run_dir = tmp_path / "run"
+    probe = Probe(domain)
+    pubs = [probe.node.create_publisher(PoseStamped, f"/robot_{rid}/pose", qos.POSE_STREAM) for rid in (1, 2)]
+    count = {"bursts": 0}
+
+    def burst():
+        bad = PoseStamped()
+        bad.header.frame_id = "map"
+        bad.pose.position.x = math.nan
+        pubs[0].publish(bad)
+        if count["bursts"] % 10 == 0:
+            pubs[1].publish(bad)
+        count["bursts"] += 1
+
+    probe.node.create_timer(INJECT_PERIOD, burst)
+    team = TeamRun(["--scenario", str(scenario), "--policy", str(policy), "--trials", "100000", "--no-record",
+                    "--pose-source", "pose_topics"], run_dir, domain)
+    texts = [f"/robot_{rid}/pose: non-finite or invalid pose ignored" for rid in (1, 2)]
+
+    def log() -> str:
+        path = run_dir / "robot_3.log"
+        return path.read_text() if path.exists() else ""
+
+    try:
+        team.wait_until(lambda: _warnings(log(), texts[0]) >= 4, 60, "robot 3 warning four times about robot 1's poses")
+        os.killpg(team.child.pid, signal.SIGINT)
+        team.wait(timeout=60)
+    finally:
+        probe.close()
+        team.close()
+    final = log()
+    assert "Traceback" not in final
+    one, two = (_warnings(final, text) for text in texts)
     assert abs(one - two) <= 1, (one, two)

@@ -170,8 +170,12 @@ class RobotNode(LeanNode):
         self.entities_sub = None
         self._end_with_the_world(run_over or Future(), silence_timeout, source)
         self.pose_source = pose_source
+        # Each pose topic warns on a logger of its own: rclpy throttles per logger and call site, so one robot's bad
+        # poses would otherwise hide another's.
+        self.pose_logs = {}
         if pose_source == "pose_topics":
             for robot in scenario.robots:
+                self.pose_logs[robot.id] = self.get_logger().get_child(f"pose_{robot.id}")
                 self.create_subscription(PoseStamped, f"/robot_{robot.id}/pose",
                                          lambda msg, rid=robot.id: self._on_pose(rid, msg), qos.POSE_STREAM)
 
@@ -208,10 +212,10 @@ class RobotNode(LeanNode):
     def _on_pose(self, robot_id: int, msg: PoseStamped) -> None:
         pose = pose_from_msg(msg)
         if pose is None:
-            self.get_logger().warning(f"/robot_{robot_id}/pose: non-finite or invalid pose ignored",
-                                      throttle_duration_sec=WARN_PERIOD)
+            self.pose_logs[robot_id].warning(f"/robot_{robot_id}/pose: non-finite or invalid pose ignored",
+                                             throttle_duration_sec=WARN_PERIOD)
             return
-        if self._take_poses(f"/robot_{robot_id}/pose", stamp_ns(msg.header.stamp), {robot_id: pose}):
+        if self._take_pose(robot_id, stamp_ns(msg.header.stamp), pose):
             self._try_compute()
 
     def _take_snapshot(self, tick: Tick) -> bool:
@@ -229,16 +233,17 @@ class RobotNode(LeanNode):
             self._store_poses(tick.stamp_ns, tick.poses)
         return True
 
-    def _take_poses(self, topic: str, stamp: int, poses: dict[int, tuple[float, float, float]]) -> bool:
-        """Keep ``poses`` stamped ``stamp`` unless they lie ahead of the ticks or behind the last ones
-        (False, warned about, throttled)."""
+    def _take_pose(self, robot_id: int, stamp: int, pose: tuple[float, float, float]) -> bool:
+        """Keep robot ``robot_id``'s ``pose`` stamped ``stamp`` unless it lies ahead of the ticks or behind the last
+        one (False, warned about, throttled)."""
+        log, topic = self.pose_logs[robot_id], f"/robot_{robot_id}/pose"
         if self._ahead_of_time(stamp):
-            self.get_logger().warning(f"{topic}: stamp ahead of the sim clock ignored", throttle_duration_sec=WARN_PERIOD)
+            log.warning(f"{topic}: stamp ahead of the sim clock ignored", throttle_duration_sec=WARN_PERIOD)
             return False
-        if any(rid in self.poses and stamp < self.poses[rid][0] for rid in poses):
-            self.get_logger().warning(f"{topic}: stamp older than the last one ignored", throttle_duration_sec=WARN_PERIOD)
+        if robot_id in self.poses and stamp < self.poses[robot_id][0]:
+            log.warning(f"{topic}: stamp older than the last one ignored", throttle_duration_sec=WARN_PERIOD)
             return False
-        self._store_poses(stamp, poses.items())
+        self._store_poses(stamp, ((robot_id, pose),))
         return True
 
     def _store_poses(self, stamp: int, poses) -> None:
