@@ -3,6 +3,8 @@
 from __future__ import annotations
 
 import math
+import subprocess
+import sys
 from pathlib import Path
 
 import numpy as np
@@ -247,3 +249,37 @@ def test_the_velocity_kernel_drives_the_robots_and_leaves_every_other_body_as_it
         motion.robot_velocities(state, np.array([2, 0]), np.array([0.4, 0.3]), np.array([0.2, -0.1]),
                                 np.array([False, True]), out)
         assert out.tolist() == [0.0, 0.0, 0.0, 0.25, -0.5, 0.75, 0.4 * math.cos(-1.0), 0.4 * math.sin(-1.0), 0.2]
+
+
+# In a process of its own: numba loads a kernel's code on its first call with each argument type, once.
+LOADS_ONCE = r"""
+import sys
+import numpy as np
+from social_foraging.core import kernels
+from social_foraging.core.scenario import experiment_placement
+from social_foraging.scenario_file import load_scenario
+from social_foraging.world.physics_world import load_kernels, start_poses, world_from_scenario
+scenario = load_scenario(sys.argv[1])
+fast = kernels.fast()
+def loaded():
+    return {name: list(getattr(fast, name).signatures) for name in ("robot_velocities", "settle_robots")}
+assert not any(loaded().values())
+load_kernels(scenario, 0.05)
+after_load = loaded()
+assert all(after_load.values()), after_load
+world = world_from_scenario(scenario, 0.05)
+world.reset(experiment_placement(scenario, 0), start_poses(scenario))
+for robot in scenario.robots:
+    world.set_command(robot.id, 0.5, 0.3)
+world.step(5.0)
+assert loaded() == after_load, (after_load, loaded())
+"""
+
+
+@pytest.mark.parametrize("name", ["scenario_2", "team_20"])
+def test_loading_the_kernels_leaves_nothing_for_the_first_step_to_load(name):
+    """world_sim loads the substep's kernels as it starts (load_kernels): a real step afterwards, with or
+    without the near-pair filter, finds every kernel's code for its argument types already loaded."""
+    path = SCENARIO_2.with_name(f"{name}.yaml")
+    done = subprocess.run([sys.executable, "-c", LOADS_ONCE, str(path)], capture_output=True, text=True, check=False)
+    assert done.returncode == 0, done.stderr[-2000:]

@@ -54,6 +54,7 @@ from social_foraging.scenario_file import load_scenario_parameter
 from social_foraging.shutdown import bounded_teardown
 from social_foraging.view.palette import AFFILIATION_COLORS, ENTITY_COLORS, NO_ROLE_COLOR, STOPPED_COLOR
 from social_foraging.world.entity_view import CARRIED
+from social_foraging.world.physics_world import load_kernels
 from social_foraging.world.sequencer import TickFrame, TrialEventFrame, WorldSequencer
 
 WARN_PERIOD = 2.0   # s between repeats of the same warning
@@ -114,6 +115,7 @@ class WorldSim(LeanNode):
                                         self.control_period, self.physics_dt, self.trial_timeout,
                                         self.entities_period, self.max_angular_speed)
         self.world = self.sequencer.world
+        load_kernels(self.scenario, self.physics_dt)
         self.affiliation = {r.id: r.affiliation for r in self.scenario.robots}
 
         self.clock_pub = self.create_publisher(ClockMsg, "/clock", qos.CLOCK)

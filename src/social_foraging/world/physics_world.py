@@ -48,7 +48,8 @@ _lib = pymunk._chipmunk.lib
 _body_position = _lib.cpBodyGetPosition
 _body_angle = _lib.cpBodyGetAngle
 _set_body_position = _lib.cpBodySetPosition
-# What a substep reads and writes of every body in one call each (pymunk.batch, rows as core.robot_motion's).
+# What a substep reads and writes of every body in one call each (pymunk.batch, rows as core.robot_motion's;
+# pymunk calls the module experimental, hence the pinned version and the tests of the substep's outcome).
 _FIELDS = pymunk.batch.BodyFields
 _STATE_FIELDS = _FIELDS.BODY_ID | _FIELDS.POSITION | _FIELDS.ANGLE | _FIELDS.VELOCITY | _FIELDS.ANGULAR_VELOCITY
 _POSITION_FIELDS = _FIELDS.POSITION
@@ -705,3 +706,10 @@ def world_from_scenario(scenario: Scenario, physics_dt: float, max_angular_speed
     """A PhysicsWorld with the scenario's field and robots (entities come with ``reset``)."""
     return PhysicsWorld(field_geometry_from_scenario(scenario), robot_physics_from_scenario(scenario), physics_dt,
                         max_angular_speed)
+
+
+def load_kernels(scenario: Scenario, physics_dt: float) -> None:
+    """Load the substep's compiled kernels into this process now, by stepping a throwaway world of the
+    scenario once: a process's first numba call loads its runtime and code (0.8 s of CPU in world_sim),
+    which a node pays while it starts rather than in its first tick."""
+    world_from_scenario(scenario, physics_dt).step(physics_dt)
