@@ -99,6 +99,11 @@ class TakingSpinner:
     message; that was half of the recorder's CPU (docs/benchmarks.md). Node guards and waitables are not
     served (a LeanNode has none).
 
+    The entities' handles are held from one wake-up to the next, and taken again only when the node's
+    entities change (the recorder subscribes as it discovers topics): taking and releasing a hundred
+    handles per wake-up was half of its cost at 50 robots. A destroyed entity's handle is therefore
+    released at the next wake-up, or when the spinning ends (``close``).
+
     ``gather_s`` > 0: before each wait, sleep that long, so that one wake-up serves every message that
     arrived meanwhile instead of a wake-up per message. The messages wait in their readers' queues (DDS
     acknowledges them on receipt), so none is lost while the queues hold ``gather_s`` of traffic."""
@@ -108,57 +113,64 @@ class TakingSpinner:
         self._context = node.context
         self._gather_s = gather_s
         self._take_serialized = _SerializedTake()
+        self._held = _HeldEntities((), (), ())
 
     def spin(self) -> None:
         """Serve the node until a stop signal (``spin.init_rclpy``) or its context shuts down;
         ExternalShutdownException then, as rclpy's spin."""
         begin_serving()
-        while self._context.ok() and not stop_requested():
-            if self._gather_s > 0:
-                time.sleep(self._gather_s)
-            self.spin_once()
+        try:
+            while self._context.ok() and not stop_requested():
+                if self._gather_s > 0:
+                    time.sleep(self._gather_s)
+                self.spin_once()
+        finally:
+            self.close()
         raise ExternalShutdownException()
 
     def spin_once(self) -> None:
-        """One wait (at most WAIT_S) and everything it found ready."""
-        subscriptions, timers, services = (list(entities) for entities in (
-            self._node.subscriptions, self._node.timers, self._node.services))
+        """One wait (at most WAIT_S) and everything it found ready; the handles stay held (``close``)."""
         try:
-            ready = self._wait(subscriptions, timers, services)
+            held = self._entities()
+            ready = held.wait(self._context)
         except (InvalidHandle, RuntimeError):
             if self._context.ok():      # not a shutdown meanwhile (an entity destroyed or rcl failing)
                 raise
             return
         if not self._context.ok():
             return
-        for timer in timers:
-            if timer.handle.pointer in ready["timer"] and self._take(timer, _call_timer):
+        for pointer in ready["timer"]:
+            timer = held.timers[pointer]
+            if self._take(timer, _call_timer):
                 timer.callback()
-        for sub in subscriptions:
-            if sub.handle.pointer in ready["subscription"]:
-                for message in self._take(sub, self._drain if sub.raw else _take_one) or ():
-                    sub.callback(*message)
-        for service in services:
-            if service.handle.pointer in ready["service"]:
-                taken = self._take(service, lambda s: s.handle.service_take_request(s.srv_type.Request))
-                if taken is not None and taken[1] is not None:
-                    service.send_response(service.callback(taken[0], service.srv_type.Response()), taken[1])
+        for pointer in ready["subscription"]:
+            sub = held.subscriptions[pointer]
+            for message in self._take(sub, self._drain if sub.raw else _take_one) or ():
+                sub.callback(*message)
+        for pointer in ready["service"]:
+            service = held.services[pointer]
+            taken = self._take(service, lambda s: s.handle.service_take_request(s.srv_type.Request))
+            if taken is not None and taken[1] is not None:
+                service.send_response(service.callback(taken[0], service.srv_type.Response()), taken[1])
 
-    def _wait(self, subscriptions, timers, services) -> dict[str, set[int]]:
-        """Wait (at most WAIT_S) on one wait set of the entities; the pointers of those ready, per kind."""
-        with ExitStack() as handles:
-            for entity in (*subscriptions, *timers, *services):
-                handles.enter_context(entity.handle)
-            handles.enter_context(self._context.handle)
-            wait_set = _rclpy.WaitSet(len(subscriptions), 0, len(timers), 0, len(services), 0, self._context.handle)
-            for sub in subscriptions:
-                wait_set.add_subscription(sub.handle)
-            for timer in timers:
-                wait_set.add_timer(timer.handle)
-            for service in services:
-                wait_set.add_service(service.handle)
-            wait_set.wait(round(WAIT_S * 1e9))
-            return {kind: set(wait_set.get_ready_entities(kind)) for kind in ("subscription", "timer", "service")}
+    def _entities(self) -> _HeldEntities:
+        """The node's entities with their handles held, taken again if they changed since the last wake-up."""
+        node = self._node
+        now = (tuple(node.subscriptions), tuple(node.timers), tuple(node.services))
+        if now != self._held.key:
+            self._held.release()
+            self._held = _HeldEntities(*now)
+            try:
+                self._held.hold(self._context)
+            except InvalidHandle:
+                self._held.release()
+                self._held = _HeldEntities((), (), ())     # taken again at the next wake-up
+                raise
+        return self._held
+
+    def close(self) -> None:
+        """Let go of the handles held between wake-ups (``spin`` does as it ends)."""
+        self._held.release()
 
     @staticmethod
     def _take(entity, take):
@@ -177,6 +189,43 @@ class TakingSpinner:
                 break
             taken.append(message)
         return taken
+
+
+class _HeldEntities:
+    """One set of a node's subscriptions, timers and services, each found by its handle's pointer (as a wait
+    set reports the ready ones), with their handles (and the context's) held while the set is in use."""
+
+    def __init__(self, subscriptions: tuple, timers: tuple, services: tuple) -> None:
+        self.key = (subscriptions, timers, services)
+        self.subscriptions: dict[int, object] = {}
+        self.timers: dict[int, object] = {}
+        self.services: dict[int, object] = {}
+        self._stack = ExitStack()
+
+    def hold(self, context) -> None:
+        """Hold every handle (one destroyed meanwhile raises InvalidHandle, as a wait on it would)."""
+        for by_pointer, entities in zip((self.subscriptions, self.timers, self.services), self.key):
+            for entity in entities:
+                self._stack.enter_context(entity.handle)
+                by_pointer[entity.handle.pointer] = entity
+        self._stack.enter_context(context.handle)
+
+    def release(self) -> None:
+        """Let go of the handles (a destroyed entity's handle is destroyed now)."""
+        self._stack.close()
+
+    def wait(self, context) -> dict[str, list[int]]:
+        """Wait (at most WAIT_S) on one wait set of the entities; the pointers of those ready, per kind."""
+        subscriptions, timers, services = self.key
+        wait_set = _rclpy.WaitSet(len(subscriptions), 0, len(timers), 0, len(services), 0, context.handle)
+        for sub in subscriptions:
+            wait_set.add_subscription(sub.handle)
+        for timer in timers:
+            wait_set.add_timer(timer.handle)
+        for service in services:
+            wait_set.add_service(service.handle)
+        wait_set.wait(round(WAIT_S * 1e9))
+        return {kind: wait_set.get_ready_entities(kind) for kind in ("subscription", "timer", "service")}
 
 
 def _call_timer(timer) -> bool:
