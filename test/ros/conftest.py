@@ -17,3 +17,14 @@ def domain():
     claim = DomainClaim()
     yield claim.domain
     claim.release()
+
+
+@pytest.fixture()
+def context(domain, monkeypatch):
+    """An rclpy context of its own on the test's domain, this host only, shut down after the test."""
+    import rclpy
+    monkeypatch.setenv("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
+    ctx = rclpy.Context()
+    rclpy.init(context=ctx, domain_id=domain)
+    yield ctx
+    rclpy.try_shutdown(context=ctx)

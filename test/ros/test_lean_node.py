@@ -2,8 +2,6 @@
 
 from __future__ import annotations
 
-import os
-
 import pytest
 
 rclpy = pytest.importorskip("rclpy")
@@ -14,20 +12,6 @@ from rclpy.parameter import Parameter  # noqa: E402
 
 from social_foraging.nodes import qos  # noqa: E402
 from social_foraging.nodes.lean_node import QOS_EVENTS_ENV, LeanNode  # noqa: E402
-from ros_domains import DomainClaim  # noqa: E402
-
-
-@pytest.fixture
-def context():
-    claim = DomainClaim()
-    os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
-    ctx = rclpy.Context()
-    rclpy.init(context=ctx, domain_id=claim.domain)
-    try:
-        yield ctx
-    finally:
-        rclpy.try_shutdown(context=ctx)
-        claim.release()
 
 
 def _node_with_endpoints(context, name: str) -> LeanNode:

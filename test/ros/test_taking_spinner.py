@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import os
 import time
 
 import pytest
@@ -14,24 +13,10 @@ from std_msgs.msg import String  # noqa: E402
 
 from social_foraging.nodes.lean_node import LeanNode  # noqa: E402
 from social_foraging.nodes.raw_take import TakingSpinner  # noqa: E402
-from ros_domains import DomainClaim  # noqa: E402
 
 # Late joiners get what was published before they matched, so no step depends on discovery's timing.
 KEPT = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.TRANSIENT_LOCAL)
 DEADLINE_S = 20.0
-
-
-@pytest.fixture
-def context():
-    claim = DomainClaim()
-    os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
-    ctx = rclpy.Context()
-    rclpy.init(context=ctx, domain_id=claim.domain)
-    try:
-        yield ctx
-    finally:
-        rclpy.try_shutdown(context=ctx)
-        claim.release()
 
 
 def _serve_until(spinner: TakingSpinner, done) -> None:
