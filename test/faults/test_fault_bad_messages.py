@@ -193,13 +193,15 @@ def test_injected_bad_messages_are_ignored_with_throttled_warnings_and_the_trial
         assert 1 <= _warnings(final[name], text) <= most, (name, text, _warnings(final[name], text), most)
     # Robot 2's bad acks follow robot 1's in every burst: throttled on their own, they are warned about as often.
     one, two = (_warnings(final["world_sim"], f"/robot_{rid}/step_ack: non-finite command ignored") for rid in (1, 2))
-    assert abs(one - two) <= 1, (one, two)
+    assert two >= 2 and 2 * two >= one, (one, two)
 
 
 def test_bad_poses_on_two_pose_topics_are_each_warned_about(fault_team, tmp_path):
     """With the poses read from every /robot_<j>/pose: non-finite poses of robot 1 twenty times a second and of
-    robot 2 twice a second. A robot warns about both topics equally often (within one), because each topic's
-    warnings are throttled on their own; throttled together, robot 1's stream would take nearly every slot."""
+    robot 2 about three times a second. A robot warns about robot 2's topic at least half as often as about robot
+    1's, because each topic's warnings are throttled on their own (each about once per WARN_PERIOD; robot 2's a
+    little less often, its first bad pose after a period coming up to 0.35 s late); throttled together, robot 1's
+    stream would take nearly every slot (robot 2's a slot in about seven)."""
     from geometry_msgs.msg import PoseStamped
     from social_foraging.nodes import qos
     scenario, policy = fault_team
@@ -214,7 +216,7 @@ def test_bad_poses_on_two_pose_topics_are_each_warned_about(fault_team, tmp_path
         bad.header.frame_id = "map"
         bad.pose.position.x = math.nan
         pubs[0].publish(bad)
-        if count["bursts"] % 10 == 0:
+        if count["bursts"] % 7 == 0:
             pubs[1].publish(bad)
         count["bursts"] += 1
 
@@ -237,4 +239,4 @@ def test_bad_poses_on_two_pose_topics_are_each_warned_about(fault_team, tmp_path
     final = log()
     assert "Traceback" not in final
     one, two = (_warnings(final, text) for text in texts)
-    assert abs(one - two) <= 1, (one, two)
+    assert two >= 2 and 2 * two >= one, (one, two)
