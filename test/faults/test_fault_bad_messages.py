@@ -193,7 +193,7 @@ def test_injected_bad_messages_are_ignored_with_throttled_warnings_and_the_trial
         assert 1 <= _warnings(final[name], text) <= most, (name, text, _warnings(final[name], text), most)
     # Robot 2's bad acks follow robot 1's in every burst: throttled on their own, they are warned about as often.
     one, two = (_warnings(final["world_sim"], f"/robot_{rid}/step_ack: non-finite command ignored") for rid in (1, 2))
-    assert two >= 2 and 2 * two >= one, (one, two)
+    assert abs(one - two) <= 1, (one, two)
 
 
 def test_bad_poses_on_two_pose_topics_are_each_warned_about(fault_team, tmp_path):
