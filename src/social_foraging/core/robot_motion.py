@@ -18,7 +18,7 @@ import math
 
 import numpy as np
 
-KERNELS = ("robot_velocities", "settle_robots", "separate_pairs")
+KERNELS = ("robot_velocities", "settle_robots", "take_positions", "separate_pairs")
 
 STATE_WIDTH = 6          # a body's row in the state batch: x, y, angle, vx, vy, angular velocity
 POSITION_WIDTH = 2       # in the position batch: x, y
@@ -46,6 +46,15 @@ def robot_velocities(state: np.ndarray, rows: np.ndarray, linear: np.ndarray, an
             out[VELOCITY_WIDTH * r] = linear[i] * math.cos(heading)
             out[VELOCITY_WIDTH * r + 1] = linear[i] * math.sin(heading)
             out[VELOCITY_WIDTH * r + 2] = angular[i]
+
+
+def take_positions(after: np.ndarray, rows: np.ndarray, xs: np.ndarray, ys: np.ndarray, moved: np.ndarray) -> None:
+    """Each robot's position in the batch ``after`` (POSITION_WIDTH per body, robot i at row ``rows[i]``) into
+    ``xs``, ``ys``, none of them ``moved``."""
+    for i in range(len(rows)):
+        xs[i] = after[POSITION_WIDTH * rows[i]]
+        ys[i] = after[POSITION_WIDTH * rows[i] + 1]
+        moved[i] = False
 
 
 def separate_pairs(xs: np.ndarray, ys: np.ndarray, radii: np.ndarray, moved: np.ndarray, first: np.ndarray,
@@ -98,10 +107,7 @@ def settle_robots(after: np.ndarray, before: np.ndarray, rows: np.ndarray, radii
     ``half_w``, ``half_h``. The distance is the body's actual displacement, so pushes by others count.
     """
     n = len(rows)
-    for i in range(n):
-        xs[i] = after[POSITION_WIDTH * rows[i]]
-        ys[i] = after[POSITION_WIDTH * rows[i] + 1]
-        moved[i] = False
+    take_positions(after, rows, xs, ys, moved)
     every = np.ones(len(first), dtype=np.bool_)
     if margin > 0.0:
         near = np.empty(len(first), dtype=np.bool_)
@@ -110,10 +116,7 @@ def settle_robots(after: np.ndarray, before: np.ndarray, rows: np.ndarray, radii
             dy = ys[second[k]] - ys[first[k]]
             near[k] = dx * dx + dy * dy < reach_squared[k]
         if not separate_pairs(xs, ys, radii, moved, first, second, near, margin / 4.0, two):
-            for i in range(n):
-                xs[i] = after[POSITION_WIDTH * rows[i]]
-                ys[i] = after[POSITION_WIDTH * rows[i] + 1]
-                moved[i] = False
+            take_positions(after, rows, xs, ys, moved)
             separate_pairs(xs, ys, radii, moved, first, second, every, math.inf, two)
     else:
         separate_pairs(xs, ys, radii, moved, first, second, every, math.inf, two)
