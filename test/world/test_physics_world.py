@@ -254,7 +254,6 @@ def test_the_velocity_kernel_drives_the_robots_and_leaves_every_other_body_as_it
 # In a process of its own: numba loads a kernel's code on its first call with each argument type, once.
 LOADS_ONCE = r"""
 import sys
-import numpy as np
 from social_foraging.core import kernels
 from social_foraging.core.scenario import experiment_placement
 from social_foraging.scenario_file import load_scenario
