@@ -128,6 +128,21 @@ if [ "$(cat "$IF_STAMP" 2>/dev/null)" != "$IF_HASH" ] || ! "$VPY" -c 'import soc
     || die "the interfaces were built but do not import (full log: $LOG)"
   echo "$IF_HASH" > "$IF_STAMP"
 fi
+# --- Byte-code for every module the nodes import ---------------------------------------------
+# uv writes no byte-code, and the ros-jazzy-* wheels ship .pyc files stamped with the wheel builder's source
+# times, which the copied sources no longer match. Under PYTHONDONTWRITEBYTECODE=1 every node process then
+# compiled about 300 modules again at each start (1.2 s of CPU each: a 5-robot team's start-up took twice as long).
+# compileall skips every module whose .pyc is current, so the step costs a fraction of a second when nothing changed.
+PYC_STAMP="$VENV/.stamp-bytecode"
+PYC_HASH="$(digest "$REQ_STAMP" "$IF_STAMP")"
+if [ "$(cat "$PYC_STAMP" 2>/dev/null)" != "$PYC_HASH" ]; then
+  say "compiling the environment's Python modules to byte-code (first time: about 15 s)"
+  "$VPY" -m compileall -q -j 0 "$("$VPY" -c 'import sysconfig; print(sysconfig.get_paths()["purelib"])')" \
+    || die "byte-compiling the environment failed (see the errors above)"
+  echo "$PYC_HASH" > "$PYC_STAMP"
+fi
+"$VPY" -m compileall -q -j 0 "$ROOT/src" || die "byte-compiling src/ failed (see the errors above)"
+
 # --- The JavaScript MCAP readers of the bag tests (test/bag/js, pinned by its package-lock.json) ----
 # Only where node and npm exist; elsewhere those tests skip, naming what is missing.
 JS_DIR="$ROOT/test/bag/js"
