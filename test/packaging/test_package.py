@@ -5,10 +5,12 @@ from __future__ import annotations
 
 import ast
 import importlib.metadata
+import os
 import pathlib
 import re
 import subprocess
 import sys
+import sysconfig
 import tomllib
 
 import pytest
@@ -97,6 +99,29 @@ def test_make_setup_installs_the_executables_and_the_ament_index_entry_into_the_
         text = executable.read_text()
         assert executable.stat().st_mode & 0o111 and text.startswith(f"#!{sys.executable}")
         assert f"from social_foraging.nodes.{name} import main" in text
+
+
+def test_make_setup_leaves_no_module_of_the_venv_for_a_node_process_to_compile():
+    """Under PYTHONDONTWRITEBYTECODE=1 a module without a current .pyc is compiled again in every process that
+    imports it: the ROS wheels' own .pyc files name their builder's source times, so each node recompiled
+    about 300 modules at start until the set-up compiled them."""
+    if not (pathlib.Path(sys.prefix) / "share" / "ament_index").is_dir():
+        pytest.skip("not in the set-up's .venv")
+    probe = ("import sys, importlib._bootstrap_external as external\n"
+             "compiled = []\noriginal = external.SourceLoader.source_to_code\n"
+             "def counting(self, data, path, *rest, **named):\n"
+             "    compiled.append(path)\n    return original(self, data, path, *rest, **named)\n"
+             "external.SourceLoader.source_to_code = counting\n"
+             "import social_foraging.nodes.robot, social_foraging.nodes.world_sim, social_foraging.nodes.recorder\n"
+             "from social_foraging.scenario_file import load_scenario\n"
+             "from social_foraging.world.physics_world import load_kernels\n"
+             "from social_foraging.resources import shipped_scenario\n"
+             "load_kernels(load_scenario(shipped_scenario('scenario_2')), 0.05)\n"
+             "print(repr(compiled))")
+    done = subprocess.run([sys.executable, "-c", probe], capture_output=True, text=True, check=True,
+                          env={**os.environ, "PYTHONDONTWRITEBYTECODE": "1"})
+    venv = sysconfig.get_paths()["purelib"]
+    assert [path for path in ast.literal_eval(done.stdout.strip().splitlines()[-1]) if path.startswith(venv)] == []
 
 
 def _calls(tree: ast.AST, name: str) -> list[ast.Call]:
