@@ -10,7 +10,7 @@ import pytest
 
 from social_foraging.core.policy_table import tables_from_result
 from social_foraging.core.trainer import Condition, run_experiment
-from social_foraging.team.in_process import observation, run_local_team
+from social_foraging.team.in_process import drive_team, observation, run_local_team
 from social_foraging.robot.agent import RobotAgent
 from social_foraging.core.scenario import experiment_placement
 from social_foraging.scenario_file import load_scenario
@@ -99,3 +99,41 @@ def test_parking_slots_leave_room_for_a_carrier_to_reach_home(name):
     assert field.home_radius + 1.0 <= radius <= min(field.width, field.height) / 2.0 - widest
     gap = 2.0 * radius * np.sin(np.pi / scenario.n_robots) - widest       # chord between neighbours, minus a robot
     assert scenario.n_robots == 1 or gap >= 2.0 * widest * 0.99, (name, radius, gap)
+
+
+class _AlwaysDeciding(RobotAgent):
+    """An agent that works out the whole decision at every idle tick, as before ``_no_role_possible``."""
+
+    def _no_role_possible(self, obs, view) -> bool:
+        return False
+
+
+class _CountingSkips(RobotAgent):
+    """An agent that counts the decisions it skipped."""
+
+    skips = 0
+
+    def _no_role_possible(self, obs, view) -> bool:
+        found = super()._no_role_possible(obs, view)
+        _CountingSkips.skips += found
+        return found
+
+
+def test_an_idle_robot_that_skips_a_decision_with_no_role_possible_acts_as_one_that_decides(scenario_2):
+    """Two whole trials of exploring agents, command by command: the end of a trial leaves robots that can pick
+    only singles beside clusters (a skip that ignored the clusters made them park instead)."""
+    scenario = scenario_2
+    placement = experiment_placement(scenario, 5)
+
+    def outputs(kind):
+        agents = {robot.id: kind(scenario, robot.id, np.random.default_rng([5, robot.id]), CONDITION, learn=False)
+                  for robot in scenario.robots}
+        ticks = []
+        drive_team(WorldSequencer(scenario, placement, 2), agents, None,
+                   observer=lambda frame, out: ticks.append(
+                       [(rid, o.linear, o.angular, o.gripper, o.roles, o.actions) for rid, o in sorted(out.items())]))
+        return ticks, {rid: vars(a.tally) for rid, a in agents.items()}
+
+    _CountingSkips.skips = 0
+    assert outputs(_CountingSkips) == outputs(_AlwaysDeciding)
+    assert _CountingSkips.skips > 0      # robots met lists with nothing they could do: the shortcut was taken

@@ -36,7 +36,7 @@ from social_foraging.core.scenario import ROLE_NAMES, Scenario
 from social_foraging.core.social_structure import build_social_structure
 from social_foraging.core.trainer import Condition, q_floor
 from social_foraging.memo import last_call
-from social_foraging.robot.go_to_goal import ControllerGains, Neighbour, go_to_goal, turn_to, wrap_angle
+from social_foraging.robot.go_to_goal import ControllerGains, Neighbour, arrived, go_to_goal, turn_to, wrap_angle
 from social_foraging.robot.sensor import SEARCH_MARGIN, EntityArrays, Sensor, entity_arrays
 from social_foraging.world.entity_view import CLUSTERED, DELIVERED, GRIP_MARGIN, SINGLE, EntityView
 
@@ -46,6 +46,7 @@ STRAIGHT_TOLERANCE = 0.3                              # rad between displacement
 # a gap of two diameters lets a carrier through. Closer slots fence home in once most robots are idle
 # (at 50 robots on a ring 1 m outside the disc the gaps were a quarter of a diameter: carriers never got in).
 PARK_SPACING_DIAMETERS = 3.0
+PARK_STOP = 0.1                                       # m from its slot at which a robot counts as parked
 STARTED, COMPLETED, ABORTED = 0, 1, 2                 # ActionState status constants
 _NO_HEADINGS = np.zeros((0, 5))                       # the rows of no robot approaching (``RobotAgent._approaching``)
 
@@ -238,6 +239,7 @@ class RobotAgent:
                                            key=lambda rid: (int(self.structure.rank[rid - 1]), rid)))
         self._hits = np.zeros((2, scenario.n_robots), dtype=np.int64)    # headings_for's output, reused
         self._active_p2: tuple[tuple[int, ...] | None, int] = (None, 0)   # (active ids, how many are P2)
+        self._roles_possible: tuple | None = None     # (entity view, active ids, whether a role can be available)
         self.radius_of = [0.0] + [scenario.robot_types[r.type].radius for r in scenario.robots]   # by robot id
         social = self.condition.social
         leader = int(self.structure.leader[self.index]) if social else -1
@@ -422,10 +424,7 @@ class RobotAgent:
         # count_nonzero: the same counts as sum() on the masks, without its reduction machinery.
         singles = int(np.count_nonzero(single_raw))
         clusters = int(np.count_nonzero(view.state == CLUSTERED)) // 2
-        if self._active_p2[0] != obs.active_ids:     # the active robots change only when one stops
-            robots = self.scenario.robots
-            self._active_p2 = (obs.active_ids, sum(1 for rid in obs.active_ids if robots[rid - 1].type == "P2"))
-        p2 = self._active_p2[1]
+        p2 = self._active_p2_count(obs.active_ids)
         s_p1 = len(obs.active_ids) - p2
         state_index = build_abstract_state(self.encoding, singles, clusters, p2, s_p1, mu)
         single_ok = single_raw & ~filtered
@@ -435,6 +434,28 @@ class RobotAgent:
                                            int(np.count_nonzero(cluster_ok)), p2 > 0)
         return (state_index, mask, roles, single_raw, cluster_raw, single_ok, cluster_ok,
                 bool(filtered.any()), (singles, clusters, p2, s_p1, mu))
+
+    def _active_p2_count(self, active_ids: tuple[int, ...]) -> int:
+        """How many of the active robots are of type P2 (worked out again only when a robot stops)."""
+        if self._active_p2[0] != active_ids:
+            robots = self.scenario.robots
+            self._active_p2 = (active_ids, sum(1 for rid in active_ids if robots[rid - 1].type == "P2"))
+        return self._active_p2[1]
+
+    def _no_role_possible(self, obs: Observation, view: EntityArrays) -> bool:
+        """Whether no role is available whatever the superiors head for: the masks of ``decision_inputs`` on the
+        unfiltered targets are empty. Filtering only takes targets away, and an action needs at least so many
+        of them, so then the filtered masks are empty too. Worked out once per entity list and active set: an
+        idle robot asks every tick (at 50 robots four asks in five found nothing to do)."""
+        known = self._roles_possible
+        if known is None or known[0] is not view or known[1] != obs.active_ids:
+            singles = int(np.count_nonzero(view.state == SINGLE))
+            clusters = int(np.count_nonzero((view.state == CLUSTERED)
+                                            & (np.arange(len(view.ids)) < view.partner_index)))
+            roles = available_actions(self.static_mask, singles, clusters,
+                                      self._active_p2_count(obs.active_ids) > 0)[1]
+            known = self._roles_possible = (view, obs.active_ids, bool(roles.any()))
+        return not known[2]
 
     # -- the tick ----------------------------------------------------------------------------
     def sense(self, obs: Observation) -> Observation:
@@ -540,6 +561,8 @@ class RobotAgent:
     # -- choosing ----------------------------------------------------------------------------
     def _choose(self, obs: Observation, view: EntityArrays, out: StepOutput) -> bool:
         """Learn from the ended episode and start the next action; True when there is none and the robot searches."""
+        if self.pending is None and self.sensor is None and self._no_role_possible(obs, view):
+            return False      # what decision_inputs would find (no roles, and no sensor to search with)
         inputs = self.decision_inputs(obs, view)
         state_index, mask, roles = inputs[0], inputs[1], inputs[2]
         if self.pending is not None:
@@ -682,10 +705,10 @@ class RobotAgent:
         return False
 
     def _steer(self, obs: Observation, view: EntityArrays, out: StepOutput) -> None:
-        """Command for the running action's phase (and the gripper requests that start a phase)."""
+        """Command for the running action's phase (and the gripper requests that start a phase). The other robots
+        are worked out only for a drive: a robot gripping, releasing, pushing or arriving reads none of them."""
         action = self.current
         x, y, yaw = obs.poses[self.robot_id]
-        others = self._neighbours(obs)
         index = view.row_of
         ks = [index[eid] for eid in action.targets]
         home = self.scenario.field
@@ -702,7 +725,7 @@ class RobotAgent:
                 action.deadline = obs.now + self.kind.grip_time + 3.0 * self.gains.control_period
                 return
             out.linear, out.angular = go_to_goal(x, y, yaw, self.kind.radius, tx, ty, stop, self.kind.speed,
-                                                 others, self.gains)
+                                                 self._neighbours(obs), self.gains)
         elif action.phase == "to_home":
             # Release as soon as the robot stands inside the home disc (the trainer carries to its rim).
             stop = home.home_radius - 0.1
@@ -712,7 +735,7 @@ class RobotAgent:
                 action.deadline = obs.now + self.kind.release_time + 3.0 * self.gains.control_period
                 return
             out.linear, out.angular = go_to_goal(x, y, yaw, self.kind.radius, home.home_x, home.home_y, stop,
-                                                 self.kind.carry_speed, others, self.gains)
+                                                 self.kind.carry_speed, self._neighbours(obs), self.gains)
         elif action.phase == "to_sweep_start":
             (ax, ay), (bx, by) = view.xy[ks[0]], view.xy[ks[1]]
             norm = math.hypot(bx - ax, by - ay) or 1.0
@@ -731,7 +754,7 @@ class RobotAgent:
                                        + 2.0 * self._push_distance(view, ks) / self.kind.sweep_speed)
                 return
             out.linear, out.angular = go_to_goal(x, y, yaw, self.kind.radius, sx, sy, 0.05, self.kind.speed,
-                                                 others, self.gains)
+                                                 self._neighbours(obs), self.gains)
         elif action.phase == "pushing":
             bx, by = view.xy[ks[1]]
             out.linear, out.angular = go_to_goal(x, y, yaw, self.kind.radius, bx, by, 0.0, self.kind.sweep_speed,
@@ -758,10 +781,12 @@ class RobotAgent:
         f = self.scenario.field
         angle = 2.0 * math.pi * self.index / self.scenario.n_robots
         ring = self.park_radius
-        others = self._neighbours(obs)
-        out.linear, out.angular = go_to_goal(x, y, yaw, self.kind.radius, f.home_x + ring * math.cos(angle),
-                                             f.home_y + ring * math.sin(angle), 0.1, self.kind.speed, others,
-                                             self.gains)
+        slot_x, slot_y = f.home_x + ring * math.cos(angle), f.home_y + ring * math.sin(angle)
+        if arrived(x, y, slot_x, slot_y, PARK_STOP):     # parked (most idle robots, every tick): go_to_goal's
+            out.linear, out.angular = 0.0, 0.0           # (0, 0), without working out the neighbours it would not read
+            return
+        out.linear, out.angular = go_to_goal(x, y, yaw, self.kind.radius, slot_x, slot_y, PARK_STOP, self.kind.speed,
+                                             self._neighbours(obs), self.gains)
 
     # -- ending an episode -------------------------------------------------------------------
     def _end(self, obs: Observation, out: StepOutput, status: int, by_rank: bool = False) -> None:

@@ -44,6 +44,12 @@ def wrap_angle(angle: float) -> float:
     return math.atan2(math.sin(angle), math.cos(angle))
 
 
+def arrived(x: float, y: float, goal_x: float, goal_y: float, stop_distance: float) -> bool:
+    """Whether the robot at (x, y) stands within ``stop_distance`` of the goal: ``go_to_goal`` then commands
+    (0, 0) and reads none of the other robots, which a caller need not work out."""
+    return math.hypot(goal_x - x, goal_y - y) <= stop_distance
+
+
 def go_to_goal(x: float, y: float, yaw: float, radius: float, goal_x: float, goal_y: float, stop_distance: float,
                speed_limit: float, others: list[Neighbour], gains: ControllerGains) -> tuple[float, float]:
     """(linear, angular) command that brings the robot within ``stop_distance`` of the goal.
@@ -51,10 +57,10 @@ def go_to_goal(x: float, y: float, yaw: float, radius: float, goal_x: float, goa
     Linear speed falls with the heading error (turning in place beyond 90 degrees) and is cut so that
     one control period never carries the robot past the stop distance.
     """
+    if arrived(x, y, goal_x, goal_y, stop_distance):
+        return 0.0, 0.0
     dx, dy = goal_x - x, goal_y - y
     distance = math.hypot(dx, dy)
-    if distance <= stop_distance:
-        return 0.0, 0.0
     goal_heading = math.atan2(dy, dx)
     deflection = 0.0
     wait = False
