@@ -80,7 +80,10 @@ def _midpoint(xy: np.ndarray, ks: list[int]) -> tuple[float, float, float]:
     """The mean position of the entities at rows ``ks`` of ``xy`` and the largest distance from it to one of them.
 
     numpy's own arithmetic (a left-to-right sum, then C's hypot) on Python floats: for the one or two targets of an
-    action, the array calls cost several times the sums."""
+    action, the array calls cost several times the sums. One target is its own midpoint, at a distance of 0."""
+    if len(ks) == 1:
+        tx, ty = xy[ks[0]].tolist()
+        return tx, ty, 0.0
     points = [xy[k].tolist() for k in ks]
     tx, ty = points[0]
     for px, py in points[1:]:

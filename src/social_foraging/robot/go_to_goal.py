@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import NamedTuple
 
 
 ARRIVAL_MARGIN = 0.02   # m
@@ -29,9 +30,9 @@ class ControllerGains:
     control_period: float = 0.25     # s between commands: speed is cut so one tick never overshoots
 
 
-@dataclass(frozen=True)
-class Neighbour:
-    """Another robot as the controller sees it."""
+class Neighbour(NamedTuple):
+    """Another robot as the controller sees it (a named tuple: a robot builds a few every tick, and a frozen
+    dataclass took 2.5 times as long to build)."""
 
     x: float
     y: float
