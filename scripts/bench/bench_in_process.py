@@ -86,6 +86,10 @@ def unpack(revision: str, into: Path) -> Path:
     if archive.returncode != 0:
         raise InputError("--a", revision, archive.stderr.decode(errors="replace").strip() or "not a revision")
     subprocess.run(["tar", "-x", "-C", str(into)], input=archive.stdout, check=True)
+    # Byte-compiled like this checkout's src/ (the set-up compiles it): under PYTHONDONTWRITEBYTECODE an unpacked
+    # tree was compiled from source in every process, and at 5 robots that alone gave it about 9 % more ticks per
+    # CPU s than the same code loaded from .pyc files (docs/benchmarks.md).
+    subprocess.run([sys.executable, "-m", "compileall", "-q", str(into / "src")], check=True, stdout=subprocess.DEVNULL)
     return into
 
 
