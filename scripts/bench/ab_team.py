@@ -37,6 +37,9 @@ def _checkout(commit: str, into: Path) -> Path:
         raise InputError("command line", "--a/--b", f"not a commit: {commit}")
     subprocess.run(["git", "-C", str(ROOT), "worktree", "add", "--detach", "-q", str(into), found.stdout.strip()],
                    check=True)
+    # Byte-compiled as the working tree is by the set-up: under PYTHONDONTWRITEBYTECODE a bare checkout is compiled
+    # from source by every node process, which moves its start-up and, in short runs, its speed.
+    subprocess.run([sys.executable, "-m", "compileall", "-q", str(into / "src")], check=True, stdout=subprocess.DEVNULL)
     return into / "src"
 
 
