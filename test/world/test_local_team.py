@@ -10,13 +10,14 @@ import pytest
 
 from social_foraging.core.policy_table import tables_from_result
 from social_foraging.core.trainer import Condition, run_experiment
-from social_foraging.team.in_process import drive_team, observation, run_local_team
+from social_foraging.team.in_process import observation, run_local_team
 from social_foraging.robot.agent import RobotAgent
 from social_foraging.core.scenario import experiment_placement
 from social_foraging.scenario_file import load_scenario
 from social_foraging.team.report import predict_completion
 from social_foraging.world.physics_world import DELIVERED
 from social_foraging.world.sequencer import WorldSequencer
+from team_outputs import team_outputs
 
 SCENARIOS = Path(__file__).resolve().parents[2] / "config" / "scenarios"
 CONDITION = Condition.social_default()
@@ -128,11 +129,7 @@ def test_an_idle_robot_that_skips_a_decision_with_no_role_possible_acts_as_one_t
     def outputs(kind):
         agents = {robot.id: kind(scenario, robot.id, np.random.default_rng([5, robot.id]), CONDITION, learn=False)
                   for robot in scenario.robots}
-        ticks = []
-        drive_team(WorldSequencer(scenario, placement, 2), agents, None,
-                   observer=lambda frame, out: ticks.append(
-                       [(rid, o.linear, o.angular, o.gripper, o.roles, o.actions) for rid, o in sorted(out.items())]))
-        return ticks, {rid: vars(a.tally) for rid, a in agents.items()}
+        return team_outputs(scenario, placement, agents, 2, None)
 
     _CountingSkips.skips = 0
     assert outputs(_CountingSkips) == outputs(_AlwaysDeciding)

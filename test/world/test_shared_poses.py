@@ -13,8 +13,7 @@ from social_foraging.core.learners import IntentEstimator, SharedPoses
 from social_foraging.robot.agent import RobotAgent
 from social_foraging.scenario_file import load_scenario
 from social_foraging.core.scenario import experiment_placement
-from social_foraging.team.in_process import drive_team
-from social_foraging.world.sequencer import WorldSequencer
+from team_outputs import team_outputs
 
 SCENARIOS = Path(__file__).resolve().parents[2] / "config" / "scenarios"
 
@@ -24,11 +23,7 @@ def _team_outputs(scenario, placement, shared: SharedPoses | None, ticks: int) -
     agents = {robot.id: RobotAgent(scenario, robot.id, np.random.default_rng([4, robot.id]), learn=False,
                                    shared_poses=shared)
               for robot in scenario.robots}
-    outputs = []
-    drive_team(WorldSequencer(scenario, placement, 2), agents, ticks,
-               observer=lambda frame, out: outputs.append(
-                   [(rid, o.linear, o.angular, o.gripper, o.roles, o.actions) for rid, o in sorted(out.items())]))
-    return outputs, {rid: vars(a.tally) for rid, a in agents.items()}
+    return team_outputs(scenario, placement, agents, 2, ticks)
 
 
 @pytest.mark.parametrize("name", ["team_20.yaml", "scenario_2.yaml"])
