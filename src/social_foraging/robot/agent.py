@@ -411,8 +411,7 @@ class RobotAgent:
     def decision_inputs(self, obs: Observation, view: EntityArrays):
         """State index, masks and filtered target sets of the trainer's DECIDE step: (state index, action mask,
         role mask, single_raw, cluster_raw, single_ok, cluster_ok, any filtered, (g, c, n_p2, n_s_p1, mu))."""
-        single_raw = view.state == SINGLE
-        cluster_raw = (view.state == CLUSTERED) & (np.arange(len(view.ids)) < view.partner_index)
+        single_raw, cluster_raw = self._unfiltered_targets(view)
         on_field = view.on_field
         filtered = np.zeros(len(view.ids), dtype=np.bool_)
         mu = False
@@ -438,6 +437,12 @@ class RobotAgent:
         return (state_index, mask, roles, single_raw, cluster_raw, single_ok, cluster_ok,
                 bool(filtered.any()), (singles, clusters, p2, s_p1, mu))
 
+    @staticmethod
+    def _unfiltered_targets(view: EntityArrays) -> tuple[np.ndarray, np.ndarray]:
+        """The singles and the clusters (each by its anchor, the lower row of the pair) the robot could target
+        before filtering."""
+        return view.state == SINGLE, (view.state == CLUSTERED) & (np.arange(len(view.ids)) < view.partner_index)
+
     def _active_p2_count(self, active_ids: tuple[int, ...]) -> int:
         """How many of the active robots are of type P2 (worked out again only when a robot stops)."""
         if self._active_p2[0] != active_ids:
@@ -452,11 +457,9 @@ class RobotAgent:
         idle robot asks every tick (at 50 robots four asks in five found nothing to do)."""
         known = self._roles_possible
         if known is None or known[0] is not view or known[1] != obs.active_ids:
-            singles = int(np.count_nonzero(view.state == SINGLE))
-            clusters = int(np.count_nonzero((view.state == CLUSTERED)
-                                            & (np.arange(len(view.ids)) < view.partner_index)))
-            roles = available_actions(self.static_mask, singles, clusters,
-                                      self._active_p2_count(obs.active_ids) > 0)[1]
+            single_raw, cluster_raw = self._unfiltered_targets(view)
+            roles = available_actions(self.static_mask, int(np.count_nonzero(single_raw)),
+                                      int(np.count_nonzero(cluster_raw)), self._active_p2_count(obs.active_ids) > 0)[1]
             known = self._roles_possible = (view, obs.active_ids, bool(roles.any()))
         return not known[2]
 
