@@ -22,6 +22,7 @@ import sys
 import tempfile
 from pathlib import Path
 
+from bench_in_process import byte_compile   # this folder is first on sys.path for a script
 from social_foraging.errors import InputError, run_cli
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -37,9 +38,7 @@ def _checkout(commit: str, into: Path) -> Path:
         raise InputError("command line", "--a/--b", f"not a commit: {commit}")
     subprocess.run(["git", "-C", str(ROOT), "worktree", "add", "--detach", "-q", str(into), found.stdout.strip()],
                    check=True)
-    # Byte-compiled as the working tree is by the set-up: under PYTHONDONTWRITEBYTECODE a bare checkout is compiled
-    # from source by every node process, which moves its start-up and, in short runs, its speed.
-    subprocess.run([sys.executable, "-m", "compileall", "-q", str(into / "src")], check=True, stdout=subprocess.DEVNULL)
+    byte_compile(into / "src")     # as the working tree is: a bare tree moves start-up and short runs' speed
     return into / "src"
 
 

@@ -86,11 +86,15 @@ def unpack(revision: str, into: Path) -> Path:
     if archive.returncode != 0:
         raise InputError("--a", revision, archive.stderr.decode(errors="replace").strip() or "not a revision")
     subprocess.run(["tar", "-x", "-C", str(into)], input=archive.stdout, check=True)
-    # Byte-compiled like this checkout's src/ (the set-up compiles it): under PYTHONDONTWRITEBYTECODE an unpacked
-    # tree was compiled from source in every process, and at 5 robots that alone gave it about 9 % more ticks per
-    # CPU s than the same code loaded from .pyc files (docs/benchmarks.md).
-    subprocess.run([sys.executable, "-m", "compileall", "-q", str(into / "src")], check=True, stdout=subprocess.DEVNULL)
+    byte_compile(into / "src")
     return into
+
+
+def byte_compile(source: Path) -> None:
+    """Compile a checkout's ``source`` tree to byte-code, as the set-up does this checkout's src/: under
+    PYTHONDONTWRITEBYTECODE a bare tree was compiled from source in every process, and at 5 robots that alone gave
+    it about 9 % more ticks per CPU s than the same code loaded from .pyc files (docs/benchmarks.md)."""
+    subprocess.run([sys.executable, "-m", "compileall", "-q", str(source)], check=True, stdout=subprocess.DEVNULL)
 
 
 def run_once(root: Path, scenario: Path, policy: Path, seed: int, ticks: int, warm: int, core: int) -> dict:
