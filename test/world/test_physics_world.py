@@ -76,7 +76,7 @@ def test_grip_needs_reach_holds_still_for_grip_time_then_carries_at_carry_speed(
     assert entity(world, 1).state == CARRIED and entity(world, 1).carrier_id == P2
     drive(world, P2, 10.0, 0.0, 1.0)
     assert world.robot_pose(P2)[0] == pytest.approx(-7.4 + 0.4, abs=1e-6)   # carry speed 0.4
-    assert entity(world, 1).x == pytest.approx(world.robot_pose(P2)[0])
+    assert (entity(world, 1).x, entity(world, 1).y) == world.robot_pose(P2)[:2]     # where its carrier is
 
 
 def test_release_at_home_delivers_and_outside_leaves_a_single(scenario):

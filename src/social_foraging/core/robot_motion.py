@@ -92,10 +92,11 @@ def separate_pairs(xs: np.ndarray, ys: np.ndarray, radii: np.ndarray, moved: np.
 def settle_robots(after: np.ndarray, before: np.ndarray, rows: np.ndarray, radii: np.ndarray, half_w: np.ndarray,
                   half_h: np.ndarray, first: np.ndarray, second: np.ndarray, reach_squared: np.ndarray,
                   margin: float, distance: np.ndarray, xs: np.ndarray, ys: np.ndarray, moved: np.ndarray,
-                  two: float) -> None:
+                  two: float) -> int:
     """After pymunk's step: each robot's final position into ``xs``, ``ys``, ``moved[i]`` where it differs
     from the body's (the body must be set there), and the distance it went this substep added to
-    ``distance[i]``.
+    ``distance[i]``; returns how many robots were moved (most substeps move none, and the caller then
+    has no body to set).
 
     ``after`` holds the bodies' positions (POSITION_WIDTH per body), ``before`` the state batch taken before
     the step. Velocity control leaves overlaps, so each pair moves apart by half its overlap, pairs in
@@ -128,3 +129,4 @@ def settle_robots(after: np.ndarray, before: np.ndarray, rows: np.ndarray, radii
             moved[i] = True
         r = rows[i]
         distance[i] += math.sqrt((x - before[STATE_WIDTH * r]) ** two + (y - before[STATE_WIDTH * r + 1]) ** two)
+    return int(np.count_nonzero(moved))

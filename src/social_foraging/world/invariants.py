@@ -115,7 +115,7 @@ def _finite(world):
         if not all(math.isfinite(v) for v in values):
             return "no NaN", f"robot {rid} has a non-finite pose, velocity or command"
     for e in world.entities.values():
-        if not all(math.isfinite(v) for v in e.body.position):
+        if not all(math.isfinite(v) for v in world.entity_xy(e.entity_id)):
             return "no NaN", f"entity {e.entity_id} has a non-finite position"
     return None
 
@@ -127,7 +127,7 @@ def _inside_field(world):
         if robot.active and (abs(x) > half_w - robot.spec.radius or abs(y) > half_h - robot.spec.radius):
             return "inside the field", f"robot {rid} at ({x:.3f}, {y:.3f})"
     for e in world.entities.values():
-        x, y = e.body.position
+        x, y = world.entity_xy(e.entity_id)
         if abs(x) > half_w or abs(y) > half_h:
             return "inside the field", f"entity {e.entity_id} at ({x:.3f}, {y:.3f})"
     return None

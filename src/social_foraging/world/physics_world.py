@@ -73,15 +73,47 @@ def _xy(body: pymunk.Body) -> tuple[float, float]:
 
 
 def _handles(robot: _Robot) -> bool:
-    """Whether a substep has more to do for the robot than move it: a load to carry along, a wait to count."""
-    return bool(robot.busy_steps or robot.carried or robot.pushing)
+    """Whether a substep has more to do for the robot than move it: a single to push along, a wait to count.
+    What it carries is not moved with it: a carried entity stands where its carrier does (``entity_xy``)."""
+    return bool(robot.busy_steps or robot.pushing)
 
 
-def _read_bodies(space: pymunk.Space, batch: pymunk.batch.Buffer, fields) -> np.ndarray:
-    """``fields`` of every body of the space, one row per body in the space's order (a view of ``batch``)."""
-    batch.clear()
-    pymunk.batch.get_space_bodies(space, fields, batch)
-    return np.frombuffer(batch.float_buf(), dtype=np.float64)
+_ffi = pymunk._chipmunk.ffi
+_each_body = _lib.cpSpaceEachBody
+_GET_BODIES = _ffi.addressof(_lib, "pmSpaceBodyGetIteratorFuncBatched")
+_SET_BODIES = _ffi.addressof(_lib, "pmSpaceBodySetIteratorFuncBatched")
+_FLOAT_SIZE = _ffi.sizeof("cpFloat")
+
+
+class _BodyBatch:
+    """A pymunk.batch buffer of some fields of every body, read or written with its call record made once.
+
+    ``pymunk.batch.get_space_bodies`` and ``set_space_bodies`` make the same C calls, but allocate and fill that
+    record (``pmBatchedData``) at every call: about a third of a substep's 3.8 us read of 23 bodies (timeit)."""
+
+    def __init__(self, fields) -> None:
+        self.buffer = pymunk.batch.Buffer()
+        self._floats = self.buffer._float_arr
+        self._ints = self.buffer._int_arr
+        self._record = _ffi.new("pmBatchedData *")
+        self._record.fields = fields.value
+        self._record.floatArray = self._floats
+        self._record.intArray = self._ints
+
+    def read(self, space: pymunk.Space) -> np.ndarray:
+        """The fields of every body of the space, one row per body in the space's order (a view of the buffer,
+        valid until its next read)."""
+        self._floats.num = 0
+        self._ints.num = 0
+        _each_body(space._space, _GET_BODIES, self._record)
+        return np.frombuffer(_ffi.buffer(self._floats.arr, _FLOAT_SIZE * self._floats.num), dtype=np.float64)
+
+    def write(self, space: pymunk.Space) -> None:
+        """Set the fields of every body of the space from the buffer's rows (``buffer.set_float_buf``)."""
+        count = self._floats.num
+        self._floats.num = 0         # the setter reads the rows from the array's start
+        _each_body(space._space, _SET_BODIES, self._record)
+        self._floats.num = count
 
 
 # Robots closer than this gap (m) are the pairs the overlap pass takes in a team of at least
@@ -169,6 +201,7 @@ class _Motion:
 
     def __init__(self, robots: list[_Robot]) -> None:
         self.robots = robots
+        self.ids = tuple(sorted(robot.spec.robot_id for robot in robots))
         n = len(robots)
         self.body_ids = [robot.body.id for robot in robots]
         self.radii = np.array([robot.spec.radius for robot in robots], dtype=float)
@@ -240,12 +273,14 @@ class PhysicsWorld:
                                                 half_w=field_spec.width / 2.0 - spec.radius,
                                                 half_h=field_spec.height / 2.0 - spec.radius)
         self.entities: dict[int, _Entity] = {}
+        self._in_id_order: list[_Entity] = []     # the entities by ascending id (made at each reset)
         self._entity_of_shape: dict[int, _Entity] = {}
         self._events: list[WorldEvent] = []
         self.substeps = 0
         self._active: _Motion | None = None    # the substep's active robots and their arrays (``_motion``)
         # One batch per use: a buffer given its array (set_float_buf) must never be filled by a read.
-        self._state_batch, self._position_batch, self._velocity_batch = (pymunk.batch.Buffer() for _ in range(3))
+        self._state_batch, self._position_batch, self._velocity_batch = (
+            _BodyBatch(fields) for fields in (_STATE_FIELDS, _POSITION_FIELDS, _VELOCITY_FIELDS))
         self._velocity_rows = np.empty(0)
         self.version = 0            # bumped whenever an entity's state or a resting position changes
         self.trial_start = 0.0
@@ -295,6 +330,7 @@ class PhysicsWorld:
             entity = _Entity(entity_id=int(entity_id), body=body, shape=shape)
             self.entities[entity.entity_id] = entity
             self._entity_of_shape[id(shape)] = entity
+        self._in_id_order = sorted(self.entities.values(), key=lambda e: e.entity_id)
         for robot, (x, y, yaw) in zip(self.robots.values(), robot_poses):
             robot.body.position = (float(x), float(y))
             robot.body.angle = float(yaw)
@@ -324,7 +360,7 @@ class PhysicsWorld:
     def set_command(self, robot_id: int, linear: float, angular: float) -> None:
         """Set a robot's velocity command, clamped to its current limits (non-finite values -> 0)."""
         robot = self.robots[robot_id]
-        limit = self.speed_limit(robot_id)
+        limit = _speed_limit(robot)
         linear = float(linear) if math.isfinite(linear) else 0.0
         angular = float(angular) if math.isfinite(angular) else 0.0
         robot.linear = min(max(linear, -limit), limit)
@@ -467,27 +503,28 @@ class PhysicsWorld:
         # (core.robot_motion): per robot and substep, five to seven pymunk calls and their Python cost
         # (2.6 us at 50 robots) were three times pymunk's own step.
         fast = kernels.fast()
-        state = _read_bodies(self.space, self._state_batch, _STATE_FIELDS)
-        rows = motion.rows(self._state_batch)
+        state = self._state_batch.read(self.space)
+        rows = motion.rows(self._state_batch.buffer)
         fast.robot_velocities(state, rows, motion.linear, motion.angular, motion.busy,
                               self._velocities(len(state) // STATE_WIDTH))
-        pymunk.batch.set_space_bodies(self.space, _VELOCITY_FIELDS, self._velocity_batch)
+        self._velocity_batch.write(self.space)
         self.space.step(self.physics_dt)
         self.substeps += 1
-        after = _read_bodies(self.space, self._position_batch, _POSITION_FIELDS)
-        fast.settle_robots(after, state, rows, motion.radii, motion.half_w, motion.half_h, motion.first, motion.second,
-                           motion.reach_squared, motion.margin, motion.distance, motion.xs, motion.ys, motion.moved,
-                           SQUARE)
-        for i in np.flatnonzero(motion.moved).tolist():
-            _set_body_position(motion.robots[i].body._body, (float(motion.xs[i]), float(motion.ys[i])))
-        self._handle(motion)
+        after = self._position_batch.read(self.space)
+        if fast.settle_robots(after, state, rows, motion.radii, motion.half_w, motion.half_h, motion.first,
+                              motion.second, motion.reach_squared, motion.margin, motion.distance, motion.xs, motion.ys,
+                              motion.moved, SQUARE):
+            for i in np.flatnonzero(motion.moved).tolist():
+                _set_body_position(motion.robots[i].body._body, (float(motion.xs[i]), float(motion.ys[i])))
+        if motion.handling:
+            self._handle(motion)
 
     def _handle(self, motion: _Motion) -> None:
-        """What carries, pushes or waits on a grip or release: its load follows it, its wait counts down."""
+        """What pushes or waits on a grip or release: the single it pushes follows it, its wait counts down."""
         for i in motion.handling:
             robot = motion.robots[i]
-            if robot.carried or robot.pushing:
-                self._carry_along(robot, float(motion.xs[i]), float(motion.ys[i]))
+            if robot.pushing:
+                self._push_along(robot, float(motion.xs[i]), float(motion.ys[i]))
             if robot.busy_steps:
                 robot.busy_steps -= 1
                 if robot.busy_steps == 0:
@@ -508,13 +545,11 @@ class PhysicsWorld:
         """The velocity batch's array, one row per body of the space (its buffer points into it)."""
         if len(self._velocity_rows) != VELOCITY_WIDTH * bodies:
             self._velocity_rows = np.empty(VELOCITY_WIDTH * bodies)
-            self._velocity_batch.set_float_buf(self._velocity_rows)
+            self._velocity_batch.buffer.set_float_buf(self._velocity_rows)
         return self._velocity_rows
 
-    def _carry_along(self, robot: _Robot, x: float, y: float) -> None:
-        """Move what the robot carries or pushes with it; (x, y) is the robot's position."""
-        for entity_id in robot.carried:
-            _set_body_position(self.entities[entity_id].body._body, (x, y))
+    def _push_along(self, robot: _Robot, x: float, y: float) -> None:
+        """Move the single the robot pushes ahead of it; (x, y) is the robot's position."""
         if robot.pushing:
             entity = self.entities[robot.pushing]
             ahead = robot.spec.radius + self.field.entity_radius
@@ -540,7 +575,7 @@ class PhysicsWorld:
             entity.reserved_by = 0
             entity.pushed_by = robot.spec.robot_id
             robot.pushing = entity.entity_id
-            self._carry_along(robot, *robot.body.position)
+            self._push_along(robot, *robot.body.position)
             self._events.append(WorldEvent(self.time, "push_started", robot.spec.robot_id, entity_ids))
         elif kind == "cluster":
             moved, partner = (self.entities[e] for e in entity_ids)
@@ -634,20 +669,32 @@ class PhysicsWorld:
     def robot_pose(self, robot_id: int) -> tuple[float, float, float]:
         """(x, y, yaw) of a robot, yaw wrapped to (-pi, pi]."""
         body = self.robots[robot_id].body
-        angle = body.angle
+        angle = _body_angle(body._body)
         x, y = _xy(body)
-        return float(x), float(y), math.atan2(math.sin(angle), math.cos(angle))
+        return x, y, math.atan2(math.sin(angle), math.cos(angle))
+
+    def active_ids(self) -> tuple[int, ...]:
+        """Ids of the robots still stepped, ascending (the same tuple until one is stopped or a trial starts)."""
+        return self._motion().ids
 
     def active_robot_ids(self) -> list[int]:
-        """Ids of the robots still stepped, ascending."""
-        return sorted(rid for rid, robot in self.robots.items() if robot.active)
+        """Ids of the robots still stepped, ascending, as a list of the caller's own."""
+        return list(self._motion().ids)
+
+    def entity_xy(self, entity_id: int) -> tuple[float, float]:
+        """Where an entity is: a carried one where its carrier is (the same doubles a body moved along with the
+        carrier at every substep would hold), any other at its body."""
+        entity = self.entities[entity_id]
+        body = self.robots[entity.carrier_id].body if entity.state == CARRIED else entity.body
+        return _xy(body)
 
     def entity_views(self) -> list[EntityView]:
         """Every entity of the trial, ascending id (delivered ones included, at their drop point)."""
+        robots = self.robots
         views = []
-        for e in sorted(self.entities.values(), key=lambda e: e.entity_id):
-            x, y = _xy(e.body)
-            views.append(EntityView(e.entity_id, float(x), float(y), e.state, e.cluster_id, e.carrier_id))
+        for e in self._in_id_order:
+            x, y = _xy(robots[e.carrier_id].body if e.state == CARRIED else e.body)
+            views.append(EntityView(e.entity_id, x, y, e.state, e.cluster_id, e.carrier_id))
         return views
 
     def all_delivered(self) -> bool:

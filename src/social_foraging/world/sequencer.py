@@ -143,9 +143,9 @@ class WorldSequencer:
             elapsed = self.world.time - self.world.trial_start
             if self.world.all_delivered():
                 events.append(self._end_trial(True))
-            elif elapsed >= self.trial_timeout or not self.world.active_robot_ids():
+            elif elapsed >= self.trial_timeout or not self.world.active_ids():
                 events.append(self._end_trial(False))
-        elif self.trials and self.trial_index + 1 >= self.trials or not self.world.active_robot_ids():
+        elif self.trials and self.trial_index + 1 >= self.trials or not self.world.active_ids():
             self.finished = True
             return None
         else:
@@ -158,7 +158,7 @@ class WorldSequencer:
         return self._frame(*events)
 
     def _apply(self, commands, requests) -> None:
-        for rid in self.world.active_robot_ids():
+        for rid in self.world.active_ids():
             self.world.set_command(rid, *commands.get(rid, (0.0, 0.0)))
             for command, entity_ids in requests.get(rid, ()):
                 if command == GRIP:
@@ -182,7 +182,7 @@ class WorldSequencer:
         self.trial_running = True
         self.rejections = 0
         return TrialEventFrame(EVENT_START, self.trial_index, self.world.trial_start, 0.0, False,
-                               tuple(self.world.active_robot_ids()))
+                               self.world.active_ids())
 
     def _end_trial(self, completed: bool) -> TrialEventFrame:
         start = self.world.trial_start
@@ -195,7 +195,7 @@ class WorldSequencer:
             len(views)))
         self.trial_running = False
         return TrialEventFrame(EVENT_END, self.trial_index, start, completion, completed,
-                               tuple(self.world.active_robot_ids()))
+                               self.world.active_ids())
 
     def check(self) -> None:
         """Raise InvariantViolation (invariant, trial, tick) when the world breaks a physical invariant."""
@@ -207,14 +207,14 @@ class WorldSequencer:
         if self.check_invariants:
             self.check()
         stamp = self.stamp_ns
-        pushing = any(self.world.pushing(rid) for rid in self.world.active_robot_ids())
+        active = self.world.active_ids()
+        pushing = any(self.world.pushing(rid) for rid in active)
         changed = self.world.version != self._sent_version or (
             pushing and stamp - self._entities_stamp >= self.entities_period_ns)
         if changed:
             self._sent_version = self.world.version
             self._entities = tuple(self.world.entity_views())
             self._entities_stamp = stamp
-        active = tuple(self.world.active_robot_ids())
         return TickFrame(self.tick, stamp, self.trial_index, self.trial_running, active,
                          {rid: self.world.robot_pose(rid) for rid in active}, self._entities, self._entities_stamp,
                          changed, tuple(events))
