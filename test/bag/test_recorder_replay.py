@@ -78,7 +78,7 @@ def test_replay_delivers_recorded_content_in_order_at_rate(tmp_path, domain_id):
     topics = topic_types(2)
     listener = Listener(domain_id, topics)
     try:
-        run = _replay(bag, domain_id, "--rate", "4", "--delay", "3")
+        run = _replay(bag, domain_id, "--rate", "4", "--wait-for-subscribers", "--delay", "60")
         time.sleep(0.5)
     finally:
         listener.close()
@@ -104,7 +104,7 @@ def test_replay_from_a_trial_with_topic_selection(tmp_path, domain_id):
                              "/robot_1/pose": "geometry_msgs/msg/PoseStamped"})
     try:
         run = _replay(bag, domain_id, "--topics", "/world/trial", "--start-trial", "1", "--rate", "10",
-                      "--delay", "3")
+                      "--wait-for-subscribers", "--delay", "60")
         time.sleep(0.5)
     finally:
         listener.close()
@@ -117,6 +117,16 @@ def test_replay_from_a_trial_with_topic_selection(tmp_path, domain_id):
     assert same_sequence(
         clocks, [m.data for m in recorded.messages_on("/clock") if m.log_time_ns >= start_ns])
     assert not [1 for name, _, _ in listener.received if name == "/robot_1/pose"]  # not selected
+
+
+def test_waiting_for_subscribers_names_the_topics_none_joined_and_replays_anyway(tmp_path, domain_id):
+    bag = tmp_path / "team.mcap"
+    write_team_bag(bag, trials=1, robots=1, steps=10)
+    run = _replay(bag, domain_id, "--topics", "/world/trial", "--rate", "100", "--wait-for-subscribers",
+                  "--delay", "0.5")       # nothing subscribes on this domain
+    assert run.returncode == 0, run.stderr
+    assert "no subscriber after 0.5 s on /clock, /world/trial; replaying anyway" in run.stderr
+    assert "replayed" in run.stdout
 
 
 @pytest.mark.parametrize("args, field", [(["--start-trial", "9"], "--start-trial"),

@@ -70,7 +70,10 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--start-trial", type=int, help="start at the START event of this trial")
     parser.add_argument("--loop", action="store_true", help="repeat until interrupted")
     parser.add_argument("--delay", type=float, default=1.0,
-                        help="wall seconds to wait after creating the publishers (discovery)")
+                        help="wall seconds to wait after creating the publishers (discovery); with "
+                             "--wait-for-subscribers, the most to wait")
+    parser.add_argument("--wait-for-subscribers", action="store_true",
+                        help="start as soon as every replayed topic has a subscriber (at most --delay s)")
     parser.add_argument("--view", type=int, nargs="?", const=DEFAULT_VIEW_PORT, metavar="PORT",
                         help=f"serve the bag to Foxglove on ws://localhost:PORT instead (default {DEFAULT_VIEW_PORT}); "
                              "no ROS")
@@ -136,7 +139,10 @@ def _publish(plan, args: argparse.Namespace) -> None:
     node = Node("bag_replay")
     try:
         publishers = _publishers(node, plan, args.bag)
-        time.sleep(args.delay)
+        if args.wait_for_subscribers:
+            _wait_for_subscribers(publishers, args.delay)
+        else:
+            time.sleep(args.delay)
         while True:
             with tqdm(total=len(plan.messages), unit="msg", desc="replay") as progress:
                 _play(plan, publishers, progress)
@@ -152,6 +158,21 @@ def _publish(plan, args: argparse.Namespace) -> None:
             node.destroy_node()
             rclpy.try_shutdown()
             rclpy.get_default_context().destroy()
+
+
+def _wait_for_subscribers(publishers: dict, limit: float) -> None:
+    """Return once every publisher has a subscriber, or after ``limit`` wall seconds (naming the topics still
+    without one): a message published before a subscriber matched never reaches it."""
+    deadline = time.monotonic() + limit
+    while True:
+        missing = [name for name, publisher in publishers.items() if publisher.get_subscription_count() == 0]
+        if not missing:
+            return
+        if time.monotonic() >= deadline:
+            print(f"warning: no subscriber after {limit:g} s on {', '.join(sorted(missing))}; replaying anyway",
+                  file=sys.stderr)
+            return
+        time.sleep(0.05)
 
 
 def main(argv: list[str] | None = None) -> int:
