@@ -6,7 +6,7 @@ import numpy as np
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from social_foraging.robot.agent import _midpoint
+from social_foraging.robot.agent import _midpoint, near_by_loop, near_by_table
 
 coordinate = st.floats(min_value=-1e3, max_value=1e3, allow_nan=False)
 
@@ -19,3 +19,15 @@ def test_the_targets_midpoint_and_half_span_are_numpys(points, data):
     tx, ty = xy[ks].mean(axis=0)
     half_span = float(np.max(np.hypot(xy[ks, 0] - tx, xy[ks, 1] - ty)))
     assert _midpoint(xy, ks) == (tx, ty, half_span)
+
+
+@settings(max_examples=1000, deadline=None)
+@given(st.lists(st.tuples(coordinate, coordinate, coordinate), min_size=1, max_size=15), st.data(),
+       st.floats(min_value=0.0, max_value=1e4))
+def test_the_near_robots_found_by_a_loop_are_those_of_the_shared_table(points, data, near):
+    poses = {rid: pose for rid, pose in enumerate(points, start=1)}
+    me = data.draw(st.integers(1, len(points)))
+    x, y, _ = poses[me]
+    assert near_by_loop(poses, x, y, near) == near_by_table(poses, me, x, y, near)
+    # and from a point that is no robot's pose (the table's fallback)
+    assert near_by_loop(poses, x + 0.5, y, near) == near_by_table(poses, me, x + 0.5, y, near)

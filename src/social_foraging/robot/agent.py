@@ -76,6 +76,37 @@ def pose_distances(poses: dict[int, tuple[float, float, float]]) -> tuple[list[i
     return ids, {rid: k for k, rid in enumerate(ids)}, dx * dx + dy * dy
 
 
+# Up to this many robots an agent finds its near robots by a loop over the poses (``near_by_loop``), not from the
+# shared table of squared gaps (``near_by_table``): at 10 robots the loop took 3.0 us, a row of the shared table
+# 4.5 and a table of its own 20.4 (timeit; one robot to a process makes its own).
+SMALL_TEAM = 10
+
+
+def near_by_loop(poses: dict[int, tuple[float, float, float]], x: float, y: float, near: float) -> list[int]:
+    """The ids of ``poses``, in its order, with dx * dx + dy * dy < ``near`` (dx = x_j - x, dy = y_j - y): 0.9 us
+    at 5 robots (timeit)."""
+    found = []
+    for rid, (ox, oy, _) in poses.items():
+        dx, dy = ox - x, oy - y
+        if dx * dx + dy * dy < near:
+            found.append(rid)
+    return found
+
+
+def near_by_table(poses: dict[int, tuple[float, float, float]], robot_id: int, x: float, y: float,
+                  near: float) -> list[int]:
+    """``near_by_loop`` from robot ``robot_id``'s row of ``pose_distances`` (the same subtractions and products),
+    which the agents of a process share: making it took 9.6 us at 5 robots and 22 at 50, a row 3 (timeit)."""
+    ids, row_of, squared = pose_distances(poses)
+    if robot_id in row_of and poses[robot_id][:2] == (x, y):
+        gaps = squared[row_of[robot_id]]      # the same numbers as from my pose
+    else:
+        xy = pose_table(poses)[1]
+        dx, dy = xy[:, 0] - x, xy[:, 1] - y
+        gaps = dx * dx + dy * dy
+    return [ids[k] for k in np.flatnonzero(gaps < near).tolist()]
+
+
 def _midpoint(xy: np.ndarray, ks: list[int]) -> tuple[float, float, float]:
     """The mean position of the entities at rows ``ks`` of ``xy`` and the largest distance from it to one of them.
 
@@ -378,21 +409,13 @@ class RobotAgent:
         Only robots the controller can react to are listed: go_to_goal ignores a robot whose gap is
         ``avoid_range`` or more (the same test, on the same numbers), and estimating every far robot's
         heading made this the m^2 part of a large team's tick. The test runs only on the robots that
-        ``near_squared`` keeps, all the poses at once. Under partial observability these are the
+        ``near_squared`` keeps (``_near_ids``). Under partial observability these are the
         true poses (``obs.proximity``: collision avoidance is short-range sensing, not the observation model).
         """
         result = []
         x, y, _ = obs.poses[self.robot_id]
         poses = obs.poses if obs.proximity is None else obs.proximity
-        ids, row_of, squared = pose_distances(poses)
-        if self.robot_id in row_of and poses[self.robot_id][:2] == (x, y):
-            gaps = squared[row_of[self.robot_id]]      # the same numbers as from my pose
-        else:
-            xy = pose_table(poses)[1]
-            dx, dy = xy[:, 0] - x, xy[:, 1] - y
-            gaps = dx * dx + dy * dy
-        for k in np.flatnonzero(gaps < self.near_squared).tolist():
-            rid = ids[k]
+        for rid in self._near_ids(poses, x, y):
             if rid == self.robot_id:
                 continue
             ox, oy, _ = poses[rid]
@@ -402,6 +425,14 @@ class RobotAgent:
             heading = self.motion.heading(rid, obs.now) if rid in self.superiors else None
             result.append(Neighbour(ox, oy, other_radius, heading is not None and heading[4]))
         return result
+
+    def _near_ids(self, poses: dict[int, tuple[float, float, float]], x: float, y: float) -> list[int]:
+        """The ids of ``poses``, in its order, whose squared centre distance from (x, y) is under ``near_squared``:
+        by a loop over the poses in a team of up to SMALL_TEAM robots, else from the table the agents of a process
+        share."""
+        if len(poses) <= SMALL_TEAM:
+            return near_by_loop(poses, x, y, self.near_squared)
+        return near_by_table(poses, self.robot_id, x, y, self.near_squared)
 
     def _aligned(self, rid: int, heading: tuple, view: EntityArrays, on_field: np.ndarray) -> int:
         x, y, hx, hy, _ = heading
