@@ -274,6 +274,7 @@ class PhysicsWorld:
                                                 half_h=field_spec.height / 2.0 - spec.radius)
         self.entities: dict[int, _Entity] = {}
         self._in_id_order: list[_Entity] = []     # the entities by ascending id (made at each reset)
+        self._delivered = 0                        # of them, delivered
         self._entity_of_shape: dict[int, _Entity] = {}
         self._events: list[WorldEvent] = []
         self.substeps = 0
@@ -331,6 +332,7 @@ class PhysicsWorld:
             self.entities[entity.entity_id] = entity
             self._entity_of_shape[id(shape)] = entity
         self._in_id_order = sorted(self.entities.values(), key=lambda e: e.entity_id)
+        self._delivered = 0
         for robot, (x, y, yaw) in zip(self.robots.values(), robot_poses):
             robot.body.position = (float(x), float(y))
             robot.body.angle = float(yaw)
@@ -614,6 +616,7 @@ class PhysicsWorld:
             entity.carrier_id = 0
             if deliver and at_home:
                 entity.state = DELIVERED
+                self._delivered += 1
                 entity.body.position = (x, y)
                 self.last_delivery = self.time
                 continue
@@ -698,8 +701,8 @@ class PhysicsWorld:
         return views
 
     def all_delivered(self) -> bool:
-        """True when every entity of the trial is home."""
-        return bool(self.entities) and all(e.state == DELIVERED for e in self.entities.values())
+        """True when every entity of the trial is home (counted as they are delivered: asked every tick)."""
+        return bool(self.entities) and self._delivered == len(self.entities)
 
     def distance_travelled(self, robot_id: int) -> float:
         """Path length the robot has driven this trial, m."""
