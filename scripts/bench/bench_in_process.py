@@ -97,13 +97,14 @@ def byte_compile(source: Path) -> None:
     subprocess.run([sys.executable, "-m", "compileall", "-q", str(source)], check=True, stdout=subprocess.DEVNULL)
 
 
-def run_once(root: Path, scenario: Path, policy: Path, seed: int, ticks: int, warm: int, core: int) -> dict:
-    """One fresh process of checkout ``root`` timing the in-process team."""
+def run_worker(root: Path, worker: str, arguments: list[str], core: int) -> dict:
+    """One fresh process of checkout ``root`` (its ``src/`` first on PYTHONPATH) running the Python source
+    ``worker`` with ``arguments``, pinned to ``core``: the JSON of its last line, which names the package it
+    imported (``package``), checked to be this checkout's."""
     source = root / "src"
     env = {**os.environ, "PYTHONPATH": os.pathsep.join(p for p in (str(source), os.environ.get("PYTHONPATH")) if p)}
     pin = {"preexec_fn": lambda: os.sched_setaffinity(0, {core})} if hasattr(os, "sched_setaffinity") else {}
-    result = subprocess.run([sys.executable, "-c", WORKER, str(scenario), str(policy), str(seed), str(ticks), str(warm)],
-                            capture_output=True, text=True, env=env, **pin)
+    result = subprocess.run([sys.executable, "-c", worker, *arguments], capture_output=True, text=True, env=env, **pin)
     if result.returncode != 0:
         raise RuntimeError(f"{root}: worker failed: {result.stderr.strip().splitlines()[-3:]}")
     done = json.loads(result.stdout.strip().splitlines()[-1])
@@ -112,30 +113,53 @@ def run_once(root: Path, scenario: Path, policy: Path, seed: int, ticks: int, wa
     return done
 
 
-def _spread(values: list[float], digits: int = 1) -> str:
+def run_once(root: Path, scenario: Path, policy: Path, seed: int, ticks: int, warm: int, core: int) -> dict:
+    """One fresh process of checkout ``root`` timing the in-process team."""
+    return run_worker(root, WORKER, [str(scenario), str(policy), str(seed), str(ticks), str(warm)], core)
+
+
+def team_sizes(text: str) -> list[int]:
+    """The sizes of ``--robots`` (comma-separated), each with a shipped scenario (else InputError)."""
+    try:
+        sizes = [int(m) for m in text.split(",")]
+    except ValueError:
+        raise InputError("--robots", text, "must be comma-separated team sizes") from None
+    for m in sizes:
+        if not scenario_for(m).is_file():
+            raise InputError("--robots", str(m), f"no shipped scenario {scenario_for(m).name}")
+    return sizes
+
+
+def first_core() -> int:
+    """The first core this process may run on (benchmark workers are pinned to it)."""
+    return sorted(os.sched_getaffinity(0))[0] if hasattr(os, "sched_getaffinity") else 0
+
+
+def spread(values: list[float], digits: int = 1) -> str:
+    """The median of ``values`` and their range, as ``median (min-max)``."""
     return f"{statistics.median(values):.{digits}f} ({min(values):.{digits}f}-{max(values):.{digits}f})"
+
+
+def add_ab_arguments(parser: argparse.ArgumentParser, robots: str) -> None:
+    """The options of a benchmark of checkout A against this one over team sizes: --a, --robots (default
+    ``robots``), --rounds, --ticks and --seed."""
+    parser.add_argument("--a", default="HEAD~1", help="git revision of checkout A (default HEAD~1)")
+    parser.add_argument("--robots", default=robots, help=f"team sizes, comma-separated (default {robots})")
+    parser.add_argument("--rounds", type=int, default=3, help="alternating rounds (default 3)")
+    parser.add_argument("--ticks", type=int, default=1300, help="ticks per run (default 1300: the first trial of "
+                        "team_50 ends near it; a finished trial ends the run earlier)")
+    parser.add_argument("--seed", type=int, default=0, help="experiment seed (default 0)")
 
 
 def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--a", default="HEAD~1", help="git revision of checkout A (default HEAD~1)")
-    parser.add_argument("--robots", default="20,50", help="team sizes, comma-separated (default 20,50)")
-    parser.add_argument("--rounds", type=int, default=3, help="alternating rounds (default 3)")
-    parser.add_argument("--ticks", type=int, default=1300, help="ticks timed per run (default 1300: the first "
-                        "trial of team_50 ends near it; a finished trial ends the run earlier)")
+    add_ab_arguments(parser, "20,50")
     parser.add_argument("--warm", type=int, default=20, help="untimed ticks first, loading the kernels (default 20)")
-    parser.add_argument("--seed", type=int, default=0, help="experiment seed (default 0)")
     args = parser.parse_args()
-    try:
-        sizes = [int(m) for m in args.robots.split(",")]
-    except ValueError:
-        raise InputError("--robots", args.robots, "must be comma-separated team sizes") from None
-    for m in sizes:
-        if not scenario_for(m).is_file():
-            raise InputError("--robots", str(m), f"no shipped scenario {scenario_for(m).name}")
+    sizes = team_sizes(args.robots)
     if args.rounds < 1 or args.ticks < 1 or args.warm < 0:
         raise InputError("--rounds/--ticks/--warm", "", "must be >= 1 (--warm >= 0)")
-    core = sorted(os.sched_getaffinity(0))[0] if hasattr(os, "sched_getaffinity") else 0
+    core = first_core()
     policies = {m: policy_for(scenario_for(m), args.seed) for m in sizes}
     runs: dict[tuple[str, int], list[dict]] = {}
     with tempfile.TemporaryDirectory(prefix="bench_in_process_") as scratch:
@@ -154,16 +178,20 @@ def main() -> int:
     print(f"A = {args.a}, B = {THIS_CHECKOUT} (working tree); medians (min-max) over {args.rounds} rounds, one core")
     print("| m | A ticks/CPU s | B ticks/CPU s | B / A | A RTF | B RTF | A peak MB | B peak MB |")
     print("| --- | --- | --- | --- | --- | --- | --- | --- |")
-    differ = []
     for m in sizes:
         a, b = runs[("A", m)], runs[("B", m)]
         rate = {side: [r["ticks"] / r["cpu"] for r in runs[(side, m)]] for side in "AB"}
         rtf = {side: [r["ticks"] * 0.25 / r["wall"] for r in runs[(side, m)]] for side in "AB"}
         ratios = [rb / ra for ra, rb in zip(rate["A"], rate["B"])]
-        print(f"| {m} | {_spread(rate['A'])} | {_spread(rate['B'])} | {_spread(ratios, 2)} | {_spread(rtf['A'])} | "
-              f"{_spread(rtf['B'])} | {max(r['peak_mb'] for r in a):.0f} | {max(r['peak_mb'] for r in b):.0f} |")
-        if {r["digest"] for r in a} != {r["digest"] for r in b} or len({r["digest"] for r in a}) != 1:
-            differ.append(m)
+        print(f"| {m} | {spread(rate['A'])} | {spread(rate['B'])} | {spread(ratios, 2)} | {spread(rtf['A'])} | "
+              f"{spread(rtf['B'])} | {max(r['peak_mb'] for r in a):.0f} | {max(r['peak_mb'] for r in b):.0f} |")
+    return report_same_results(runs, sizes)
+
+
+def report_same_results(runs: dict[tuple[str, int], list[dict]], sizes: list[int]) -> int:
+    """Print whether every run of both checkouts ended in one digest per size (``same results: yes``, or the sizes
+    where they differ); the exit code, 1 when some differ."""
+    differ = [m for m in sizes if len({r["digest"] for side in "AB" for r in runs[(side, m)]}) != 1]
     print("same results: yes" if not differ else f"same results: NO at m={','.join(map(str, differ))}")
     return 1 if differ else 0
 

@@ -21,14 +21,12 @@ from __future__ import annotations
 
 import argparse
 import json
-import os
-import statistics
-import subprocess
-import sys
 import tempfile
 from pathlib import Path
 
-from bench_in_process import THIS_CHECKOUT, policy_for, scenario_for, unpack   # this folder is first on sys.path
+# This folder is first on sys.path for a script.
+from bench_in_process import (THIS_CHECKOUT, add_ab_arguments, first_core, policy_for, report_same_results,
+                              run_worker, scenario_for, spread, team_sizes, unpack)
 from social_foraging.errors import InputError, run_cli
 
 # Runs in a fresh process with a checkout's src/ first on PYTHONPATH; only APIs both checkouts share.
@@ -89,42 +87,17 @@ def record_commands(scenario_file: Path, policy_file: Path, seed: int, ticks: in
 
 def replay_once(root: Path, scenario: Path, commands: Path, seed: int, core: int) -> dict:
     """One fresh process of checkout ``root`` replaying ``commands`` into its world."""
-    source = root / "src"
-    env = {**os.environ, "PYTHONPATH": os.pathsep.join(p for p in (str(source), os.environ.get("PYTHONPATH")) if p)}
-    pin = {"preexec_fn": lambda: os.sched_setaffinity(0, {core})} if hasattr(os, "sched_setaffinity") else {}
-    result = subprocess.run([sys.executable, "-c", WORKER, str(scenario), str(commands), str(seed)],
-                            capture_output=True, text=True, env=env, **pin)
-    if result.returncode != 0:
-        raise RuntimeError(f"{root}: worker failed: {result.stderr.strip().splitlines()[-3:]}")
-    done = json.loads(result.stdout.strip().splitlines()[-1])
-    if source.resolve() not in Path(done["package"]).resolve().parents:
-        raise RuntimeError(f"{root}: the worker imported {done['package']}, not this checkout's package")
-    return done
-
-
-def _spread(values: list[float], digits: int = 1) -> str:
-    return f"{statistics.median(values):.{digits}f} ({min(values):.{digits}f}-{max(values):.{digits}f})"
+    return run_worker(root, WORKER, [str(scenario), str(commands), str(seed)], core)
 
 
 def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--a", default="HEAD~1", help="git revision of checkout A (default HEAD~1)")
-    parser.add_argument("--robots", default="5,20,50", help="team sizes, comma-separated (default 5,20,50)")
-    parser.add_argument("--rounds", type=int, default=3, help="alternating rounds (default 3)")
-    parser.add_argument("--ticks", type=int, default=1300, help="ticks replayed (default 1300: the first trial of "
-                        "team_50 ends near it; a finished trial ends the replay earlier)")
-    parser.add_argument("--seed", type=int, default=0, help="experiment seed (default 0)")
+    add_ab_arguments(parser, "5,20,50")
     args = parser.parse_args()
-    try:
-        sizes = [int(m) for m in args.robots.split(",")]
-    except ValueError:
-        raise InputError("--robots", args.robots, "must be comma-separated team sizes") from None
-    for m in sizes:
-        if not scenario_for(m).is_file():
-            raise InputError("--robots", str(m), f"no shipped scenario {scenario_for(m).name}")
+    sizes = team_sizes(args.robots)
     if args.rounds < 1 or args.ticks < 1:
         raise InputError("--rounds/--ticks", "", "must be >= 1")
-    core = sorted(os.sched_getaffinity(0))[0] if hasattr(os, "sched_getaffinity") else 0
+    core = first_core()
     runs: dict[tuple[str, int], list[dict]] = {}
     with tempfile.TemporaryDirectory(prefix="bench_world_step_") as scratch:
         roots = {"A": unpack(args.a, Path(scratch)), "B": THIS_CHECKOUT}
@@ -147,16 +120,11 @@ def main() -> int:
     print(f"A = {args.a}, B = {THIS_CHECKOUT} (working tree); medians (min-max) over {args.rounds} rounds, one core")
     print("| m | A us of CPU per tick | B us of CPU per tick | B / A |")
     print("| --- | --- | --- | --- |")
-    differ = []
     for m in sizes:
-        a, b = runs[("A", m)], runs[("B", m)]
         spent = {side: [r["cpu"] / r["ticks"] * 1e6 for r in runs[(side, m)]] for side in "AB"}
         ratios = [sb / sa for sa, sb in zip(spent["A"], spent["B"])]
-        print(f"| {m} | {_spread(spent['A'])} | {_spread(spent['B'])} | {_spread(ratios, 2)} |")
-        if {r["digest"] for r in a} != {r["digest"] for r in b} or len({r["digest"] for r in a}) != 1:
-            differ.append(m)
-    print("same results: yes" if not differ else f"same results: NO at m={','.join(map(str, differ))}")
-    return 1 if differ else 0
+        print(f"| {m} | {spread(spent['A'])} | {spread(spent['B'])} | {spread(ratios, 2)} |")
+    return report_same_results(runs, sizes)
 
 
 if __name__ == "__main__":
