@@ -23,11 +23,13 @@ def test_the_targets_midpoint_and_half_span_are_numpys(points, data):
 
 @settings(max_examples=1000, deadline=None)
 @given(st.lists(st.tuples(coordinate, coordinate, coordinate), min_size=1, max_size=15), st.data(),
-       st.floats(min_value=0.0, max_value=1e4))
-def test_the_near_robots_found_by_a_loop_are_those_of_the_shared_table(points, data, near):
+       st.floats(min_value=0.0, max_value=1e4), st.floats(min_value=0.0, max_value=1e4))
+def test_the_near_robots_found_by_a_loop_are_those_of_the_shared_table(points, data, near, extra):
     poses = {rid: pose for rid, pose in enumerate(points, start=1)}
     me = data.draw(st.integers(1, len(points)))
     x, y, _ = poses[me]
-    assert near_by_loop(poses, x, y, near) == near_by_table(poses, me, x, y, near)
-    # and from a point that is no robot's pose (the table's fallback)
-    assert near_by_loop(poses, x + 0.5, y, near) == near_by_table(poses, me, x + 0.5, y, near)
+    # the table's pairs under a wider bound, then under the robot's own; a bound below it falls back to its own gaps
+    for bound in (near + extra, near, near * 0.5):
+        assert near_by_loop(poses, x, y, near) == near_by_table(poses, me, x, y, near, bound)
+    # and from a point that is no robot's pose
+    assert near_by_loop(poses, x + 0.5, y, near) == near_by_table(poses, me, x + 0.5, y, near, near + extra)

@@ -94,17 +94,29 @@ def near_by_loop(poses: dict[int, tuple[float, float, float]], x: float, y: floa
 
 
 def near_by_table(poses: dict[int, tuple[float, float, float]], robot_id: int, x: float, y: float,
-                  near: float) -> list[int]:
-    """``near_by_loop`` from robot ``robot_id``'s row of ``pose_distances`` (the same subtractions and products),
-    which the agents of a process share: making it took 9.6 us at 5 robots and 22 at 50, a row 3 (timeit)."""
+                  near: float, bound: float) -> list[int]:
+    """``near_by_loop`` from the table of ``pose_distances`` (the same subtractions and products), which the agents
+    of a process share: robot ``robot_id``'s pairs under ``bound`` (``near_pairs``), those under ``near`` of them
+    (``near`` at most ``bound``); from a point that is not the robot's pose, its own gaps to every pose."""
     ids, row_of, squared = pose_distances(poses)
-    if robot_id in row_of and poses[robot_id][:2] == (x, y):
-        gaps = squared[row_of[robot_id]]      # the same numbers as from my pose
-    else:
-        xy = pose_table(poses)[1]
-        dx, dy = xy[:, 0] - x, xy[:, 1] - y
-        gaps = dx * dx + dy * dy
-    return [ids[k] for k in np.flatnonzero(gaps < near).tolist()]
+    if robot_id in row_of and poses[robot_id][:2] == (x, y) and near <= bound:
+        return [ids[k] for k, gap in near_pairs(poses, bound).get(row_of[robot_id], ()) if gap < near]
+    xy = pose_table(poses)[1]
+    dx, dy = xy[:, 0] - x, xy[:, 1] - y
+    return [ids[k] for k in np.flatnonzero(dx * dx + dy * dy < near).tolist()]
+
+
+@last_call
+def near_pairs(poses: dict[int, tuple[float, float, float]], bound: float) -> dict[int, list[tuple[int, float]]]:
+    """Each row of ``pose_distances``' table with the rows under squared distance ``bound`` of it, ascending, and
+    those squared distances; one pass over the table for every agent of the process (at 50 robots a row's own test
+    took each agent 8.4 us a tick, the whole table 9.6 us, timeit)."""
+    _ids, _row_of, squared = pose_distances(poses)
+    rows, columns = np.nonzero(squared < bound)
+    pairs: dict[int, list[tuple[int, float]]] = {}
+    for row, column, gap in zip(rows.tolist(), columns.tolist(), squared[rows, columns].tolist()):
+        pairs.setdefault(row, []).append((column, gap))
+    return pairs
 
 
 def _midpoint(xy: np.ndarray, ks: list[int]) -> tuple[float, float, float]:
@@ -323,6 +335,9 @@ class RobotAgent:
         # Squared centre distance beyond which no robot can be within avoid range: a bound on the exact test
         # of _neighbours with room for rounding, so it only saves that test on the robots far away.
         self.near_squared = (self.gains.avoid_range + self.kind.radius + max(k.radius for k in kinds)) ** 2 * (1.0 + 1e-6)
+        # The same bound for the widest kind: every agent of a team passes this one to ``near_pairs``.
+        widest = max(k.radius for k in kinds)
+        self.near_bound = (self.gains.avoid_range + widest + widest) ** 2 * (1.0 + 1e-6)
         self.motion_zone = (self.gains.avoid_range + self.kind.radius + max(k.radius for k in kinds)
                             + 2.0 * self.motion.window * fastest)
 
@@ -432,7 +447,7 @@ class RobotAgent:
         share."""
         if len(poses) <= SMALL_TEAM:
             return near_by_loop(poses, x, y, self.near_squared)
-        return near_by_table(poses, self.robot_id, x, y, self.near_squared)
+        return near_by_table(poses, self.robot_id, x, y, self.near_squared, self.near_bound)
 
     def _aligned(self, rid: int, heading: tuple, view: EntityArrays, on_field: np.ndarray) -> int:
         x, y, hx, hy, _ = heading
