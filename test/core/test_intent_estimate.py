@@ -63,38 +63,25 @@ def test_invalid_parameters():
         IntentEstimator(window=0.0)
 
 
-def _headings_by_scan(headings, count, entity_xy, eligible, k0, k1):
-    """``headings_for`` by its definition: every row's ``aligned_target`` over the whole field."""
-    from social_foraging.core import kernels
-    hits = []
-    for r in range(count):
-        x, y, hx, hy, max_cross = headings[r]
-        e = kernels.plain().aligned_target(x, y, hx, hy, entity_xy, eligible, max_cross)
-        if e >= 0 and e in (k0, k1):
-            hits.append((r, e))
-    return hits
-
-
 @pytest.mark.parametrize("seed", range(40))
-def test_headings_for_finds_every_robot_aligned_with_the_two_entities_as_a_scan_would(seed):
+def test_aligned_targets_gives_each_rows_aligned_target_over_the_field(seed):
     from social_foraging.core import kernels
     rng = np.random.default_rng(seed)
     n_entities, n_robots = int(rng.integers(1, 30)), int(rng.integers(1, 12))
     entity_xy = rng.uniform(-5.0, 5.0, (n_entities, 2))
     eligible = rng.random(n_entities) < 0.8
-    k0 = int(rng.integers(n_entities))
-    k1 = int(rng.integers(-1, n_entities))
     rows = []
     for _ in range(n_robots):
-        # Robots aimed at one of the two entities (with a slight miss) or anywhere.
+        # Robots aimed at an entity (with a slight miss) or anywhere.
         x, y = rng.uniform(-5.0, 5.0, 2)
-        aim = entity_xy[k0 if k1 < 0 or rng.random() < 0.5 else k1] + rng.normal(0.0, 0.2, 2)
+        aim = entity_xy[int(rng.integers(n_entities))] + rng.normal(0.0, 0.2, 2)
         angle = math.atan2(aim[1] - y, aim[0] - x) if rng.random() < 0.7 else rng.uniform(-math.pi, math.pi)
         rows.append((x, y, math.cos(angle), math.sin(angle), float(rng.uniform(0.1, 0.6))))
     headings = np.array(rows)
     count = int(rng.integers(0, n_robots + 1))
-    expected = _headings_by_scan(headings, count, entity_xy, eligible, k0, k1)
+    expected = [kernels.plain().aligned_target(*headings[r, :4], entity_xy, eligible, headings[r, 4])
+                for r in range(count)]
     for kernel_set in (kernels.plain(), kernels.fast()):
-        out = np.full((2, n_robots), -7, dtype=np.int64)
-        n = kernel_set.headings_for(headings, count, entity_xy, eligible, k0, k1, out)
-        assert [(int(r), int(e)) for r, e in zip(out[0, :n], out[1, :n])] == expected
+        out = np.full(n_robots, -7, dtype=np.int64)
+        kernel_set.aligned_targets(headings, count, entity_xy, eligible, out)
+        assert out[:count].tolist() == expected and (out[count:] == -7).all()

@@ -14,7 +14,7 @@ import math
 import numpy as np
 
 KERNELS = ("alignment", "better_aligned", "aligned_target", "aligned_target_among", "approach_candidates", "may_align",
-           "update_candidate", "headings_for")
+           "update_candidate", "aligned_targets")
 
 
 CANDIDATE_SLACK = 1e-6   # m; re-evaluating along one segment moves a cross-track distance by ~1e-15 m
@@ -50,29 +50,12 @@ def aligned_target_among(px, py, hx, hy, entity_xy, eligible, max_cross, candida
     return best
 
 
-def headings_for(headings, count, entity_xy, eligible, k0, k1, out):
-    """The robots among rows ``headings[:count]`` (x, y, unit hx, hy, max_cross each) whose ``aligned_target``
-    among the ``eligible`` entities is entity k0 or k1 (k1 = -1: k0 alone): their rows into ``out[0, :n]`` and
-    that entity into ``out[1, :n]``, in row order; returns n.
-
-    ``may_align`` on the two entities first: for most robots neither lies near the heading line, and the scan
-    of the whole field is spared (``aligned_target`` only ever picks an entity that passes it)."""
-    n = 0
+def aligned_targets(headings, count, entity_xy, eligible, out):
+    """``aligned_target`` among the ``eligible`` entities of each robot in rows ``headings[:count]`` (x, y, unit hx,
+    hy, max_cross each) into ``out[:count]``: one call for every robot seen approaching in a tick."""
     for r in range(count):
-        px = headings[r, 0]
-        py = headings[r, 1]
-        hx = headings[r, 2]
-        hy = headings[r, 3]
-        max_cross = headings[r, 4]
-        if not (may_align(px, py, hx, hy, entity_xy, max_cross, k0)
-                or (k1 >= 0 and may_align(px, py, hx, hy, entity_xy, max_cross, k1))):
-            continue
-        e = aligned_target(px, py, hx, hy, entity_xy, eligible, max_cross)
-        if e >= 0 and (e == k0 or e == k1):
-            out[0, n] = r
-            out[1, n] = e
-            n += 1
-    return n
+        out[r] = aligned_target(headings[r, 0], headings[r, 1], headings[r, 2], headings[r, 3], entity_xy, eligible,
+                                headings[r, 4])
 
 
 def alignment(px, py, hx, hy, ex, ey, max_cross):

@@ -283,7 +283,7 @@ class RobotAgent:
         self.superior_ids = tuple(sorted(self.superiors))
         self.robots_by_rank = tuple(sorted(range(1, scenario.n_robots + 1),
                                            key=lambda rid: (int(self.structure.rank[rid - 1]), rid)))
-        self._hits = np.zeros((2, scenario.n_robots), dtype=np.int64)    # headings_for's output, reused
+        self._aligned_out = np.zeros(scenario.n_robots, dtype=np.int64)    # aligned_targets' output, reused
         self._active_p2: tuple[tuple[int, ...] | None, int] = (None, 0)   # (active ids, how many are P2)
         self._roles_possible: tuple | None = None     # (entity view, active ids, whether a role can be available)
         self.radius_of = [0.0] + [scenario.robot_types[r.type].radius for r in scenario.robots]   # by robot id
@@ -373,12 +373,12 @@ class RobotAgent:
         """Higher-ranked active robots seen approaching something: (id, heading) of each one driving straight
         and carrying nothing. Its users ask whether any superior does, and which entities some superior heads
         for, so the order does not matter."""
-        if self.intent.shared is None:       # only the rows: the table is for ``headings_for``
+        if self.intent.shared is None:       # only the rows: the table is for ``aligned_targets``
             return self._approaching_rows(obs, view, self.superior_ids)
         return self._approaching(obs, view)[0]
 
     def _approaching(self, obs: Observation, view: EntityArrays) -> tuple[list[tuple[int, tuple]], np.ndarray]:
-        """``_approaching_superiors`` and their rows for ``headings_for``: x, y, hx, hy, the max_cross of
+        """``_approaching_superiors`` and their rows for ``aligned_targets``: x, y, hx, hy, the max_cross of
         ``_aligned``. Agents that share their pose histories see the same robots approaching: the first to ask
         this tick lists them all, in rank order, and each agent takes the ones ranked above it."""
         shared = self.intent.shared
@@ -410,7 +410,7 @@ class RobotAgent:
         return rows
 
     def _heading_table(self, rows: list[tuple[int, tuple]]) -> np.ndarray:
-        """The rows of ``headings_for`` for the (id, heading) ``rows``: x, y, hx, hy and the max_cross of
+        """The rows of ``aligned_targets`` for the (id, heading) ``rows``: x, y, hx, hy and the max_cross of
         ``_aligned``."""
         if not rows:
             return _NO_HEADINGS
@@ -449,26 +449,45 @@ class RobotAgent:
             return near_by_loop(poses, x, y, self.near_squared)
         return near_by_table(poses, self.robot_id, x, y, self.near_squared, self.near_bound)
 
-    def _aligned(self, rid: int, heading: tuple, view: EntityArrays, on_field: np.ndarray) -> int:
-        x, y, hx, hy, _ = heading
-        return int(kernels.fast().aligned_target(x, y, hx, hy, view.xy, on_field,
-                                                 self.radius_of[rid] + self.scenario.entities.radius))
+    def _aligned(self, obs: Observation, view: EntityArrays) -> tuple[list[tuple[int, tuple]], list[int],
+                                                                      dict[int, list[int]]]:
+        """My approaching superiors (``_approaching``), then for every row of its table the entity (row) whose
+        ``aligned_target`` among those on the field it is (-1: none), and by entity the table's rows aligned with
+        it, ascending: the first ``len(superiors)`` rows are my superiors'. Agents that share their pose histories
+        share the table of every robot approaching, and its targets are worked out once per tick for all of them,
+        in one kernel call (a call per superior and agent, in the filtering and the abort rule, each cost its
+        dispatch)."""
+        rows, table = self._approaching(obs, view)
+        shared = self.intent.shared
+        known = shared.derived.get("aligned") if shared is not None else None
+        if known is None or known[0] is not table or known[1] is not view:
+            out = self._aligned_out             # a robot approaching is one of the team: never more rows
+            kernels.fast().aligned_targets(table, len(table), view.xy, view.on_field, out)
+            targets = out[:len(table)].tolist()
+            by_target: dict[int, list[int]] = {}
+            for row, e in enumerate(targets):
+                if e >= 0:
+                    by_target.setdefault(e, []).append(row)
+            known = (table, view, targets, by_target)
+            if shared is not None:
+                shared.derived["aligned"] = known
+        return rows, known[2], known[3]
 
     def decision_inputs(self, obs: Observation, view: EntityArrays):
         """State index, masks and filtered target sets of the trainer's DECIDE step: (state index, action mask,
         role mask, single_raw, cluster_raw, single_ok, cluster_ok, any filtered, (g, c, n_p2, n_s_p1, mu))."""
         single_raw, cluster_raw = self._unfiltered_targets(view)
-        on_field = view.on_field
         filtered = np.zeros(len(view.ids), dtype=np.bool_)
-        mu = False
-        for rid, heading in self._approaching_superiors(obs, view):
-            mu = mu or self.condition.mu_in_state
-            if self.condition.filtering:
-                e = self._aligned(rid, heading, view, on_field)
+        if self.condition.filtering:
+            superiors, targets, _by_target = self._aligned(obs, view)
+            for e in targets[:len(superiors)]:
                 if e >= 0:
                     filtered[e] = True
                     if view.state[e] == CLUSTERED and view.partner_index[e] >= 0:
                         filtered[view.partner_index[e]] = True
+        else:
+            superiors = self._approaching_superiors(obs, view)
+        mu = bool(superiors) and self.condition.mu_in_state
         # count_nonzero: the same counts as sum() on the masks, without its reduction machinery.
         singles = int(np.count_nonzero(single_raw))
         clusters = int(np.count_nonzero(view.state == CLUSTERED)) // 2
@@ -742,18 +761,16 @@ class RobotAgent:
         ("a higher ranking robot in its proximity approaching the same object", Sec. III.C): a
         heading estimate that sweeps past my target from afar does not make me give up.
         """
-        rows, table = self._approaching(obs, view)
-        if not rows:
-            return False
-        hits = self._hits
-        n = kernels.fast().headings_for(table, len(rows), view.xy, view.on_field, ks[0], ks[1] if len(ks) > 1 else -1,
-                                        hits)
+        rows, _targets, by_target = self._aligned(obs, view)
         x, y, _ = obs.poses[self.robot_id]
-        for i in range(n):
-            heading = rows[hits[0, i]][1]
-            tx, ty = view.xy[hits[1, i]]
-            if math.hypot(tx - heading[0], ty - heading[1]) < math.hypot(tx - x, ty - y):
-                return True
+        for k in ks:
+            tx, ty = view.xy[k]
+            for row in by_target.get(k, ()):
+                if row >= len(rows):
+                    break                      # the rows of robots ranked below me
+                heading = rows[row][1]
+                if math.hypot(tx - heading[0], ty - heading[1]) < math.hypot(tx - x, ty - y):
+                    return True
         return False
 
     def _steer(self, obs: Observation, view: EntityArrays, out: StepOutput) -> None:
