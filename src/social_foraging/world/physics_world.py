@@ -552,22 +552,21 @@ class PhysicsWorld:
 
     def _push_along(self, robot: _Robot, x: float, y: float) -> None:
         """Move the single the robot pushes ahead of it; (x, y) is the robot's position."""
-        if robot.pushing:
-            entity = self.entities[robot.pushing]
-            ahead = robot.spec.radius + self.field.entity_radius
-            angle = _body_angle(robot.body._body)
-            ex = x + ahead * math.cos(angle)
-            ey = y + ahead * math.sin(angle)
-            half_w = self.field.width / 2.0 - self.field.entity_radius
-            half_h = self.field.height / 2.0 - self.field.entity_radius
-            _set_body_position(entity.body._body, (min(max(ex, -half_w), half_w), min(max(ey, -half_h), half_h)))
-            self.space.reindex_shapes_for_body(entity.body)
-            if robot.pending is None:
-                partner = self._touching_single(entity)
-                if partner is not None:
-                    # A reached B: the sweeper lets go (release time); then they are a cluster.
-                    robot.pending = ("cluster", (entity.entity_id, partner.entity_id))
-                    robot.busy_steps = max(1, round(robot.spec.release_time / self.physics_dt))
+        entity = self.entities[robot.pushing]
+        ahead = robot.spec.radius + self.field.entity_radius
+        angle = _body_angle(robot.body._body)
+        ex = x + ahead * math.cos(angle)
+        ey = y + ahead * math.sin(angle)
+        half_w = self.field.width / 2.0 - self.field.entity_radius
+        half_h = self.field.height / 2.0 - self.field.entity_radius
+        _set_body_position(entity.body._body, (min(max(ex, -half_w), half_w), min(max(ey, -half_h), half_h)))
+        self.space.reindex_shapes_for_body(entity.body)
+        if robot.pending is None:
+            partner = self._touching_single(entity)
+            if partner is not None:
+                # A reached B: the sweeper lets go (release time); then they are a cluster.
+                robot.pending = ("cluster", (entity.entity_id, partner.entity_id))
+                robot.busy_steps = max(1, round(robot.spec.release_time / self.physics_dt))
 
     def _finish_pending(self, robot: _Robot) -> None:
         kind, entity_ids = robot.pending
