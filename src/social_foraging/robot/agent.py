@@ -378,8 +378,8 @@ class RobotAgent:
         return self._approaching(obs, view)[0]
 
     def _approaching(self, obs: Observation, view: EntityArrays) -> tuple[list[tuple[int, tuple]], np.ndarray]:
-        """``_approaching_superiors`` and their rows for ``aligned_targets``: x, y, hx, hy, the max_cross of
-        ``_aligned``. Agents that share their pose histories see the same robots approaching: the first to ask
+        """``_approaching_superiors`` and their rows for ``aligned_targets``: x, y, hx, hy and the max_cross (the
+        robot's radius and the entity's). Agents that share their pose histories see the same robots approaching: the first to ask
         this tick lists them all, in rank order, and each agent takes the ones ranked above it."""
         shared = self.intent.shared
         if shared is None:
@@ -410,8 +410,8 @@ class RobotAgent:
         return rows
 
     def _heading_table(self, rows: list[tuple[int, tuple]]) -> np.ndarray:
-        """The rows of ``aligned_targets`` for the (id, heading) ``rows``: x, y, hx, hy and the max_cross of
-        ``_aligned``."""
+        """The rows of ``aligned_targets`` for the (id, heading) ``rows``: x, y, hx, hy and the max_cross (the
+        robot's radius and the entity's)."""
         if not rows:
             return _NO_HEADINGS
         entity_radius = self.scenario.entities.radius
@@ -458,6 +458,8 @@ class RobotAgent:
         in one kernel call (a call per superior and agent, in the filtering and the abort rule, each cost its
         dispatch)."""
         rows, table = self._approaching(obs, view)
+        if not len(table):
+            return rows, [], {}
         shared = self.intent.shared
         known = shared.derived.get("aligned") if shared is not None else None
         if known is None or known[0] is not table or known[1] is not view:
@@ -762,6 +764,8 @@ class RobotAgent:
         heading estimate that sweeps past my target from afar does not make me give up.
         """
         rows, _targets, by_target = self._aligned(obs, view)
+        if not rows:
+            return False
         x, y, _ = obs.poses[self.robot_id]
         for k in ks:
             tx, ty = view.xy[k]
