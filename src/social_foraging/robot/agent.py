@@ -332,14 +332,13 @@ class RobotAgent:
         # largest part).
         kinds = scenario.robot_types.values()
         fastest = max(max(k.speed, k.carry_speed, k.sweep_speed or 0.0) for k in kinds)
+        widest = max(k.radius for k in kinds)
         # Squared centre distance beyond which no robot can be within avoid range: a bound on the exact test
         # of _neighbours with room for rounding, so it only saves that test on the robots far away.
-        self.near_squared = (self.gains.avoid_range + self.kind.radius + max(k.radius for k in kinds)) ** 2 * (1.0 + 1e-6)
+        self.near_squared = (self.gains.avoid_range + self.kind.radius + widest) ** 2 * (1.0 + 1e-6)
         # The same bound for the widest kind: every agent of a team passes this one to ``near_pairs``.
-        widest = max(k.radius for k in kinds)
         self.near_bound = (self.gains.avoid_range + widest + widest) ** 2 * (1.0 + 1e-6)
-        self.motion_zone = (self.gains.avoid_range + self.kind.radius + max(k.radius for k in kinds)
-                            + 2.0 * self.motion.window * fastest)
+        self.motion_zone = self.gains.avoid_range + self.kind.radius + widest + 2.0 * self.motion.window * fastest
 
     # -- observation helpers -----------------------------------------------------------------
     def _view(self, obs: Observation) -> EntityArrays:

@@ -683,19 +683,20 @@ class PhysicsWorld:
         """Ids of the robots still stepped, ascending, as a list of the caller's own."""
         return list(self._motion().ids)
 
+    def _placing_body(self, entity: _Entity) -> pymunk.Body:
+        """The body whose position is the entity's: a carried one stands where its carrier is (the same doubles a
+        body moved along with the carrier at every substep would hold), any other at its own body."""
+        return self.robots[entity.carrier_id].body if entity.state == CARRIED else entity.body
+
     def entity_xy(self, entity_id: int) -> tuple[float, float]:
-        """Where an entity is: a carried one where its carrier is (the same doubles a body moved along with the
-        carrier at every substep would hold), any other at its body."""
-        entity = self.entities[entity_id]
-        body = self.robots[entity.carrier_id].body if entity.state == CARRIED else entity.body
-        return _xy(body)
+        """Where an entity is (``_placing_body``)."""
+        return _xy(self._placing_body(self.entities[entity_id]))
 
     def entity_views(self) -> list[EntityView]:
         """Every entity of the trial, ascending id (delivered ones included, at their drop point)."""
-        robots = self.robots
         views = []
         for e in self._in_id_order:
-            x, y = _xy(robots[e.carrier_id].body if e.state == CARRIED else e.body)
+            x, y = _xy(self._placing_body(e))
             views.append(EntityView(e.entity_id, x, y, e.state, e.cluster_id, e.carrier_id))
         return views
 
